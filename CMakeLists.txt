@@ -1,0 +1,39 @@
+cmake_minimum_required(VERSION 3.16)
+project(geoflow VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+option(GEOFLOW_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(GEOFLOW_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+include(cmake/Dependencies.cmake)
+include(cmake/GeoflowModule.cmake)
+
+enable_testing()
+
+# Modules, bottom of DESIGN.md's dependency table first.
+add_subdirectory(src/common)
+add_subdirectory(src/geometry)
+add_subdirectory(src/camera)
+add_subdirectory(src/imu)
+add_subdirectory(src/io)
+add_subdirectory(src/eval)
+add_subdirectory(src/sim)
+add_subdirectory(src/app)
+
+if(GEOFLOW_BUILD_BENCH)
+  if(TARGET geoflow_app_commands)
+    add_subdirectory(bench)
+  endif()
+endif()

@@ -1,0 +1,13 @@
+# Google Benchmark programs: one per *_bench.cpp, never run by ctest.
+if(NOT benchmark_FOUND)
+  message(STATUS "Google Benchmark not found: bench/ skipped")
+  return()
+endif()
+file(GLOB _benches CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp")
+foreach(_src IN LISTS _benches)
+  get_filename_component(_name "${_src}" NAME_WE)
+  add_executable(${_name} "${_src}")
+  target_link_libraries(${_name} PRIVATE geoflow_app_commands benchmark::benchmark)
+  target_compile_options(${_name} PRIVATE ${GEOFLOW_WARNINGS})
+  set_target_properties(${_name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bench")
+endforeach()

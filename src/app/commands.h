@@ -1,0 +1,12 @@
+// The geoflow program's subcommands. Each *_command.cpp adds one subcommand to the CLI11 app;
+// its callback throws geoflow::Error on bad input, which main() reports with exit code 1.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace geoflow::app {
+
+void add_eval_command(CLI::App& app);
+void add_simulate_command(CLI::App& app);
+
+}  // namespace geoflow::app

@@ -1,0 +1,1 @@
+geoflow_module(camera DEPS geoflow::geometry)

@@ -1,0 +1,1 @@
+geoflow_module(common DEPS Eigen3::Eigen spdlog::spdlog)

@@ -1,0 +1,31 @@
+// Error types shared by every module: what went wrong, and in which input file and line.
+// Readers throw InputError; the command-line program turns any Error into a message and exit 1.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace geoflow {
+
+// Any failure the system reports to the user (bad configuration, failed solve, ...).
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A problem with one input file. what() reads "FILE:LINE: MESSAGE" (":LINE" only when known).
+class InputError : public Error {
+ public:
+  InputError(const std::string& file, const std::string& message, int line = 0);
+
+  const std::string& file() const { return file_; }
+  int line() const { return line_; }
+  const std::string& message() const { return message_; }
+
+ private:
+  std::string file_;
+  std::string message_;
+  int line_;
+};
+
+}  // namespace geoflow

@@ -1,0 +1,1 @@
+geoflow_module(geometry DEPS geoflow::common Eigen3::Eigen)

@@ -1,0 +1,1 @@
+geoflow_module(imu DEPS geoflow::geometry)
