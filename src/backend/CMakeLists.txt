@@ -1,0 +1,1 @@
+geoflow_module(backend DEPS geoflow::camera geoflow::imu Ceres::ceres)
