@@ -1,0 +1,1 @@
+geoflow_module(features DEPS geoflow::camera ${OpenCV_LIBS})
