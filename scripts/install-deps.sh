@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake ccache pkg-config
   libeigen3-dev libopencv-dev libceres-dev libopengv-dev
   libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
-  libnanoflann-dev libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev
+  libnanoflann-dev libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev opencv-doc
 )
 
 missing=()
