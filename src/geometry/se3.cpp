@@ -7,28 +7,46 @@
 namespace geoflow {
 namespace {
 
-// The Q(rho, phi) block of the SE(3) left Jacobian (Barfoot, "State Estimation for Robotics").
+// sum_k (-1)^k t2^k term(k) for k = 0..terms-1, the Taylor series used for small angles.
+template <typename Term>
+double alternating_series(double t2, int terms, const Term& term) {
+  double sum = 0.0, power = 1.0;
+  for (int k = 0; k < terms; ++k) {
+    sum += (k % 2 == 0 ? 1.0 : -1.0) * power * term(k);
+    power *= t2;
+  }
+  return sum;
+}
+
+double factorial(int n) {
+  double f = 1.0;
+  for (int i = 2; i <= n; ++i) f *= i;
+  return f;
+}
+
+// The Q(rho, phi) block of the SE(3) left Jacobian (Barfoot, "State Estimation for Robotics",
+// eq. 7.86), all three terms added. The closed forms of c2 and c3 cancel catastrophically for
+// small angles (error ~ eps / t^4), so below 0.5 rad they use 10 series terms (error < 1e-17).
 Eigen::Matrix3d se3_left_q(const Eigen::Vector3d& rho, const Eigen::Vector3d& phi) {
   const Eigen::Matrix3d P = skew(phi);
   const Eigen::Matrix3d Rh = skew(rho);
   const double th = phi.norm();
   double c1, c2, c3;
-  if (th < 1e-4) {
-    // Series limits of the coefficients below.
+  if (th < 0.5) {
     const double t2 = th * th;
-    c1 = 1.0 / 6.0 - t2 / 120.0;
-    c2 = 1.0 / 24.0 - t2 / 720.0;
-    c3 = 1.0 / 120.0 - t2 / 2520.0;
+    c1 = alternating_series(t2, 10, [](int k) { return 1.0 / factorial(2 * k + 3); });
+    c2 = alternating_series(t2, 10, [](int k) { return 1.0 / factorial(2 * k + 4); });
+    c3 = alternating_series(t2, 10, [](int k) { return (k + 1.0) / factorial(2 * k + 5); });
   } else {
     const double t2 = th * th, t3 = t2 * th, t4 = t3 * th, t5 = t4 * th;
     const double s = std::sin(th), c = std::cos(th);
-    c1 = (th - s) / t3;
-    c2 = (t2 + 2.0 * c - 2.0) / (2.0 * t4);
-    c3 = (2.0 * th - 3.0 * s + th * c) / (2.0 * t5);
+    c1 = (th - s) / t3;                             // (t - sin t) / t^3
+    c2 = (t2 + 2.0 * c - 2.0) / (2.0 * t4);         // (t^2 + 2 cos t - 2) / (2 t^4)
+    c3 = (2.0 * th - 3.0 * s + th * c) / (2.0 * t5);  // (2 t - 3 sin t + t cos t) / (2 t^5)
   }
-  return 0.5 * Rh + c1 * (P * Rh + Rh * P + P * Rh * P) -
-         c2 * (P * P * Rh + Rh * P * P - 3.0 * P * Rh * P) -
-         c3 * (P * Rh * P * P + P * P * Rh * P);
+  const Eigen::Matrix3d PR = P * Rh, RP = Rh * P, PRP = PR * P;
+  return 0.5 * Rh + c1 * (PR + RP + PRP) + c2 * (P * PR + RP * P - 3.0 * PRP) +
+         c3 * (PRP * P + P * PRP);
 }
 
 }  // namespace

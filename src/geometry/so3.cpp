@@ -6,6 +6,8 @@
 namespace geoflow {
 namespace {
 constexpr double kSmallAngle = 1e-8;
+// Below this angle the Jacobian coefficients use their Taylor series (truncation < 1e-20).
+constexpr double kSeriesAngle = 1e-2;
 }
 
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
@@ -51,22 +53,40 @@ Eigen::Vector3d so3_log(const Eigen::Quaterniond& q_in) {
 
 Eigen::Vector3d so3_log(const Eigen::Matrix3d& R) { return so3_log(Eigen::Quaterniond(R)); }
 
+// Jr(phi) = I - a W + b W^2 with a = (1 - cos t) / t^2, b = (t - sin t) / t^3.
+// a is written as 2 sin^2(t/2) / t^2: 1 - cos t cancels catastrophically for small t, which
+// used to cost ~1e-11 absolute accuracy at t = 1e-5. Below kSeriesAngle both use their series.
 Eigen::Matrix3d so3_right_jacobian(const Eigen::Vector3d& phi) {
   const double theta = phi.norm();
   const Eigen::Matrix3d W = skew(phi);
-  if (theta < 1e-5) return Eigen::Matrix3d::Identity() - 0.5 * W + W * W / 6.0;
-  const double t2 = theta * theta;
-  return Eigen::Matrix3d::Identity() - (1.0 - std::cos(theta)) / t2 * W +
-         (theta - std::sin(theta)) / (t2 * theta) * W * W;
+  double a, b;
+  if (theta < kSeriesAngle) {
+    const double t2 = theta * theta;
+    a = 0.5 - t2 * (1.0 / 24.0 - t2 * (1.0 / 720.0 - t2 / 40320.0));
+    b = 1.0 / 6.0 - t2 * (1.0 / 120.0 - t2 * (1.0 / 5040.0 - t2 / 362880.0));
+  } else {
+    const double t2 = theta * theta;
+    const double s_half = std::sin(0.5 * theta);
+    a = 2.0 * s_half * s_half / t2;
+    b = (theta - std::sin(theta)) / (t2 * theta);
+  }
+  return Eigen::Matrix3d::Identity() - a * W + b * W * W;
 }
 
+// Jr^-1(phi) = I + W / 2 + c W^2 with c = 1 / t^2 - cot(t/2) / (2 t). The cotangent form
+// replaces (1 + cos t) / sin t, whose numerator loses ~1e-10 relative accuracy near t = pi.
 Eigen::Matrix3d so3_right_jacobian_inverse(const Eigen::Vector3d& phi) {
   const double theta = phi.norm();
   const Eigen::Matrix3d W = skew(phi);
-  if (theta < 1e-5) return Eigen::Matrix3d::Identity() + 0.5 * W + W * W / 12.0;
-  const double t2 = theta * theta;
-  return Eigen::Matrix3d::Identity() + 0.5 * W +
-         (1.0 / t2 - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta))) * W * W;
+  double c;
+  if (theta < kSeriesAngle) {
+    const double t2 = theta * theta;
+    c = 1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0 + t2 / 1209600.0));
+  } else {
+    const double half = 0.5 * theta;
+    c = 1.0 / (theta * theta) - std::cos(half) / (2.0 * theta * std::sin(half));
+  }
+  return Eigen::Matrix3d::Identity() + 0.5 * W + c * W * W;
 }
 
 Eigen::Matrix3d so3_left_jacobian(const Eigen::Vector3d& phi) { return so3_right_jacobian(-phi); }
