@@ -1,0 +1,54 @@
+// Smooth 6-DoF ground-truth body trajectories with analytic velocity, acceleration, angular
+// velocity and angular acceleration, for the IMU simulator, the renderer and the tests.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+
+#include "geometry/se3.h"
+
+namespace geoflow {
+
+// Body frame: x forward, y left, z up. All derivatives are exact (analytic), not differenced.
+struct BodyState {
+  int64_t t_ns = 0;
+  SE3 T_w_b;
+  Eigen::Vector3d v_w = Eigen::Vector3d::Zero();      // d p_w / dt
+  Eigen::Vector3d a_w = Eigen::Vector3d::Zero();      // d v_w / dt (no gravity in it)
+  Eigen::Vector3d omega_b = Eigen::Vector3d::Zero();  // body angular velocity: dR/dt = R [omega_b]x
+  Eigen::Vector3d alpha_b = Eigen::Vector3d::Zero();  // d omega_b / dt
+};
+
+enum class MotionStyle { kHandheld, kAggressive };
+
+// A trajectory defined for every t (the designed motion lies in [start_ns, end_ns]).
+class SimTrajectory {
+ public:
+  virtual ~SimTrajectory() = default;
+  virtual BodyState at(int64_t t_ns) const = 0;
+  virtual int64_t start_ns() const = 0;
+  virtual int64_t end_ns() const = 0;
+  double duration_s() const { return 1e-9 * static_cast<double>(end_ns() - start_ns()); }
+};
+
+// Handheld: walking speed (~0.5-1 m/s), gentle rotations, and exactly static for the first
+// kHandheldStaticSeconds (zero velocity and angular velocity), then blended into motion so that
+// position is C3 and rotation C3 (no IMU jumps). Aggressive: ~2 m/s, larger and faster
+// rotations, moving from the first instant.
+constexpr double kHandheldStaticSeconds = 1.0;
+// Duration of the blend from rest to full motion after the static start.
+constexpr double kHandheldBlendSeconds = 2.0;
+
+// Inside make_room_world's room: the body stays at least 1 m from every wall and between 1.2 m
+// and 1.9 m high; it loops around the room looking roughly along its direction of travel.
+// Throws geoflow::Error for seconds <= 0.
+std::unique_ptr<SimTrajectory> make_room_trajectory(MotionStyle style, double seconds,
+                                                    uint64_t seed, int64_t start_ns = 0);
+
+// Along make_corridor_loop_world's corridor centreline (smooth corners), one full loop in
+// `seconds` (ending where it started, up to the handheld wobble), looking along the corridor.
+std::unique_ptr<SimTrajectory> make_corridor_loop_trajectory(MotionStyle style, double seconds,
+                                                             uint64_t seed, int64_t start_ns = 0);
+
+}  // namespace geoflow
