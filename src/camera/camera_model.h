@@ -33,7 +33,8 @@ class CameraModel {
   // Half of the largest angle from the optical axis that the model projects, in radians.
   virtual double max_half_fov() const = 0;
 
-  // Intrinsics as a flat vector: fx fy cx cy followed by the distortion coefficients.
+  // intrinsics() is fx fy cx cy; distortion() the model's coefficients in config order, so
+  // make_camera_model(type_name(), width(), height(), intrinsics(), distortion()) rebuilds it.
   virtual std::vector<double> intrinsics() const = 0;
   virtual std::vector<double> distortion() const = 0;
 

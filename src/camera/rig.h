@@ -21,6 +21,7 @@ struct RigCamera {
 class Rig {
  public:
   Rig() = default;
+  // Throws geoflow::Error for a null model, a repeated name or a non-finite T_b_c.
   explicit Rig(std::vector<RigCamera> cameras);
 
   void add_camera(RigCamera camera);
@@ -39,6 +40,16 @@ class Rig {
 
   // Unit bearing of pixel uv of camera k, expressed in the body frame.
   bool bearing_in_body(std::size_t k, const Eigen::Vector2d& uv, Eigen::Vector3d* bearing_b) const;
+
+  // Pose of camera j in camera i: p_ci = T_ci_cj(i, j) * p_cj (for cross-view epipolar checks).
+  SE3 T_ci_cj(std::size_t i, std::size_t j) const;
+
+  // Whether camera j's image shares scene with camera i's: bearings on a grid over camera j's
+  // image, at depths 0.5..10 m, land inside camera i's image. True for i == j.
+  bool cameras_overlap(std::size_t i, std::size_t j) const;
+
+  // Index of the camera called `name`; throws geoflow::Error when there is none.
+  std::size_t index_of(const std::string& name) const;
 
  private:
   std::vector<RigCamera> cameras_;
