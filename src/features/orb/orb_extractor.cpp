@@ -1,0 +1,232 @@
+#include "features/orb/orb_extractor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
+
+#include "common/error.h"
+#include "features/orb/quadtree_distribution.h"
+
+namespace geoflow {
+namespace {
+
+// Reflected border around every level so the rotated BRIEF pairs (up to 13*sqrt(2) = 18.4 px
+// from the keypoint) of keypoints kEdge from the edge read defined pixels, as in ORB-SLAM.
+constexpr int kPad = 19;
+constexpr int kFastBorder = 3;  // FAST's circle radius: it never reports corners closer
+
+struct PyramidLevel {
+  cv::Mat padded;  // level image with kPad reflected pixels on every side
+  cv::Mat image;   // the level itself (a view into padded)
+  double to_full_x = 1.0, to_full_y = 1.0;  // full width / level width (and heights)
+};
+
+// Half-widths of the integer disc u^2 + v^2 <= r^2 for v = 0..r (symmetric under x <-> y, so
+// the centroid rotates with the image).
+std::vector<int> disc_half_widths(int r) {
+  std::vector<int> half(static_cast<std::size_t>(r) + 1);
+  for (int v = 0; v <= r; ++v) {
+    int u = 0;
+    while ((u + 1) * (u + 1) + v * v <= r * r) ++u;
+    half[static_cast<std::size_t>(v)] = u;
+  }
+  return half;
+}
+
+}  // namespace
+
+float intensity_centroid_angle(const cv::Mat& image, int x, int y) {
+  static const std::vector<int> half = disc_half_widths(OrbExtractor::kHalfPatch);
+  const int r = OrbExtractor::kHalfPatch;
+  long m01 = 0, m10 = 0;
+  for (int v = -r; v <= r; ++v) {
+    const uint8_t* row = image.ptr<uint8_t>(y + v);
+    const int hw = half[static_cast<std::size_t>(std::abs(v))];
+    for (int u = -hw; u <= hw; ++u) {
+      const int value = row[x + u];
+      m10 += static_cast<long>(u) * value;
+      m01 += static_cast<long>(v) * value;
+    }
+  }
+  float angle = static_cast<float>(std::atan2(static_cast<double>(m01), static_cast<double>(m10)) *
+                                   180.0 / CV_PI);
+  if (angle < 0.0f) angle += 360.0f;
+  if (angle >= 360.0f) angle -= 360.0f;
+  return angle;
+}
+
+OrbExtractor::OrbExtractor(const OrbOptions& options) : options_(options) {
+  const OrbOptions& o = options_;
+  if (o.max_keypoints < 1) throw Error("ORB: max_keypoints must be >= 1");
+  if (!(o.scale_factor > 1.0f) || !std::isfinite(o.scale_factor) || o.scale_factor > 4.0f) {
+    throw Error("ORB: scale_factor must be in (1, 4], got " + std::to_string(o.scale_factor));
+  }
+  if (o.levels < 1 || o.levels > 32) throw Error("ORB: levels must be in [1, 32]");
+  if (o.min_fast_threshold < 1 || o.fast_threshold < o.min_fast_threshold ||
+      o.fast_threshold > 254) {
+    throw Error("ORB: need 1 <= min_fast_threshold <= fast_threshold <= 254");
+  }
+  if (o.cell_size < 8) throw Error("ORB: cell_size must be >= 8 pixels");
+
+  level_scales_.resize(static_cast<std::size_t>(o.levels));
+  for (int l = 0; l < o.levels; ++l) {
+    level_scales_[static_cast<std::size_t>(l)] = static_cast<float>(std::pow(o.scale_factor, l));
+  }
+  // n_l = n_0 q^l with q = 1/s and sum n_l = N; the last level takes the rounding remainder.
+  const double q = 1.0 / o.scale_factor;
+  const double n0 = o.max_keypoints * (1.0 - q) / (1.0 - std::pow(q, o.levels));
+  level_budgets_.assign(static_cast<std::size_t>(o.levels), 0);
+  int assigned = 0;
+  for (int l = 0; l + 1 < o.levels; ++l) {
+    const int n = std::min(o.max_keypoints - assigned,
+                           static_cast<int>(std::lround(n0 * std::pow(q, l))));
+    level_budgets_[static_cast<std::size_t>(l)] = n;
+    assigned += n;
+  }
+  level_budgets_.back() = std::max(0, o.max_keypoints - assigned);
+}
+
+void OrbExtractor::extract(const cv::Mat& gray, const cv::Mat& mask,
+                           std::vector<Keypoint>* keypoints, cv::Mat* descriptors) const {
+  if (keypoints == nullptr || descriptors == nullptr) throw Error("ORB: null output");
+  if (gray.empty() || gray.type() != CV_8UC1) throw Error("ORB: expected a CV_8UC1 image");
+  if (!mask.empty() && (mask.type() != CV_8UC1 || mask.size() != gray.size())) {
+    throw Error("ORB: the mask must be CV_8UC1 and of the image's size");
+  }
+  keypoints->clear();
+  const int full_w = gray.cols, full_h = gray.rows;
+
+  // Pyramid, each level resized from the previous one (as ORB-SLAM), with a reflected border.
+  std::vector<PyramidLevel> pyramid;
+  for (int l = 0; l < options_.levels; ++l) {
+    const float s = level_scales_[static_cast<std::size_t>(l)];
+    const cv::Size size(static_cast<int>(std::lround(full_w / s)),
+                        static_cast<int>(std::lround(full_h / s)));
+    if (size.width <= 2 * kEdge || size.height <= 2 * kEdge) break;
+    PyramidLevel level;
+    cv::Mat resized;
+    if (l == 0) {
+      resized = gray;
+    } else {
+      cv::resize(pyramid.back().image, resized, size, 0.0, 0.0, cv::INTER_LINEAR);
+    }
+    // ISOLATED: a caller's ROI must not leak the pixels around it into the border.
+    cv::copyMakeBorder(resized, level.padded, kPad, kPad, kPad, kPad,
+                       cv::BORDER_REFLECT_101 | cv::BORDER_ISOLATED);
+    level.image = level.padded(cv::Rect(kPad, kPad, size.width, size.height));
+    // cv::resize maps pixel centres: full = (level + 0.5) * full_size / level_size - 0.5,
+    // and chaining such maps multiplies the ratios.
+    level.to_full_x = static_cast<double>(full_w) / size.width;
+    level.to_full_y = static_cast<double>(full_h) / size.height;
+    pyramid.push_back(std::move(level));
+  }
+
+  std::vector<cv::Mat> level_descriptors;
+  int carry = 0;
+  for (std::size_t l = 0; l < pyramid.size(); ++l) {
+    const PyramidLevel& level = pyramid[l];
+    const int target = level_budgets_[l] + (options_.carry_unused_budget ? carry : 0);
+    const int w = level.image.cols, h = level.image.rows;
+    const int rw = w - 2 * kEdge, rh = h - 2 * kEdge;
+    auto to_full = [&](float x, float y) {
+      return Eigen::Vector2f(static_cast<float>((x + 0.5) * level.to_full_x - 0.5),
+                             static_cast<float>((y + 0.5) * level.to_full_y - 0.5));
+    };
+    auto inside_mask = [&](float x, float y) {
+      if (mask.empty()) return true;
+      const Eigen::Vector2f uv = to_full(x, y);
+      const int u = std::clamp(static_cast<int>(std::lround(uv.x())), 0, full_w - 1);
+      const int v = std::clamp(static_cast<int>(std::lround(uv.y())), 0, full_h - 1);
+      return mask.at<uint8_t>(v, u) != 0;
+    };
+
+    // FAST once at the low threshold over the detection area. A corner's FAST score does not
+    // depend on the threshold and non-maximum suppression only compares corners, so the corners
+    // a high-threshold run would give are exactly those scoring >= fast_threshold; per cell we
+    // keep those, or all low-threshold corners when the cell has none (ORB-SLAM's two passes).
+    std::vector<cv::KeyPoint> fast;
+    cv::FAST(level.image(cv::Rect(kEdge - kFastBorder, kEdge - kFastBorder, rw + 2 * kFastBorder,
+                                  rh + 2 * kFastBorder)),
+             fast, options_.min_fast_threshold, true);
+    const int cols = std::max(1, static_cast<int>(std::lround(static_cast<double>(rw) / options_.cell_size)));
+    const int rows = std::max(1, static_cast<int>(std::lround(static_cast<double>(rh) / options_.cell_size)));
+    const double cell_w = static_cast<double>(rw) / cols, cell_h = static_cast<double>(rh) / rows;
+    std::vector<std::vector<int>> cell_members(static_cast<std::size_t>(cols * rows));
+    std::vector<bool> cell_strong(cell_members.size(), false);
+    std::vector<DistributionCandidate> candidates;
+    candidates.reserve(fast.size());
+    for (const cv::KeyPoint& kp : fast) {
+      const float x = kp.pt.x + (kEdge - kFastBorder), y = kp.pt.y + (kEdge - kFastBorder);
+      if (x < kEdge || y < kEdge || x >= w - kEdge || y >= h - kEdge) continue;
+      if (!inside_mask(x, y)) continue;
+      const int cx = std::min(cols - 1, static_cast<int>((x - kEdge) / cell_w));
+      const int cy = std::min(rows - 1, static_cast<int>((y - kEdge) / cell_h));
+      const std::size_t cell = static_cast<std::size_t>(cy * cols + cx);
+      cell_members[cell].push_back(static_cast<int>(candidates.size()));
+      if (kp.response >= options_.fast_threshold) cell_strong[cell] = true;
+      candidates.push_back({x, y, kp.response});
+    }
+    std::vector<DistributionCandidate> chosen;
+    chosen.reserve(candidates.size());
+    for (std::size_t cell = 0; cell < cell_members.size(); ++cell) {
+      for (int i : cell_members[cell]) {
+        const DistributionCandidate& c = candidates[static_cast<std::size_t>(i)];
+        if (!cell_strong[cell] || c.response >= options_.fast_threshold) chosen.push_back(c);
+      }
+    }
+
+    const std::vector<int> kept = distribute_quadtree(
+        chosen, cv::Rect2f(static_cast<float>(kEdge), static_cast<float>(kEdge),
+                           static_cast<float>(rw), static_cast<float>(rh)),
+        target);
+    carry = std::max(0, target - static_cast<int>(kept.size()));
+    if (kept.empty()) continue;
+
+    // Rotated BRIEF via OpenCV on this level alone (one-level ORB, keypoints in the padded
+    // image, so they are far inside its edge filter and none is dropped): the same blur,
+    // pattern and rotation as OpenCV's and ORB-SLAM's ORB, so vocabularies trained on either
+    // stay usable. class_id carries our index through in case OpenCV reorders or drops any.
+    std::vector<cv::KeyPoint> cv_keypoints;
+    cv_keypoints.reserve(kept.size());
+    for (int i : kept) {
+      const DistributionCandidate& c = chosen[static_cast<std::size_t>(i)];
+      const float angle = intensity_centroid_angle(level.image, static_cast<int>(c.x),
+                                                   static_cast<int>(c.y));
+      cv_keypoints.emplace_back(cv::Point2f(c.x + kPad, c.y + kPad), 31.0f, angle, c.response,
+                                0, static_cast<int>(cv_keypoints.size()));
+    }
+    const std::vector<cv::KeyPoint> requested = cv_keypoints;
+    cv::Mat desc;
+    cv::Ptr<cv::ORB> orb = cv::ORB::create(static_cast<int>(kept.size()), 1.2f, 1, 31, 0, 2,
+                                           cv::ORB::HARRIS_SCORE, 31, options_.fast_threshold);
+    orb->compute(level.padded, cv_keypoints, desc);
+    if (desc.rows != static_cast<int>(cv_keypoints.size()) || (desc.cols != 32 && desc.rows > 0)) {
+      throw Error("ORB: OpenCV returned descriptors of an unexpected shape");
+    }
+    const float s = level_scales_[l];
+    for (int k = 0; k < desc.rows; ++k) {
+      const cv::KeyPoint& got = cv_keypoints[static_cast<std::size_t>(k)];
+      const cv::KeyPoint& asked = requested.at(static_cast<std::size_t>(got.class_id));
+      Keypoint kp;
+      kp.uv = to_full(asked.pt.x - kPad, asked.pt.y - kPad);
+      kp.octave = static_cast<int>(l);
+      kp.scale = s;
+      kp.angle = asked.angle;
+      kp.response = asked.response;
+      keypoints->push_back(kp);
+    }
+    level_descriptors.push_back(desc);
+    if (options_.carry_unused_budget) {
+      carry += static_cast<int>(kept.size()) - desc.rows;  // a dropped keypoint frees its slot
+    }
+  }
+  if (level_descriptors.empty()) {
+    descriptors->create(0, 32, CV_8U);
+  } else {
+    cv::vconcat(level_descriptors, *descriptors);
+  }
+}
+
+}  // namespace geoflow
