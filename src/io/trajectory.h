@@ -1,0 +1,50 @@
+// Trajectory files: TUM (`t tx ty tz qx qy qz qw`, t in seconds) and EuRoC ground-truth CSV
+// (17 columns, t in ns, quaternion w x y z), read strictly with file:line errors, and written.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "geometry/se3.h"
+
+namespace geoflow {
+
+struct StampedPose {
+  int64_t t_ns = 0;
+  SE3 T_w_b;
+};
+using Trajectory = std::vector<StampedPose>;
+
+// EuRoC's state_groundtruth_estimate0/data.csv row: pose, velocity in world, gyro and accel
+// biases (b_w_RS_S, b_a_RS_S in EuRoC's names).
+struct GroundTruthState {
+  int64_t t_ns = 0;
+  SE3 T_w_b;
+  Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
+  Eigen::Vector3d b_g = Eigen::Vector3d::Zero();
+  Eigen::Vector3d b_a = Eigen::Vector3d::Zero();
+};
+
+// TUM: blank lines and '#' comments skipped; exactly 8 whitespace-separated numbers per line;
+// the decimal timestamp is parsed exactly into ns. Throws InputError (file, line) for a missing
+// file, a wrong column count, a non-number/NaN/inf, a quaternion whose norm is not ~1, a
+// duplicate or out-of-order timestamp, or a file without poses.
+Trajectory read_tum_trajectory(const std::string& path);
+// Timestamps with 9 decimals, values in shortest round-trip form (reads back bit-exactly).
+// Throws geoflow::Error if the file cannot be written or timestamps are not increasing.
+void write_tum_trajectory(const std::string& path, const Trajectory& trajectory);
+
+// EuRoC ground truth: '#' header, 17 comma-separated columns (t_ns, p, q_wxyz, v, b_w, b_a).
+// Same checks as the TUM reader.
+std::vector<GroundTruthState> read_euroc_groundtruth(const std::string& path);
+void write_euroc_groundtruth(const std::string& path, const std::vector<GroundTruthState>& states);
+
+// Either format, told apart by the first data line (commas: EuRoC CSV, else TUM).
+Trajectory read_trajectory(const std::string& path);
+
+// Poses only, dropping velocity and biases.
+Trajectory to_trajectory(const std::vector<GroundTruthState>& states);
+
+}  // namespace geoflow
