@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <queue>
 #include <utility>
 
 namespace geoflow {
@@ -89,28 +88,30 @@ std::vector<int> distribute_quadtree(const std::vector<DistributionCandidate>& c
     nodes.swap(next);
   }
 
-  // Then the most populated nodes first (ties: the older node), one at a time.
+  // Then rounds in which every node splits once, the most populated first (ties: the older
+  // node), stopping as soon as the budget is reached. Splitting each node once per round keeps
+  // a dense cluster from taking all the remaining budget.
   if (nodes.size() < budget) {
     std::vector<bool> alive(nodes.size(), true);
-    using Entry = std::pair<std::size_t, long>;  // (members, -position): max-heap order
-    std::priority_queue<Entry> queue;
-    for (std::size_t k = 0; k < nodes.size(); ++k) {
-      if (expandable(nodes[k])) queue.push({nodes[k].members.size(), -static_cast<long>(k)});
-    }
     std::size_t live = nodes.size();
-    while (live < budget && !queue.empty()) {
-      const std::size_t k = static_cast<std::size_t>(-queue.top().second);
-      queue.pop();
-      std::vector<Node> children = split(nodes[k], candidates);
-      alive[k] = false;
-      live += children.size() - 1;
-      for (Node& child : children) {
-        const std::size_t pos = nodes.size();
-        const bool grow = expandable(child);
-        const std::size_t count = child.members.size();
-        nodes.push_back(std::move(child));
-        alive.push_back(true);
-        if (grow) queue.push({count, -static_cast<long>(pos)});
+    while (live < budget) {
+      std::vector<std::size_t> order;
+      for (std::size_t k = 0; k < nodes.size(); ++k) {
+        if (alive[k] && expandable(nodes[k])) order.push_back(k);
+      }
+      if (order.empty()) break;
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return nodes[a].members.size() > nodes[b].members.size();
+      });
+      for (std::size_t k : order) {
+        std::vector<Node> children = split(nodes[k], candidates);
+        alive[k] = false;
+        live += children.size() - 1;
+        for (Node& child : children) {
+          nodes.push_back(std::move(child));
+          alive.push_back(true);
+        }
+        if (live >= budget) break;
       }
     }
     std::vector<Node> live_nodes;

@@ -15,8 +15,9 @@ struct DistributionCandidate {
 
 // Returns the indices (ascending) of at most `target` candidates spread over `region` (the
 // rectangle [x, x + width) x [y, y + height) the candidates lie in; others are ignored).
-// Nodes split breadth-first while that cannot overshoot the target, then the most populated
-// nodes split first; each leaf keeps its highest-response candidate (ties: lower index).
+// Nodes split breadth-first while that cannot overshoot the target, then in rounds where each
+// node splits once, most populated first, until the target is reached; each leaf keeps its
+// highest-response candidate (ties: lower index).
 // Deterministic.
 std::vector<int> distribute_quadtree(const std::vector<DistributionCandidate>& candidates,
                                      const cv::Rect2f& region, int target);
