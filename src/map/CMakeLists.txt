@@ -1,0 +1,1 @@
+geoflow_module(map DEPS geoflow::features geoflow::imu)
