@@ -1,0 +1,83 @@
+// `geoflow eval`: ATE (SE3 and Sim3, optionally unaligned) and RPE of an estimated trajectory
+// against ground truth, as readable text or JSON (keys documented in docs/eval.md).
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "common/error.h"
+#include "eval/evaluation.h"
+#include "io/trajectory.h"
+
+namespace geoflow::app {
+namespace {
+
+struct EvalArguments {
+  std::string est_path;
+  std::string gt_path;
+  std::string align = "se3";
+  double max_dt_s = 0.01;
+  bool json = false;
+  std::string json_out;
+  std::vector<double> rpe_lengths_m = {1.0, 2.0, 5.0, 10.0};
+};
+
+void run_eval(const EvalArguments& args) {
+  EvaluationOptions options;
+  options.alignment = parse_alignment_mode(args.align);
+  if (!std::isfinite(args.max_dt_s) || args.max_dt_s < 0.0 || args.max_dt_s > 1e6) {
+    throw Error("--max-dt must be a non-negative number of seconds, got " + std::to_string(args.max_dt_s));
+  }
+  options.max_dt_ns = std::llround(args.max_dt_s * 1e9);
+  options.rpe_lengths_m = args.rpe_lengths_m;
+
+  const Trajectory est = read_trajectory(args.est_path);
+  const Trajectory gt = read_trajectory(args.gt_path);
+  const EvaluationReport report = evaluate_trajectory(est, gt, options);
+  nlohmann::json j = to_json(report);
+  j["est_file"] = args.est_path;
+  j["gt_file"] = args.gt_path;
+
+  if (!args.json_out.empty()) {
+    std::ofstream out(args.json_out, std::ios::trunc);
+    if (!out) throw Error("cannot open " + args.json_out + " for writing");
+    out << j.dump(2) << '\n';
+    out.flush();
+    if (!out) throw Error("write error on " + args.json_out);
+  }
+  if (args.json) {
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("estimate: %s\nground truth: %s\n%s", args.est_path.c_str(), args.gt_path.c_str(),
+                format_report(report).c_str());
+  }
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+void add_eval_command(CLI::App& app) {
+  auto args = std::make_shared<EvalArguments>();
+  CLI::App* cmd = app.add_subcommand(
+      "eval", "Evaluate a trajectory against ground truth: ATE after SE3 and Sim3 alignment, RPE, matching");
+  cmd->add_option("--est", args->est_path, "estimated trajectory (TUM, or EuRoC ground-truth CSV)")->required();
+  cmd->add_option("--gt", args->gt_path, "ground truth (TUM, or EuRoC state_groundtruth_estimate0/data.csv)")
+      ->required();
+  cmd->add_option("--align", args->align,
+                  "primary alignment: se3, sim3 or none (none adds the unaligned ATE; sim3 scales the "
+                  "estimate for RPE). SE3 and Sim3 ATE are always reported")
+      ->capture_default_str();
+  cmd->add_option("--max-dt", args->max_dt_s, "largest timestamp difference for a match, seconds")
+      ->capture_default_str();
+  cmd->add_option("--rpe-lengths", args->rpe_lengths_m, "RPE segment lengths in metres, comma-separated")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_flag("--json", args->json, "print the JSON report to stdout instead of text");
+  cmd->add_option("--json-out", args->json_out, "also write the JSON report to this file");
+  cmd->callback([args]() { run_eval(*args); });
+}
+
+}  // namespace geoflow::app
