@@ -206,7 +206,7 @@ TEST(Se3, IsometryRoundTrip) {
   const SE3 b(a.isometry());
   EXPECT_LT((b.matrix() - a.matrix()).norm(), 1e-15);
   EXPECT_LT((a.isometry().matrix() - a.matrix()).norm(), 1e-15);
-  EXPECT_LT((SE3::identity().matrix() - Eigen::Matrix4d::Identity()).norm(), 0.0 + 1e-300);
+  EXPECT_TRUE(SE3::identity().matrix().isIdentity(0.0));
 }
 
 TEST(Se3, ConstructorNormalizesQuaternion) {
