@@ -9,9 +9,35 @@
 
 #include "common/error.h"
 
-namespace geoflow {
+// The x86-64 baseline has no POPCNT instruction, and __builtin_popcountll without it is a slow
+// library call (4x slower matching); clone the hot loops for CPUs that have it, chosen at load.
+#if defined(__x86_64__) && defined(__has_attribute)
+#if __has_attribute(target_clones)
+#define GEOFLOW_POPCNT_CLONES __attribute__((target_clones("popcnt", "default")))
+#endif
+#endif
+#ifndef GEOFLOW_POPCNT_CLONES
+#define GEOFLOW_POPCNT_CLONES
+#endif
 
-int hamming_distance(const uint8_t* a, const uint8_t* b, int bytes) {
+namespace geoflow {
+namespace {
+
+// Hamming distances from the 32-byte row `a` to every row of `b`.
+GEOFLOW_POPCNT_CLONES void hamming_row(const uint8_t* a, const cv::Mat& b, float* out) {
+  uint64_t x[4];
+  std::memcpy(x, a, 32);
+  for (int j = 0; j < b.rows; ++j) {
+    uint64_t y[4];
+    std::memcpy(y, b.ptr<uint8_t>(j), 32);
+    out[j] = static_cast<float>(__builtin_popcountll(x[0] ^ y[0]) + __builtin_popcountll(x[1] ^ y[1]) +
+                                __builtin_popcountll(x[2] ^ y[2]) + __builtin_popcountll(x[3] ^ y[3]));
+  }
+}
+
+}  // namespace
+
+GEOFLOW_POPCNT_CLONES int hamming_distance(const uint8_t* a, const uint8_t* b, int bytes) {
   int bits = 0;
   int i = 0;
   // memcpy keeps the 8-byte loads legal for any alignment; compilers turn it into one load.
@@ -71,13 +97,7 @@ cv::Mat distance_matrix(DescriptorKind kind, const cv::Mat& a, const cv::Mat& b)
   if (a.empty() || b.empty()) return d;
   if (a.cols != b.cols) throw Error("distance_matrix: descriptor lengths differ");
   if (kind == DescriptorKind::kBinary256) {
-    for (int i = 0; i < a.rows; ++i) {
-      const uint8_t* ai = a.ptr<uint8_t>(i);
-      float* di = d.ptr<float>(i);
-      for (int j = 0; j < b.rows; ++j) {
-        di[j] = static_cast<float>(hamming_distance(ai, b.ptr<uint8_t>(j), a.cols));
-      }
-    }
+    for (int i = 0; i < a.rows; ++i) hamming_row(a.ptr<uint8_t>(i), b, d.ptr<float>(i));
     return d;
   }
   // |a - b|^2 = |a|^2 + |b|^2 - 2 a.b, with the products done by one matrix multiply.

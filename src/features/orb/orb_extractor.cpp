@@ -142,38 +142,57 @@ void OrbExtractor::extract(const cv::Mat& gray, const cv::Mat& mask,
       return mask.at<uint8_t>(v, u) != 0;
     };
 
-    // FAST once at the low threshold over the detection area. A corner's FAST score does not
-    // depend on the threshold and non-maximum suppression only compares corners, so the corners
-    // a high-threshold run would give are exactly those scoring >= fast_threshold; per cell we
-    // keep those, or all low-threshold corners when the cell has none (ORB-SLAM's two passes).
-    std::vector<cv::KeyPoint> fast;
-    cv::FAST(level.image(cv::Rect(kEdge - kFastBorder, kEdge - kFastBorder, rw + 2 * kFastBorder,
-                                  rh + 2 * kFastBorder)),
-             fast, options_.min_fast_threshold, true);
+    // ORB-SLAM's two thresholds: FAST at fast_threshold over the whole detection area, then
+    // at min_fast_threshold inside each cell that got no corner, so low-contrast regions still
+    // get some. (One high-threshold pass over the level, rather than one per cell, avoids
+    // non-maximum-suppression seams at cell borders and per-call overhead.)
     const int cols = std::max(1, static_cast<int>(std::lround(static_cast<double>(rw) / options_.cell_size)));
     const int rows = std::max(1, static_cast<int>(std::lround(static_cast<double>(rh) / options_.cell_size)));
-    const double cell_w = static_cast<double>(rw) / cols, cell_h = static_cast<double>(rh) / rows;
-    std::vector<std::vector<int>> cell_members(static_cast<std::size_t>(cols * rows));
-    std::vector<bool> cell_strong(cell_members.size(), false);
-    std::vector<DistributionCandidate> candidates;
-    candidates.reserve(fast.size());
-    for (const cv::KeyPoint& kp : fast) {
-      const float x = kp.pt.x + (kEdge - kFastBorder), y = kp.pt.y + (kEdge - kFastBorder);
-      if (x < kEdge || y < kEdge || x >= w - kEdge || y >= h - kEdge) continue;
-      if (!inside_mask(x, y)) continue;
-      const int cx = std::min(cols - 1, static_cast<int>((x - kEdge) / cell_w));
-      const int cy = std::min(rows - 1, static_cast<int>((y - kEdge) / cell_h));
-      const std::size_t cell = static_cast<std::size_t>(cy * cols + cx);
-      cell_members[cell].push_back(static_cast<int>(candidates.size()));
-      if (kp.response >= options_.fast_threshold) cell_strong[cell] = true;
-      candidates.push_back({x, y, kp.response});
+    // Integer cell bounds: cell i spans [x_bound[i], x_bound[i + 1]) in level pixels.
+    std::vector<int> x_bound(static_cast<std::size_t>(cols) + 1), y_bound(static_cast<std::size_t>(rows) + 1);
+    for (int i = 0; i <= cols; ++i) x_bound[static_cast<std::size_t>(i)] = kEdge + i * rw / cols;
+    for (int j = 0; j <= rows; ++j) y_bound[static_cast<std::size_t>(j)] = kEdge + j * rh / rows;
+    std::vector<int> col_of(static_cast<std::size_t>(rw)), row_of(static_cast<std::size_t>(rh));
+    for (int i = 0; i < cols; ++i) {
+      for (int x = x_bound[static_cast<std::size_t>(i)]; x < x_bound[static_cast<std::size_t>(i) + 1]; ++x) {
+        col_of[static_cast<std::size_t>(x - kEdge)] = i;
+      }
     }
+    for (int j = 0; j < rows; ++j) {
+      for (int y = y_bound[static_cast<std::size_t>(j)]; y < y_bound[static_cast<std::size_t>(j) + 1]; ++y) {
+        row_of[static_cast<std::size_t>(y - kEdge)] = j;
+      }
+    }
+
     std::vector<DistributionCandidate> chosen;
-    chosen.reserve(candidates.size());
-    for (std::size_t cell = 0; cell < cell_members.size(); ++cell) {
-      for (int i : cell_members[cell]) {
-        const DistributionCandidate& c = candidates[static_cast<std::size_t>(i)];
-        if (!cell_strong[cell] || c.response >= options_.fast_threshold) chosen.push_back(c);
+    std::vector<bool> cell_has_corner(static_cast<std::size_t>(cols * rows), false);
+    // FAST on `region` (level pixels, grown by FAST's border) at `threshold`; keeps the corners
+    // inside `region` and the mask, and marks their cells.
+    auto detect = [&](const cv::Rect& region, int threshold) {
+      std::vector<cv::KeyPoint> fast;
+      const cv::Rect roi(region.x - kFastBorder, region.y - kFastBorder,
+                         region.width + 2 * kFastBorder, region.height + 2 * kFastBorder);
+      cv::FAST(level.image(roi), fast, threshold, true);
+      for (const cv::KeyPoint& kp : fast) {
+        const int xi = static_cast<int>(kp.pt.x) + roi.x, yi = static_cast<int>(kp.pt.y) + roi.y;
+        if (!region.contains(cv::Point(xi, yi))) continue;
+        const float x = static_cast<float>(xi), y = static_cast<float>(yi);
+        if (!inside_mask(x, y)) continue;
+        cell_has_corner[static_cast<std::size_t>(row_of[static_cast<std::size_t>(yi - kEdge)] * cols +
+                                                 col_of[static_cast<std::size_t>(xi - kEdge)])] = true;
+        chosen.push_back({x, y, kp.response});
+      }
+    };
+    detect(cv::Rect(kEdge, kEdge, rw, rh), options_.fast_threshold);
+    if (options_.min_fast_threshold < options_.fast_threshold) {
+      for (int j = 0; j < rows; ++j) {
+        for (int i = 0; i < cols; ++i) {
+          if (cell_has_corner[static_cast<std::size_t>(j * cols + i)]) continue;
+          const int x0 = x_bound[static_cast<std::size_t>(i)], y0 = y_bound[static_cast<std::size_t>(j)];
+          const cv::Rect cell(x0, y0, x_bound[static_cast<std::size_t>(i) + 1] - x0,
+                              y_bound[static_cast<std::size_t>(j) + 1] - y0);
+          if (cell.width > 0 && cell.height > 0) detect(cell, options_.min_fast_threshold);
+        }
       }
     }
 
