@@ -216,25 +216,92 @@ class RoomPath : public PathModel {
   Sinusoids dx_, dy_, dz_;
 };
 
-// Corridor loop: the centreline (a rounded rectangle) as a smoothed Fourier series in arc
-// length, so position and heading have exact derivatives of every order and the corners have no
-// curvature jumps (a plain line-arc path would make the accelerometer jump).
+// The corridor centreline (a rounded rectangle with the corridor's half-width as corner radius)
+// as a smoothed Fourier series in arc length: position and heading then have exact derivatives
+// of every order and the corners have no curvature jumps (a line-arc path would make the
+// accelerometer jump). The series does not depend on any seed, so it is fitted once.
+struct CentrelineSeries {
+  static constexpr int kHarmonics = 64;
+  double length = 0.0;
+  Eigen::Vector2d cos_coeff[kHarmonics + 1];
+  Eigen::Vector2d sin_coeff[kHarmonics + 1];
+};
+
+// Arc-length point on the rounded rectangle |x| = hx, |y| = hy with corner radius r, starting
+// at (0, -hy) going counter-clockwise; s in [0, length].
+Eigen::Vector2d rounded_rectangle(double hx, double hy, double r, double s) {
+  const double straight_x = 2.0 * (hx - r), straight_y = 2.0 * (hy - r), arc = 0.5 * kPi * r;
+  const double half_x = 0.5 * straight_x;
+  struct Piece {
+    double len;
+    bool is_arc;
+    Eigen::Vector2d start_or_centre, direction;
+    double angle0;
+  };
+  // Start in the middle of the bottom side; the nine pieces in order.
+  const Piece pieces[9] = {
+      {half_x, false, {0.0, -hy}, {1.0, 0.0}, 0.0},
+      {arc, true, {hx - r, -hy + r}, {0, 0}, -0.5 * kPi},
+      {straight_y, false, {hx, -hy + r}, {0.0, 1.0}, 0.0},
+      {arc, true, {hx - r, hy - r}, {0, 0}, 0.0},
+      {straight_x, false, {hx - r, hy}, {-1.0, 0.0}, 0.0},
+      {arc, true, {-hx + r, hy - r}, {0, 0}, 0.5 * kPi},
+      {straight_y, false, {-hx, hy - r}, {0.0, -1.0}, 0.0},
+      {arc, true, {-hx + r, -hy + r}, {0, 0}, kPi},
+      {half_x, false, {-hx + r, -hy}, {1.0, 0.0}, 0.0},
+  };
+  for (const Piece& p : pieces) {
+    if (s <= p.len) {
+      if (!p.is_arc) return p.start_or_centre + s * p.direction;
+      const double angle = p.angle0 + s / r;
+      return p.start_or_centre + r * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+    }
+    s -= p.len;
+  }
+  return Eigen::Vector2d(0.0, -hy);
+}
+
+CentrelineSeries fit_corridor_centreline() {
+  const double hx = kCorridorOuterHalfX - 0.5 * kCorridorWidth;
+  const double hy = kCorridorOuterHalfY - 0.5 * kCorridorWidth;
+  const double r = 0.5 * kCorridorWidth;
+  CentrelineSeries series;
+  series.length = 4.0 * (hx - r) + 4.0 * (hy - r) + 2.0 * kPi * r;
+  const int samples = 8192;
+  std::vector<Eigen::Vector2d> pts(samples);
+  for (int i = 0; i < samples; ++i) pts[i] = rounded_rectangle(hx, hy, r, series.length * i / samples);
+  // Gaussian damping of the harmonics rounds the corners over ~L / (2 pi k0) = 0.6 m.
+  const double k0 = 20.0;
+  for (int k = 0; k <= CentrelineSeries::kHarmonics; ++k) {
+    Eigen::Vector2d a = Eigen::Vector2d::Zero(), b = Eigen::Vector2d::Zero();
+    for (int i = 0; i < samples; ++i) {
+      const double phase = 2.0 * kPi * k * i / samples;
+      a += pts[i] * std::cos(phase);
+      b += pts[i] * std::sin(phase);
+    }
+    const double norm = (k == 0 ? 1.0 : 2.0) / samples;
+    const double damp = std::exp(-0.5 * (k / k0) * (k / k0));
+    series.cos_coeff[k] = a * norm * damp;
+    series.sin_coeff[k] = b * norm * damp;
+  }
+  return series;
+}
+
+// Immutable after its thread-safe first initialisation.
+const CentrelineSeries& corridor_centreline() {
+  static const CentrelineSeries series = fit_corridor_centreline();
+  return series;
+}
+
+// Corridor loop: the centreline traversed at a constant parameter rate, plus sinusoids.
 class CorridorPath : public PathModel {
  public:
-  CorridorPath(double speed_scale, double s0, double direction, Sinusoids dx, Sinusoids dy,
-               Sinusoids dz, double z0)
-      : speed_scale_(speed_scale), s0_(s0), direction_(direction), dx_(std::move(dx)),
-        dy_(std::move(dy)), dz_(std::move(dz)), z0_(z0) {
-    fit_centreline();
-  }
+  CorridorPath(double speed_scale, double direction, Sinusoids dx, Sinusoids dy, Sinusoids dz,
+               double z0)
+      : series_(corridor_centreline()), speed_scale_(speed_scale), direction_(direction),
+        dx_(std::move(dx)), dy_(std::move(dy)), dz_(std::move(dz)), z0_(z0) {}
 
-  // Length of the rounded-rectangle centreline before smoothing.
-  static double loop_length() {
-    const double hx = kCorridorOuterHalfX - 0.5 * kCorridorWidth;
-    const double hy = kCorridorOuterHalfY - 0.5 * kCorridorWidth;
-    const double r = 0.5 * kCorridorWidth;
-    return 4.0 * (hx - r) + 4.0 * (hy - r) + 2.0 * kPi * r;
-  }
+  static double loop_length() { return corridor_centreline().length; }
 
   void position(double tau, Jet* x, Jet* y, Jet* z) const override {
     Jet cx, cy;
@@ -251,102 +318,34 @@ class CorridorPath : public PathModel {
   }
 
  private:
-  static constexpr int kHarmonics = 64;
-
-  // Arc-length point on the rounded rectangle |x| = hx, |y| = hy with corner radius r, starting
-  // at (0, -hy) going counter-clockwise.
-  Eigen::Vector2d rounded_rectangle(double s) const {
-    const double hx = hx_, hy = hy_, r = radius_;
-    const double straight_x = 2.0 * (hx - r), straight_y = 2.0 * (hy - r), arc = 0.5 * kPi * r;
-    s = std::fmod(s, length_);
-    if (s < 0.0) s += length_;
-    // Start in the middle of the bottom side; unroll the eight pieces in order.
-    const double half_x = 0.5 * straight_x;
-    struct Piece {
-      double len;
-      int kind;  // 0 straight, 1 arc
-      Eigen::Vector2d a, dir_or_centre;
-      double angle0;
-    };
-    const Piece pieces[9] = {
-        {half_x, 0, {0.0, -hy}, {1.0, 0.0}, 0.0},
-        {arc, 1, {0, 0}, {hx - r, -hy + r}, -0.5 * kPi},
-        {straight_y, 0, {hx, -hy + r}, {0.0, 1.0}, 0.0},
-        {arc, 1, {0, 0}, {hx - r, hy - r}, 0.0},
-        {straight_x, 0, {hx - r, hy}, {-1.0, 0.0}, 0.0},
-        {arc, 1, {0, 0}, {-hx + r, hy - r}, 0.5 * kPi},
-        {straight_y, 0, {-hx, hy - r}, {0.0, -1.0}, 0.0},
-        {arc, 1, {0, 0}, {-hx + r, -hy + r}, kPi},
-        {half_x, 0, {-hx + r, -hy}, {1.0, 0.0}, 0.0},
-    };
-    for (const Piece& p : pieces) {
-      if (s <= p.len) {
-        if (p.kind == 0) return p.a + s * p.dir_or_centre;
-        const double angle = p.angle0 + s / r;
-        return p.dir_or_centre + r * Eigen::Vector2d(std::cos(angle), std::sin(angle));
-      }
-      s -= p.len;
-    }
-    return Eigen::Vector2d(0.0, -hy);
-  }
-
-  void fit_centreline() {
-    hx_ = kCorridorOuterHalfX - 0.5 * kCorridorWidth;
-    hy_ = kCorridorOuterHalfY - 0.5 * kCorridorWidth;
-    radius_ = 0.5 * kCorridorWidth;
-    length_ = loop_length();
-    const int samples = 8192;
-    std::vector<Eigen::Vector2d> pts(samples);
-    for (int i = 0; i < samples; ++i) pts[i] = rounded_rectangle(length_ * i / samples);
-    // Gaussian damping of the harmonics smooths the corners over ~L / (2 pi k0) metres.
-    const double k0 = 20.0;
-    for (int k = 0; k <= kHarmonics; ++k) {
-      Eigen::Vector2d a = Eigen::Vector2d::Zero(), b = Eigen::Vector2d::Zero();
-      for (int i = 0; i < samples; ++i) {
-        const double phase = 2.0 * kPi * k * i / samples;
-        a += pts[i] * std::cos(phase);
-        b += pts[i] * std::sin(phase);
-      }
-      const double norm = (k == 0 ? 1.0 : 2.0) / samples;
-      const double damp = std::exp(-0.5 * (k / k0) * (k / k0));
-      cos_coeff_[k] = a * norm * damp;
-      sin_coeff_[k] = b * norm * damp;
-    }
-  }
-
-  // Centreline at arc length s0 + direction * speed_scale * tau, derivatives w.r.t. tau.
+  // Centreline at arc length direction * speed_scale * tau, derivatives w.r.t. tau.
   void centreline(double tau, Jet* x, Jet* y) const {
-    const double w = 2.0 * kPi / length_;
-    const double rate = direction_ * speed_scale_ * w;  // d sigma / d tau
-    const double sigma = w * s0_ + rate * tau;
-    *x = Jet{cos_coeff_[0].x(), 0, 0, 0};
-    *y = Jet{cos_coeff_[0].y(), 0, 0, 0};
-    for (int k = 1; k <= kHarmonics; ++k) {
+    const double rate = direction_ * speed_scale_ * 2.0 * kPi / series_.length;  // d sigma/d tau
+    const double sigma = rate * tau;
+    *x = Jet{series_.cos_coeff[0].x(), 0, 0, 0};
+    *y = Jet{series_.cos_coeff[0].y(), 0, 0, 0};
+    for (int k = 1; k <= CentrelineSeries::kHarmonics; ++k) {
       const double c = std::cos(k * sigma), s = std::sin(k * sigma);
       const double kr = k * rate, kr2 = kr * kr, kr3 = kr2 * kr;
-      const Eigen::Vector2d& A = cos_coeff_[k];
-      const Eigen::Vector2d& B = sin_coeff_[k];
+      const Eigen::Vector2d& A = series_.cos_coeff[k];
+      const Eigen::Vector2d& B = series_.sin_coeff[k];
       const Eigen::Vector2d f = A * c + B * s;
-      const Eigen::Vector2d d1 = kr * (-A * s + B * c);
-      const Eigen::Vector2d d2 = -kr2 * f;
-      const Eigen::Vector2d d3 = -kr3 * (-A * s + B * c);
+      const Eigen::Vector2d g = -A * s + B * c;  // d f / d(k sigma)
       x->f += f.x();
-      x->d1 += d1.x();
-      x->d2 += d2.x();
-      x->d3 += d3.x();
+      x->d1 += kr * g.x();
+      x->d2 -= kr2 * f.x();
+      x->d3 -= kr3 * g.x();
       y->f += f.y();
-      y->d1 += d1.y();
-      y->d2 += d2.y();
-      y->d3 += d3.y();
+      y->d1 += kr * g.y();
+      y->d2 -= kr2 * f.y();
+      y->d3 -= kr3 * g.y();
     }
   }
 
-  double speed_scale_, s0_, direction_;
+  const CentrelineSeries& series_;
+  double speed_scale_, direction_;
   Sinusoids dx_, dy_, dz_;
   double z0_;
-  double hx_ = 0.0, hy_ = 0.0, radius_ = 0.0, length_ = 1.0;
-  Eigen::Vector2d cos_coeff_[kHarmonics + 1];
-  Eigen::Vector2d sin_coeff_[kHarmonics + 1];
 };
 
 void check_seconds(double seconds, const char* who) {
@@ -464,8 +463,8 @@ std::unique_ptr<SimTrajectory> make_corridor_loop_trajectory(MotionStyle style, 
   }
   EulerWobble wobble = random_wobble(rng, style);
   // Scale the speed so that one loop takes tau_end of the motion clock.
-  auto path = std::make_unique<CorridorPath>(CorridorPath::loop_length() / tau_end, 0.0, direction, std::move(dx),
-                                             std::move(dy), std::move(dz), 1.5);
+  auto path = std::make_unique<CorridorPath>(CorridorPath::loop_length() / tau_end, direction,
+                                             std::move(dx), std::move(dy), std::move(dz), 1.5);
   return std::make_unique<EulerPathTrajectory>(std::move(path), std::move(wobble), warp, start_ns,
                                                end_time(start_ns, seconds));
 }
