@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -128,6 +129,33 @@ TEST(ImuSimulatorTest, NoiseFreeIntegrationFollowsGroundTruth) {
     EXPECT_LT(r_err, 1e-8);
     // The body really moved (this is not a trivially static check).
     EXPECT_GT((truth.T_w_b.translation() - start.p).norm(), 0.05);
+  }
+}
+
+// The handheld start (static, then blended into motion) has no jumps in the IMU signals:
+// consecutive noise-free samples differ by at most jerk * dt.
+TEST(ImuSimulatorTest, HandheldStartHasNoImuJumps) {
+  for (uint64_t seed : {0ull, 1ull, 2ull}) {
+    for (int corridor = 0; corridor < 2; ++corridor) {
+      const auto traj = corridor ? make_corridor_loop_trajectory(MotionStyle::kHandheld, 60.0, seed)
+                                 : make_room_trajectory(MotionStyle::kHandheld, 6.0, seed);
+      const SimulatedImu imu = simulate_imu(*traj, ImuNoise(), 200.0, false, 0);
+      double max_accel_step = 0.0, max_gyro_step = 0.0;
+      for (std::size_t k = 1; k < 1200 && k < imu.samples.size(); ++k) {
+        max_accel_step = std::max(max_accel_step,
+                                  (imu.samples[k].accel - imu.samples[k - 1].accel).norm());
+        max_gyro_step = std::max(max_gyro_step,
+                                 (imu.samples[k].gyro - imu.samples[k - 1].gyro).norm());
+      }
+      EXPECT_LT(max_accel_step, 0.2);   // < 40 m/s^3 of jerk at 200 Hz (walking bob: <= 30)
+      EXPECT_LT(max_gyro_step, 0.02);   // < 4 rad/s^2
+      // Static part: exactly constant readings.
+      for (std::size_t k = 1; k <= 200; ++k) {
+        EXPECT_EQ(imu.samples[k].accel, imu.samples[0].accel);
+        EXPECT_EQ(imu.samples[k].gyro, Eigen::Vector3d::Zero());
+      }
+      EXPECT_NE(imu.samples[260].accel, imu.samples[0].accel);
+    }
   }
 }
 
