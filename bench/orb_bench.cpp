@@ -15,7 +15,8 @@ cv::Mat bench_image(int width, int height, bool real) {
   if (real) {
     cv::Mat graf = cv::imread(test::opencv_doc_data("graf1.png"), cv::IMREAD_GRAYSCALE);
     if (graf.cols >= width && graf.rows >= height) {
-      return graf(cv::Rect((graf.cols - width) / 2, (graf.rows - height) / 2, width, height)).clone();
+      return graf(cv::Rect((graf.cols - width) / 2, (graf.rows - height) / 2, width, height))
+          .clone();
     }
     return cv::Mat();
   }
@@ -76,7 +77,8 @@ void BM_OrbMatchInWindows(benchmark::State& state) {
   }
   const KeypointGrid grid(a.keypoints, a.image_width, a.image_height);
   for (auto _ : state) {
-    const std::vector<Match> m = orb.match_in_windows(a.descriptors, windows, a, WindowMatchOptions(), &grid);
+    const std::vector<Match> m =
+        orb.match_in_windows(a.descriptors, windows, a, WindowMatchOptions(), &grid);
     benchmark::DoNotOptimize(m.data());
   }
 }

@@ -55,7 +55,7 @@ struct FeatureSet {
   cv::Mat descriptors;  // descriptors.rows == keypoints.size()
   DescriptorKind kind = DescriptorKind::kBinary256;
   GlobalDescriptor global;
-  int image_width = 0;   // size of the image the features came from
+  int image_width = 0;  // size of the image the features came from
   int image_height = 0;
   int levels = 1;             // pyramid levels of the producer (1 = single scale)
   float scale_factor = 1.0f;  // scale between consecutive levels

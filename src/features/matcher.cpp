@@ -30,8 +30,9 @@ GEOFLOW_POPCNT_CLONES void hamming_row(const uint8_t* a, const cv::Mat& b, float
   for (int j = 0; j < b.rows; ++j) {
     uint64_t y[4];
     std::memcpy(y, b.ptr<uint8_t>(j), 32);
-    out[j] = static_cast<float>(__builtin_popcountll(x[0] ^ y[0]) + __builtin_popcountll(x[1] ^ y[1]) +
-                                __builtin_popcountll(x[2] ^ y[2]) + __builtin_popcountll(x[3] ^ y[3]));
+    out[j] =
+        static_cast<float>(__builtin_popcountll(x[0] ^ y[0]) + __builtin_popcountll(x[1] ^ y[1]) +
+                           __builtin_popcountll(x[2] ^ y[2]) + __builtin_popcountll(x[3] ^ y[3]));
   }
 }
 
@@ -103,7 +104,8 @@ cv::Mat distance_matrix(DescriptorKind kind, const cv::Mat& a, const cv::Mat& b)
   // |a - b|^2 = |a|^2 + |b|^2 - 2 a.b, with the products done by one matrix multiply.
   cv::gemm(a, b, -2.0, cv::noArray(), 0.0, d, cv::GEMM_2_T);
   std::vector<float> nb(static_cast<std::size_t>(b.rows));
-  for (int j = 0; j < b.rows; ++j) nb[static_cast<std::size_t>(j)] = static_cast<float>(b.row(j).dot(b.row(j)));
+  for (int j = 0; j < b.rows; ++j)
+    nb[static_cast<std::size_t>(j)] = static_cast<float>(b.row(j).dot(b.row(j)));
   for (int i = 0; i < a.rows; ++i) {
     const float na = static_cast<float>(a.row(i).dot(a.row(i)));
     float* di = d.ptr<float>(i);
@@ -141,7 +143,8 @@ std::vector<Match> match_brute_force(const FeatureSet& a, const FeatureSet& b,
   std::vector<int> best_query_of_train;
   if (options.cross_check) {
     best_query_of_train.assign(static_cast<std::size_t>(d.cols), -1);
-    std::vector<float> best(static_cast<std::size_t>(d.cols), std::numeric_limits<float>::infinity());
+    std::vector<float> best(static_cast<std::size_t>(d.cols),
+                            std::numeric_limits<float>::infinity());
     for (int i = 0; i < d.rows; ++i) {
       const float* di = d.ptr<float>(i);
       for (int j = 0; j < d.cols; ++j) {

@@ -9,7 +9,8 @@
 namespace geoflow {
 
 cv::Mat make_valid_mask(const CameraModel& model, int border) {
-  if (border < 0) throw Error("make_valid_mask: border must be >= 0, got " + std::to_string(border));
+  if (border < 0)
+    throw Error("make_valid_mask: border must be >= 0, got " + std::to_string(border));
   const int w = model.width(), h = model.height();
   if (w <= 0 || h <= 0) throw Error("make_valid_mask: the camera model has an empty image");
   cv::Mat mask(h, w, CV_8UC1, cv::Scalar(0));
@@ -27,7 +28,8 @@ cv::Mat make_valid_mask(const CameraModel& model, int border) {
     }
   }
   if (border > 0) {
-    const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * border + 1, 2 * border + 1));
+    const cv::Mat kernel =
+        cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * border + 1, 2 * border + 1));
     // Constant-zero outside the image, so the image edges also get the margin.
     cv::erode(mask, mask, kernel, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
   }

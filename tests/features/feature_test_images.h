@@ -30,8 +30,9 @@ inline cv::Mat make_textured_image(int width, int height, uint64_t seed, int sha
         cv::circle(image, c, static_cast<int>(s * 0.6), colour, cv::FILLED, cv::LINE_AA);
         break;
       case 1:
-        cv::rectangle(image, cv::Rect(static_cast<int>(c.x), static_cast<int>(c.y),
-                                      static_cast<int>(s), static_cast<int>(s * 0.7)),
+        cv::rectangle(image,
+                      cv::Rect(static_cast<int>(c.x), static_cast<int>(c.y), static_cast<int>(s),
+                               static_cast<int>(s * 0.7)),
                       colour, cv::FILLED, cv::LINE_AA);
         break;
       case 2: {

@@ -1,11 +1,12 @@
 // The keypoint grid answers radius/octave queries exactly like a linear scan.
+#include "features/keypoint_grid.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
 #include <vector>
 
 #include "common/error.h"
-#include "features/keypoint_grid.h"
 
 namespace geoflow {
 namespace {

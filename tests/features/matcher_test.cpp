@@ -1,5 +1,7 @@
 // Descriptor distances and matchers: Hamming and L2 against OpenCV, ratio test, cross-check,
 // maximum distance, guided window search and the rotation-consistency filter.
+#include "features/matcher.h"
+
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
@@ -7,7 +9,6 @@
 #include <vector>
 
 #include "common/error.h"
-#include "features/matcher.h"
 #include "features/orb/orb_frontend.h"
 
 namespace geoflow {
@@ -54,12 +55,14 @@ TEST(Matcher, HammingDistanceEqualsOpenCvNorm) {
     const double expected = cv::norm(a.row(i), b.row(i), cv::NORM_HAMMING);
     EXPECT_EQ(orb.descriptor_distance(a.row(i), b.row(i)), expected);
     EXPECT_EQ(descriptor_distance(DescriptorKind::kBinary256, a.row(i), b.row(i)), expected);
-    EXPECT_EQ(hamming_distance(a.ptr<uint8_t>(i), b.ptr<uint8_t>(i), 32), static_cast<int>(expected));
+    EXPECT_EQ(hamming_distance(a.ptr<uint8_t>(i), b.ptr<uint8_t>(i), 32),
+              static_cast<int>(expected));
   }
   EXPECT_EQ(orb.descriptor_distance(a.row(3), a.row(3)), 0.0);
   // Odd lengths go through the byte tail.
   EXPECT_EQ(hamming_distance(a.ptr<uint8_t>(0), b.ptr<uint8_t>(0), 13),
-            static_cast<int>(cv::norm(a.row(0).colRange(0, 13), b.row(0).colRange(0, 13), cv::NORM_HAMMING)));
+            static_cast<int>(
+                cv::norm(a.row(0).colRange(0, 13), b.row(0).colRange(0, 13), cv::NORM_HAMMING)));
   cv::Mat all_ones(1, 32, CV_8UC1, cv::Scalar(255)), zeros(1, 32, CV_8UC1, cv::Scalar(0));
   EXPECT_EQ(orb.descriptor_distance(all_ones, zeros), 256.0);
 }
@@ -75,7 +78,8 @@ TEST(Matcher, FloatDistanceIsEuclidean) {
   for (int i = 0; i < 20; ++i) {
     for (int j = 0; j < 30; ++j) {
       const double expected = cv::norm(a.row(i), b.row(j), cv::NORM_L2);
-      EXPECT_NEAR(descriptor_distance(DescriptorKind::kFloat, a.row(i), b.row(j)), expected, 1e-6 * (1 + expected));
+      EXPECT_NEAR(descriptor_distance(DescriptorKind::kFloat, a.row(i), b.row(j)), expected,
+                  1e-6 * (1 + expected));
       EXPECT_NEAR(d.at<float>(i, j), expected, 1e-4 * (1 + expected));
     }
   }
@@ -85,7 +89,8 @@ TEST(Matcher, DistanceMatrixMatchesPairwiseHamming) {
   const cv::Mat a = random_binary(7, 5), b = random_binary(9, 6);
   const cv::Mat d = distance_matrix(DescriptorKind::kBinary256, a, b);
   for (int i = 0; i < 7; ++i) {
-    for (int j = 0; j < 9; ++j) EXPECT_EQ(d.at<float>(i, j), cv::norm(a.row(i), b.row(j), cv::NORM_HAMMING));
+    for (int j = 0; j < 9; ++j)
+      EXPECT_EQ(d.at<float>(i, j), cv::norm(a.row(i), b.row(j), cv::NORM_HAMMING));
   }
 }
 
@@ -93,7 +98,9 @@ TEST(Matcher, RejectsMismatchedDescriptors) {
   const cv::Mat bin = random_binary(2, 1);
   cv::Mat flt(2, 32, CV_32F, cv::Scalar(0));
   EXPECT_THROW(descriptor_distance(DescriptorKind::kBinary256, bin.row(0), flt.row(0)), Error);
-  EXPECT_THROW(descriptor_distance(DescriptorKind::kBinary256, bin.row(0), bin.row(0).colRange(0, 16)), Error);
+  EXPECT_THROW(
+      descriptor_distance(DescriptorKind::kBinary256, bin.row(0), bin.row(0).colRange(0, 16)),
+      Error);
   EXPECT_THROW(descriptor_distance(DescriptorKind::kFloat, bin.row(0), bin.row(1)), Error);
   EXPECT_THROW(distance_matrix(DescriptorKind::kBinary256, bin, flt), Error);
   FeatureSet a = binary_set(bin);
@@ -200,19 +207,22 @@ TEST(Matcher, WindowSearchLooksOnlyInsideTheWindow) {
   train.image_height = 480;
   std::vector<WindowQuery> windows(30);
   for (int i = 0; i < 30; ++i) {
-    const Keypoint& truth = train.keypoints[static_cast<std::size_t>(p.truth[static_cast<std::size_t>(i)])];
+    const Keypoint& truth =
+        train.keypoints[static_cast<std::size_t>(p.truth[static_cast<std::size_t>(i)])];
     windows[static_cast<std::size_t>(i)].predicted_uv = truth.uv + Eigen::Vector2f(3.0f, -2.0f);
     windows[static_cast<std::size_t>(i)].radius = 5.0f;
   }
   WindowMatchOptions options;
-  std::vector<Match> m = match_in_windows(DescriptorKind::kBinary256, p.query.descriptors, windows, train, options);
+  std::vector<Match> m =
+      match_in_windows(DescriptorKind::kBinary256, p.query.descriptors, windows, train, options);
   ASSERT_EQ(m.size(), 30u);
   for (const Match& x : m) EXPECT_EQ(x.train, p.truth[static_cast<std::size_t>(x.query)]);
 
   // Same answer through a front-end and a prebuilt grid.
   const KeypointGrid grid(train.keypoints, 640, 480);
   const OrbFrontend orb;
-  const std::vector<Match> m2 = orb.match_in_windows(p.query.descriptors, windows, train, options, &grid);
+  const std::vector<Match> m2 =
+      orb.match_in_windows(p.query.descriptors, windows, train, options, &grid);
   ASSERT_EQ(m2.size(), m.size());
   for (std::size_t i = 0; i < m.size(); ++i) EXPECT_EQ(m2[i].train, m[i].train);
 
@@ -220,7 +230,8 @@ TEST(Matcher, WindowSearchLooksOnlyInsideTheWindow) {
   // better than a random descriptor at ~128 bits, which max_distance rejects.
   for (WindowQuery& w : windows) w.radius = 3.0f;
   options.max_distance = 60.0;
-  for (const Match& x : match_in_windows(DescriptorKind::kBinary256, p.query.descriptors, windows, train, options)) {
+  for (const Match& x :
+       match_in_windows(DescriptorKind::kBinary256, p.query.descriptors, windows, train, options)) {
     EXPECT_EQ(x.train, p.truth[static_cast<std::size_t>(x.query)]);
   }
   // Octave limits exclude the true keypoint.
@@ -230,14 +241,21 @@ TEST(Matcher, WindowSearchLooksOnlyInsideTheWindow) {
     windows[i].min_octave = octave + 1;
     windows[i].max_octave = octave + 5;
   }
-  for (const Match& x : match_in_windows(DescriptorKind::kBinary256, p.query.descriptors, windows, train, options)) {
+  for (const Match& x :
+       match_in_windows(DescriptorKind::kBinary256, p.query.descriptors, windows, train, options)) {
     EXPECT_NE(x.train, p.truth[static_cast<std::size_t>(x.query)]);
   }
 
-  EXPECT_THROW(match_in_windows(DescriptorKind::kBinary256, p.query.descriptors.rowRange(0, 5), windows, train, options), Error);
-  EXPECT_THROW(match_in_windows(DescriptorKind::kFloat, p.query.descriptors, windows, train, options), Error);
+  EXPECT_THROW(match_in_windows(DescriptorKind::kBinary256, p.query.descriptors.rowRange(0, 5),
+                                windows, train, options),
+               Error);
+  EXPECT_THROW(
+      match_in_windows(DescriptorKind::kFloat, p.query.descriptors, windows, train, options),
+      Error);
   const KeypointGrid wrong_grid(std::vector<Keypoint>(3), 640, 480);
-  EXPECT_THROW(match_in_windows(DescriptorKind::kBinary256, p.query.descriptors, windows, train, options, &wrong_grid), Error);
+  EXPECT_THROW(match_in_windows(DescriptorKind::kBinary256, p.query.descriptors, windows, train,
+                                options, &wrong_grid),
+               Error);
 }
 
 TEST(Matcher, WindowSearchGivesEachTrainKeypointToTheClosestQuery) {
@@ -250,12 +268,14 @@ TEST(Matcher, WindowSearchGivesEachTrainKeypointToTheClosestQuery) {
   std::vector<WindowQuery> windows(2);
   windows[0].predicted_uv = windows[1].predicted_uv = train.keypoints[0].uv;
   WindowMatchOptions options;
-  std::vector<Match> m = match_in_windows(DescriptorKind::kBinary256, queries, windows, train, options);
+  std::vector<Match> m =
+      match_in_windows(DescriptorKind::kBinary256, queries, windows, train, options);
   ASSERT_EQ(m.size(), 1u);
   EXPECT_EQ(m[0].query, 1);
   EXPECT_EQ(m[0].distance, 8.0f);
   options.unique_train = false;
-  EXPECT_EQ(match_in_windows(DescriptorKind::kBinary256, queries, windows, train, options).size(), 2u);
+  EXPECT_EQ(match_in_windows(DescriptorKind::kBinary256, queries, windows, train, options).size(),
+            2u);
 }
 
 TEST(Matcher, OrientationFilterKeepsTheDominantRotation) {

@@ -1,5 +1,7 @@
 // ORB extraction: budget per image and per level, spatial spread, masks, determinism, the
 // intensity-centroid orientation and agreement of the descriptors with OpenCV's ORB.
+#include "features/orb/orb_extractor.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,7 +13,6 @@
 
 #include "common/error.h"
 #include "features/feature_test_images.h"
-#include "features/orb/orb_extractor.h"
 #include "features/orb/orb_frontend.h"
 
 namespace geoflow {
@@ -75,7 +76,8 @@ TEST(OrbExtractor, HonoursTheBudgetAndFillsItOnTexturedImages) {
       ASSERT_GE(kp.octave, 0);
       ASSERT_LT(kp.octave, 8);
       ++per_level[static_cast<std::size_t>(kp.octave)];
-      EXPECT_FLOAT_EQ(kp.scale, orb.extractor().level_scales()[static_cast<std::size_t>(kp.octave)]);
+      EXPECT_FLOAT_EQ(kp.scale,
+                      orb.extractor().level_scales()[static_cast<std::size_t>(kp.octave)]);
       EXPECT_GE(kp.angle, 0.0f);
       EXPECT_LT(kp.angle, 360.0f);
       EXPECT_GE(kp.response, 7.0f);
@@ -87,7 +89,8 @@ TEST(OrbExtractor, HonoursTheBudgetAndFillsItOnTexturedImages) {
       EXPECT_LE(kp.uv.y(), size.height - 1 - margin);
     }
     // Every level is used; the finest has the most.
-    for (int l = 0; l < 8; ++l) EXPECT_GT(per_level[static_cast<std::size_t>(l)], 0) << "level " << l;
+    for (int l = 0; l < 8; ++l)
+      EXPECT_GT(per_level[static_cast<std::size_t>(l)], 0) << "level " << l;
     EXPECT_EQ(*std::max_element(per_level.begin(), per_level.end()), per_level[0]);
   }
 }
@@ -159,8 +162,10 @@ TEST(OrbExtractor, KeepsKeypointsInsideTheMask) {
   orb.extract(image, mask, &f);
   EXPECT_GE(f.size(), 450u);  // the budget moves into the valid disc
   for (const Keypoint& kp : f.keypoints) {
-    const int u = static_cast<int>(std::lround(kp.uv.x())), v = static_cast<int>(std::lround(kp.uv.y()));
-    ASSERT_NE(mask.at<uint8_t>(v, u), 0) << "keypoint at " << kp.uv.transpose() << " octave " << kp.octave;
+    const int u = static_cast<int>(std::lround(kp.uv.x())),
+              v = static_cast<int>(std::lround(kp.uv.y()));
+    ASSERT_NE(mask.at<uint8_t>(v, u), 0)
+        << "keypoint at " << kp.uv.transpose() << " octave " << kp.octave;
     EXPECT_LE((kp.uv - Eigen::Vector2f(320, 240)).norm(), 201.0f);
   }
   // An all-zero mask gives no keypoints and a well-formed empty descriptor matrix.
@@ -200,7 +205,8 @@ TEST(OrbExtractor, DescriptorsEqualOpenCvOrbAtTheFinestLevel) {
   for (std::size_t i = 0; i < f.size(); ++i) {
     const Keypoint& kp = f.keypoints[i];
     // Away from the edge the reflected border plays no part.
-    if (kp.octave != 0 || kp.uv.x() < 40 || kp.uv.y() < 40 || kp.uv.x() > 600 || kp.uv.y() > 440) continue;
+    if (kp.octave != 0 || kp.uv.x() < 40 || kp.uv.y() < 40 || kp.uv.x() > 600 || kp.uv.y() > 440)
+      continue;
     kps.emplace_back(cv::Point2f(kp.uv.x(), kp.uv.y()), 31.0f, kp.angle, kp.response, 0);
     index.push_back(static_cast<int>(i));
   }
@@ -209,7 +215,9 @@ TEST(OrbExtractor, DescriptorsEqualOpenCvOrbAtTheFinestLevel) {
   cv::ORB::create(500, 1.2f, 1)->compute(image, kps, reference);
   ASSERT_EQ(reference.rows, static_cast<int>(index.size()));
   for (std::size_t k = 0; k < index.size(); ++k) {
-    EXPECT_EQ(cv::norm(reference.row(static_cast<int>(k)), f.descriptors.row(index[k]), cv::NORM_HAMMING), 0.0)
+    EXPECT_EQ(
+        cv::norm(reference.row(static_cast<int>(k)), f.descriptors.row(index[k]), cv::NORM_HAMMING),
+        0.0)
         << "keypoint " << index[k];
   }
 }
@@ -245,7 +253,8 @@ TEST(OrbFrontend, RejectsBadInputsAndCopesWithTinyImages) {
   EXPECT_THROW(orb.extract(cv::Mat(), cv::Mat(), &f), Error);
   EXPECT_THROW(orb.extract(cv::Mat(100, 100, CV_8UC3, cv::Scalar(0)), cv::Mat(), &f), Error);
   EXPECT_THROW(orb.extract(cv::Mat(100, 100, CV_16UC1, cv::Scalar(0)), cv::Mat(), &f), Error);
-  EXPECT_THROW(orb.extract(cv::Mat(100, 100, CV_8UC1, cv::Scalar(0)), cv::Mat(90, 100, CV_8UC1), &f), Error);
+  EXPECT_THROW(
+      orb.extract(cv::Mat(100, 100, CV_8UC1, cv::Scalar(0)), cv::Mat(90, 100, CV_8UC1), &f), Error);
   EXPECT_THROW(orb.extract(cv::Mat(100, 100, CV_8UC1, cv::Scalar(0)), cv::Mat(), nullptr), Error);
 
   orb.extract(test::make_textured_image(20, 20, 1), cv::Mat(), &f);  // smaller than the border

@@ -60,10 +60,10 @@ bool load_graf_or_skip(cv::Mat* graf1, cv::Mat* graf3, cv::Matx33d* H13) {
   return test::load_graf_pair(graf1, graf3, H13);
 }
 
-#define GEOFLOW_LOAD_GRAF(graf1, graf3, H13)                                                  \
-  if (!load_graf_or_skip(&graf1, &graf3, &H13)) {                                             \
-    GTEST_SKIP() << "graf1.png/graf3.png/H1to3p.xml not found under "                         \
-                 << test::opencv_doc_data("") << " (install the Debian package opencv-doc)"; \
+#define GEOFLOW_LOAD_GRAF(graf1, graf3, H13)                                                       \
+  if (!load_graf_or_skip(&graf1, &graf3, &H13)) {                                                  \
+    GTEST_SKIP() << "graf1.png/graf3.png/H1to3p.xml not found under " << test::opencv_doc_data("") \
+                 << " (install the Debian package opencv-doc)";                                    \
   }
 
 TEST(OrbMatching, GrafViewpointChangeAgreesWithGroundTruthHomography) {
@@ -193,7 +193,8 @@ TEST(OrbMatching, GuidedSearchAroundPredictedPixels) {
   for (const Keypoint& kp : a.keypoints) {
     const cv::Point2d p = test::apply_homography(H, cv::Point2d(kp.uv.x(), kp.uv.y()));
     WindowQuery w;
-    w.predicted_uv = Eigen::Vector2f(static_cast<float>(p.x) + 2.5f, static_cast<float>(p.y) - 2.0f);
+    w.predicted_uv =
+        Eigen::Vector2f(static_cast<float>(p.x) + 2.5f, static_cast<float>(p.y) - 2.0f);
     w.radius = 10.0f;
     windows.push_back(w);
   }

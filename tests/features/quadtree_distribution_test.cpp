@@ -1,12 +1,12 @@
 // Quadtree spreading: budget, strongest-per-leaf retention, spatial spread, determinism.
+#include "features/orb/quadtree_distribution.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <random>
 #include <set>
 #include <vector>
-
-#include "features/orb/quadtree_distribution.h"
 
 namespace geoflow {
 namespace {
@@ -16,7 +16,8 @@ std::vector<DistributionCandidate> random_candidates(int n, float w, float h, ui
   std::uniform_int_distribution<int> x(0, static_cast<int>(w) - 1), y(0, static_cast<int>(h) - 1);
   std::uniform_real_distribution<float> r(7.0f, 100.0f);
   std::vector<DistributionCandidate> c(static_cast<std::size_t>(n));
-  for (DistributionCandidate& p : c) p = {static_cast<float>(x(rng)), static_cast<float>(y(rng)), r(rng)};
+  for (DistributionCandidate& p : c)
+    p = {static_cast<float>(x(rng)), static_cast<float>(y(rng)), r(rng)};
   return c;
 }
 
@@ -51,7 +52,9 @@ TEST(QuadtreeDistribution, SpreadsCandidatesFromAClusteredDetector) {
   });
   EXPECT_LT(in_corner, 60);
   std::set<int> cells;
-  for (int i : kept) cells.insert(static_cast<int>(c[static_cast<std::size_t>(i)].y / 80) * 8 + static_cast<int>(c[static_cast<std::size_t>(i)].x / 80));
+  for (int i : kept)
+    cells.insert(static_cast<int>(c[static_cast<std::size_t>(i)].y / 80) * 8 +
+                 static_cast<int>(c[static_cast<std::size_t>(i)].x / 80));
   EXPECT_GE(cells.size(), 44u);  // of 48
 }
 

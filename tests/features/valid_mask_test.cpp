@@ -1,4 +1,6 @@
 // Validity masks from camera models (fisheye image circle, pinhole frame) and ORB keeping to them.
+#include "features/valid_mask.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +10,6 @@
 #include "common/error.h"
 #include "features/feature_test_images.h"
 #include "features/orb/orb_frontend.h"
-#include "features/valid_mask.h"
 
 namespace geoflow {
 namespace {
@@ -77,7 +78,8 @@ TEST(ValidMask, EqualsTheDefinitionOnRandomPixels) {
 }
 
 TEST(ValidMask, PinholeIsAFrame) {
-  const auto model = make_camera_model("pinhole-radtan", 120, 80, {100.0, 100.0, 59.5, 39.5}, {}, 0.0);
+  const auto model =
+      make_camera_model("pinhole-radtan", 120, 80, {100.0, 100.0, 59.5, 39.5}, {}, 0.0);
   const cv::Mat none = make_valid_mask(*model, 0);
   EXPECT_EQ(cv::countNonZero(none), 120 * 80);
   const cv::Mat framed = make_valid_mask(*model, 5);
@@ -96,7 +98,8 @@ TEST(ValidMask, OrbKeepsInsideTheFisheyeMask) {
   orb.extract(image, mask, &f);
   EXPECT_GT(f.size(), 450u);
   for (const Keypoint& kp : f.keypoints) {
-    const int u = static_cast<int>(std::lround(kp.uv.x())), v = static_cast<int>(std::lround(kp.uv.y()));
+    const int u = static_cast<int>(std::lround(kp.uv.x())),
+              v = static_cast<int>(std::lround(kp.uv.y()));
     ASSERT_NE(mask.at<uint8_t>(v, u), 0) << kp.uv.transpose();
     EXPECT_LT((kp.uv.cast<double>() - Eigen::Vector2d(319.5, 239.5)).norm(), 213.0);
   }

@@ -12,14 +12,14 @@
 namespace geoflow {
 namespace {
 
-// Reflected border around every level so the rotated BRIEF pairs (up to 13*sqrt(2) = 18.4 px
-// from the keypoint) of keypoints kEdge from the edge read defined pixels, as in ORB-SLAM.
+// Reflected border around every level (ORB-SLAM's EDGE_THRESHOLD), so the rotated BRIEF pairs of
+// keypoints near the detection border read image-like pixels rather than a hard edge.
 constexpr int kPad = 19;
 constexpr int kFastBorder = 3;  // FAST's circle radius: it never reports corners closer
 
 struct PyramidLevel {
-  cv::Mat padded;  // level image with kPad reflected pixels on every side
-  cv::Mat image;   // the level itself (a view into padded)
+  cv::Mat padded;                           // level image with kPad reflected pixels on every side
+  cv::Mat image;                            // the level itself (a view into padded)
   double to_full_x = 1.0, to_full_y = 1.0;  // full width / level width (and heights)
 };
 
@@ -33,6 +33,76 @@ std::vector<int> disc_half_widths(int r) {
     half[static_cast<std::size_t>(v)] = u;
   }
   return half;
+}
+
+// FAST corners of one pyramid level inside [kEdge, size - kEdge) and the mask, in level pixels.
+// ORB-SLAM's two thresholds: FAST at fast_threshold over the whole detection area, then at
+// min_fast_threshold inside each cell that got no corner, so low-contrast regions still get
+// some. (One high-threshold pass over the level, rather than one per cell, avoids
+// non-maximum-suppression seams at cell borders and per-call overhead.)
+template <typename InsideMask>
+std::vector<DistributionCandidate> detect_corners(const cv::Mat& image, const OrbOptions& options,
+                                                  const InsideMask& inside_mask) {
+  constexpr int kEdge = OrbExtractor::kEdge;
+  const int rw = image.cols - 2 * kEdge, rh = image.rows - 2 * kEdge;
+  const int cols =
+      std::max(1, static_cast<int>(std::lround(static_cast<double>(rw) / options.cell_size)));
+  const int rows =
+      std::max(1, static_cast<int>(std::lround(static_cast<double>(rh) / options.cell_size)));
+  // Integer cell bounds: cell i spans [x_bound[i], x_bound[i + 1]) in level pixels.
+  std::vector<int> x_bound(static_cast<std::size_t>(cols) + 1),
+      y_bound(static_cast<std::size_t>(rows) + 1);
+  for (int i = 0; i <= cols; ++i) x_bound[static_cast<std::size_t>(i)] = kEdge + i * rw / cols;
+  for (int j = 0; j <= rows; ++j) y_bound[static_cast<std::size_t>(j)] = kEdge + j * rh / rows;
+  std::vector<int> col_of(static_cast<std::size_t>(rw)), row_of(static_cast<std::size_t>(rh));
+  for (int i = 0; i < cols; ++i) {
+    for (int x = x_bound[static_cast<std::size_t>(i)]; x < x_bound[static_cast<std::size_t>(i) + 1];
+         ++x) {
+      col_of[static_cast<std::size_t>(x - kEdge)] = i;
+    }
+  }
+  for (int j = 0; j < rows; ++j) {
+    for (int y = y_bound[static_cast<std::size_t>(j)]; y < y_bound[static_cast<std::size_t>(j) + 1];
+         ++y) {
+      row_of[static_cast<std::size_t>(y - kEdge)] = j;
+    }
+  }
+
+  std::vector<DistributionCandidate> chosen;
+  std::vector<bool> cell_has_corner(static_cast<std::size_t>(cols * rows), false);
+  // FAST on `region` (level pixels, grown by FAST's border) at `threshold`; keeps the corners
+  // inside `region` and the mask, and marks their cells.
+  auto detect = [&](const cv::Rect& region, int threshold) {
+    std::vector<cv::KeyPoint> fast;
+    const cv::Rect roi(region.x - kFastBorder, region.y - kFastBorder,
+                       region.width + 2 * kFastBorder, region.height + 2 * kFastBorder);
+    cv::FAST(image(roi), fast, threshold, true);
+    for (const cv::KeyPoint& kp : fast) {
+      const int xi = static_cast<int>(kp.pt.x) + roi.x, yi = static_cast<int>(kp.pt.y) + roi.y;
+      if (!region.contains(cv::Point(xi, yi))) continue;
+      const float x = static_cast<float>(xi), y = static_cast<float>(yi);
+      if (!inside_mask(x, y)) continue;
+      cell_has_corner[static_cast<std::size_t>(row_of[static_cast<std::size_t>(yi - kEdge)] * cols +
+                                               col_of[static_cast<std::size_t>(xi - kEdge)])] =
+          true;
+      chosen.push_back({x, y, kp.response});
+    }
+  };
+  detect(cv::Rect(kEdge, kEdge, rw, rh), options.fast_threshold);
+  if (options.min_fast_threshold < options.fast_threshold) {
+    for (int j = 0; j < rows; ++j) {
+      for (int i = 0; i < cols; ++i) {
+        if (cell_has_corner[static_cast<std::size_t>(j * cols + i)]) continue;
+        const int x0 = x_bound[static_cast<std::size_t>(i)],
+                  y0 = y_bound[static_cast<std::size_t>(j)];
+        const cv::Rect cell(x0, y0, x_bound[static_cast<std::size_t>(i) + 1] - x0,
+                            y_bound[static_cast<std::size_t>(j) + 1] - y0);
+        if (cell.width > 0 && cell.height > 0) detect(cell, options.min_fast_threshold);
+      }
+    }
+  }
+
+  return chosen;
 }
 
 }  // namespace
@@ -80,8 +150,8 @@ OrbExtractor::OrbExtractor(const OrbOptions& options) : options_(options) {
   level_budgets_.assign(static_cast<std::size_t>(o.levels), 0);
   int assigned = 0;
   for (int l = 0; l + 1 < o.levels; ++l) {
-    const int n = std::min(o.max_keypoints - assigned,
-                           static_cast<int>(std::lround(n0 * std::pow(q, l))));
+    const int n =
+        std::min(o.max_keypoints - assigned, static_cast<int>(std::lround(n0 * std::pow(q, l))));
     level_budgets_[static_cast<std::size_t>(l)] = n;
     assigned += n;
   }
@@ -142,64 +212,13 @@ void OrbExtractor::extract(const cv::Mat& gray, const cv::Mat& mask,
       return mask.at<uint8_t>(v, u) != 0;
     };
 
-    // ORB-SLAM's two thresholds: FAST at fast_threshold over the whole detection area, then
-    // at min_fast_threshold inside each cell that got no corner, so low-contrast regions still
-    // get some. (One high-threshold pass over the level, rather than one per cell, avoids
-    // non-maximum-suppression seams at cell borders and per-call overhead.)
-    const int cols = std::max(1, static_cast<int>(std::lround(static_cast<double>(rw) / options_.cell_size)));
-    const int rows = std::max(1, static_cast<int>(std::lround(static_cast<double>(rh) / options_.cell_size)));
-    // Integer cell bounds: cell i spans [x_bound[i], x_bound[i + 1]) in level pixels.
-    std::vector<int> x_bound(static_cast<std::size_t>(cols) + 1), y_bound(static_cast<std::size_t>(rows) + 1);
-    for (int i = 0; i <= cols; ++i) x_bound[static_cast<std::size_t>(i)] = kEdge + i * rw / cols;
-    for (int j = 0; j <= rows; ++j) y_bound[static_cast<std::size_t>(j)] = kEdge + j * rh / rows;
-    std::vector<int> col_of(static_cast<std::size_t>(rw)), row_of(static_cast<std::size_t>(rh));
-    for (int i = 0; i < cols; ++i) {
-      for (int x = x_bound[static_cast<std::size_t>(i)]; x < x_bound[static_cast<std::size_t>(i) + 1]; ++x) {
-        col_of[static_cast<std::size_t>(x - kEdge)] = i;
-      }
-    }
-    for (int j = 0; j < rows; ++j) {
-      for (int y = y_bound[static_cast<std::size_t>(j)]; y < y_bound[static_cast<std::size_t>(j) + 1]; ++y) {
-        row_of[static_cast<std::size_t>(y - kEdge)] = j;
-      }
-    }
-
-    std::vector<DistributionCandidate> chosen;
-    std::vector<bool> cell_has_corner(static_cast<std::size_t>(cols * rows), false);
-    // FAST on `region` (level pixels, grown by FAST's border) at `threshold`; keeps the corners
-    // inside `region` and the mask, and marks their cells.
-    auto detect = [&](const cv::Rect& region, int threshold) {
-      std::vector<cv::KeyPoint> fast;
-      const cv::Rect roi(region.x - kFastBorder, region.y - kFastBorder,
-                         region.width + 2 * kFastBorder, region.height + 2 * kFastBorder);
-      cv::FAST(level.image(roi), fast, threshold, true);
-      for (const cv::KeyPoint& kp : fast) {
-        const int xi = static_cast<int>(kp.pt.x) + roi.x, yi = static_cast<int>(kp.pt.y) + roi.y;
-        if (!region.contains(cv::Point(xi, yi))) continue;
-        const float x = static_cast<float>(xi), y = static_cast<float>(yi);
-        if (!inside_mask(x, y)) continue;
-        cell_has_corner[static_cast<std::size_t>(row_of[static_cast<std::size_t>(yi - kEdge)] * cols +
-                                                 col_of[static_cast<std::size_t>(xi - kEdge)])] = true;
-        chosen.push_back({x, y, kp.response});
-      }
-    };
-    detect(cv::Rect(kEdge, kEdge, rw, rh), options_.fast_threshold);
-    if (options_.min_fast_threshold < options_.fast_threshold) {
-      for (int j = 0; j < rows; ++j) {
-        for (int i = 0; i < cols; ++i) {
-          if (cell_has_corner[static_cast<std::size_t>(j * cols + i)]) continue;
-          const int x0 = x_bound[static_cast<std::size_t>(i)], y0 = y_bound[static_cast<std::size_t>(j)];
-          const cv::Rect cell(x0, y0, x_bound[static_cast<std::size_t>(i) + 1] - x0,
-                              y_bound[static_cast<std::size_t>(j) + 1] - y0);
-          if (cell.width > 0 && cell.height > 0) detect(cell, options_.min_fast_threshold);
-        }
-      }
-    }
-
-    const std::vector<int> kept = distribute_quadtree(
-        chosen, cv::Rect2f(static_cast<float>(kEdge), static_cast<float>(kEdge),
-                           static_cast<float>(rw), static_cast<float>(rh)),
-        target);
+    const std::vector<DistributionCandidate> chosen =
+        detect_corners(level.image, options_, inside_mask);
+    const std::vector<int> kept =
+        distribute_quadtree(chosen,
+                            cv::Rect2f(static_cast<float>(kEdge), static_cast<float>(kEdge),
+                                       static_cast<float>(rw), static_cast<float>(rh)),
+                            target);
     carry = std::max(0, target - static_cast<int>(kept.size()));
     if (kept.empty()) continue;
 
@@ -211,10 +230,10 @@ void OrbExtractor::extract(const cv::Mat& gray, const cv::Mat& mask,
     cv_keypoints.reserve(kept.size());
     for (int i : kept) {
       const DistributionCandidate& c = chosen[static_cast<std::size_t>(i)];
-      const float angle = intensity_centroid_angle(level.image, static_cast<int>(c.x),
-                                                   static_cast<int>(c.y));
-      cv_keypoints.emplace_back(cv::Point2f(c.x + kPad, c.y + kPad), 31.0f, angle, c.response,
-                                0, static_cast<int>(cv_keypoints.size()));
+      const float angle =
+          intensity_centroid_angle(level.image, static_cast<int>(c.x), static_cast<int>(c.y));
+      cv_keypoints.emplace_back(cv::Point2f(c.x + kPad, c.y + kPad), 31.0f, angle, c.response, 0,
+                                static_cast<int>(cv_keypoints.size()));
     }
     const std::vector<cv::KeyPoint> requested = cv_keypoints;
     cv::Mat desc;

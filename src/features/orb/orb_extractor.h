@@ -11,8 +11,8 @@
 namespace geoflow {
 
 struct OrbOptions {
-  int max_keypoints = 500;     // per image, over all levels
-  float scale_factor = 1.2f;   // between consecutive pyramid levels
+  int max_keypoints = 500;    // per image, over all levels
+  float scale_factor = 1.2f;  // between consecutive pyramid levels
   int levels = 8;
   int fast_threshold = 20;     // first FAST threshold in each cell
   int min_fast_threshold = 7;  // retried in cells where the first found nothing

@@ -20,8 +20,10 @@ bool expandable(const Node& n) {
 // The non-empty quarters of `n`, in row-major order.
 std::vector<Node> split(const Node& n, const std::vector<DistributionCandidate>& c) {
   const float xm = 0.5f * (n.x0 + n.x1), ym = 0.5f * (n.y0 + n.y1);
-  Node q[4] = {{n.x0, n.y0, xm, ym, {}}, {xm, n.y0, n.x1, ym, {}},
-               {n.x0, ym, xm, n.y1, {}}, {xm, ym, n.x1, n.y1, {}}};
+  Node q[4] = {{n.x0, n.y0, xm, ym, {}},
+               {xm, n.y0, n.x1, ym, {}},
+               {n.x0, ym, xm, n.y1, {}},
+               {xm, ym, n.x1, n.y1, {}}};
   for (int i : n.members) {
     const int quarter = (c[static_cast<std::size_t>(i)].x < xm ? 0 : 1) +
                         (c[static_cast<std::size_t>(i)].y < ym ? 0 : 2);
@@ -51,8 +53,11 @@ std::vector<int> distribute_quadtree(const std::vector<DistributionCandidate>& c
     std::vector<Node> grid;
     for (int j = 0; j < ny; ++j) {
       for (int i = 0; i < nx; ++i) {
-        grid.push_back({region.x + i * w, region.y + j * h, region.x + (i + 1) * w,
-                        region.y + (j + 1) * h, {}});
+        grid.push_back({region.x + i * w,
+                        region.y + j * h,
+                        region.x + (i + 1) * w,
+                        region.y + (j + 1) * h,
+                        {}});
       }
     }
     for (std::size_t k = 0; k < candidates.size(); ++k) {
