@@ -8,8 +8,7 @@ namespace geoflow {
 
 std::string SyncReport::summary() const {
   std::string text = std::to_string(synchronized_frames) + " synchronized frames, " +
-                     std::to_string(dropped.size()) + " camera frames dropped (no partner within the "
-                     "tolerance)";
+                     std::to_string(dropped.size()) + " camera frames dropped";
   if (!missing_depth.empty()) text += ", " + std::to_string(missing_depth.size()) + " without depth";
   return text;
 }

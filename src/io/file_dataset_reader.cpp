@@ -16,6 +16,8 @@ std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_s
 
 // cv::imread returns an empty Mat both for a missing and a corrupt file; say which.
 cv::Mat read_image_checked(const std::string& file, int flags) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) throw InputError(file, "image file not found");
   cv::Mat image;
   try {
     image = cv::imread(file, flags);
@@ -23,8 +25,6 @@ cv::Mat read_image_checked(const std::string& file, int flags) {
     throw InputError(file, std::string("cannot decode image: ") + e.what());
   }
   if (image.empty()) {
-    std::error_code ec;
-    if (!std::filesystem::exists(file, ec)) throw InputError(file, "image file not found");
     throw InputError(file, "cannot read image (corrupt or not a supported image format)");
   }
   return image;

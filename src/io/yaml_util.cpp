@@ -31,6 +31,29 @@ std::string kind_of(const YAML::Node& node) {
 
 int mark_line(const YAML::Mark& mark) { return mark.is_null() ? 0 : mark.line + 1; }
 
+// YAML requires unique keys but yaml-cpp keeps both entries and lookups see only the first, so a
+// repeated key would silently lose a value: reject it everywhere in the document.
+void check_unique_keys(const YAML::Node& node, const std::string& path, const std::string& file) {
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      check_unique_keys(node[i], path + "[" + std::to_string(i) + "]", file);
+    }
+  } else if (node.IsMap()) {
+    std::vector<std::string> seen;
+    for (const auto& entry : node) {
+      const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : std::string("?");
+      const std::string child = path.empty() ? key : path + "." + key;
+      if (entry.first.IsScalar()) {
+        if (std::find(seen.begin(), seen.end(), key) != seen.end()) {
+          throw InputError(file, "key '" + child + "' is given twice", mark_line(entry.first.Mark()));
+        }
+        seen.push_back(key);
+      }
+      check_unique_keys(entry.second, child, file);
+    }
+  }
+}
+
 }  // namespace
 
 YamlNode::YamlNode(YAML::Node node, std::string file, std::string key_path, int fallback_line)
@@ -272,7 +295,9 @@ YamlNode parse_yaml_text(const std::string& original, const std::string& name) {
   // line numbers in later messages still match the file.
   if (text.compare(0, 6, "%YAML:") == 0) text.insert(0, "#");
   try {
-    return YamlNode(YAML::Load(text), name, "");
+    YAML::Node root = YAML::Load(text);
+    check_unique_keys(root, "", name);
+    return YamlNode(root, name, "");
   } catch (const YAML::ParserException& e) {
     throw InputError(name, "malformed YAML: " + e.msg, mark_line(e.mark));
   } catch (const YAML::Exception& e) {
