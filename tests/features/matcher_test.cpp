@@ -152,6 +152,35 @@ TEST(Matcher, BruteForceFindsPlantedCorrespondences) {
   EXPECT_TRUE(match_brute_force(p.query, p.train, strict).empty());
 }
 
+TEST(Matcher, BruteForceMatchesFloatDescriptors) {
+  // Learned-descriptor path: unit vectors, queries are noisy copies of shuffled train rows.
+  cv::RNG rng(17);
+  cv::Mat train(80, 128, CV_32F);
+  rng.fill(train, cv::RNG::NORMAL, 0.0, 1.0);
+  for (int i = 0; i < train.rows; ++i) cv::normalize(train.row(i), train.row(i));
+  std::vector<int> truth(60);
+  cv::Mat query(60, 128, CV_32F);
+  for (int i = 0; i < 60; ++i) {
+    truth[static_cast<std::size_t>(i)] = (i * 37) % 80;
+    cv::Mat noise(1, 128, CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, 0.02);
+    cv::Mat row = train.row(truth[static_cast<std::size_t>(i)]) + noise;
+    cv::normalize(row, query.row(i));
+  }
+  FeatureSet a, b;
+  a.kind = b.kind = DescriptorKind::kFloat;
+  a.descriptors = query;
+  b.descriptors = train;
+  a.keypoints.resize(60);
+  b.keypoints.resize(80);
+  const std::vector<Match> m = match_brute_force(a, b, MatchOptions());
+  ASSERT_EQ(m.size(), 60u);
+  for (const Match& x : m) {
+    EXPECT_EQ(x.train, truth[static_cast<std::size_t>(x.query)]);
+    EXPECT_NEAR(x.distance, cv::norm(query.row(x.query), train.row(x.train)), 1e-4);
+  }
+}
+
 TEST(Matcher, RatioTestDropsAmbiguousMatches) {
   // Query 0 has two train rows at distances 10 and 12 (ambiguous); query 1 has 10 vs ~128.
   std::mt19937_64 rng(3);

@@ -9,6 +9,7 @@
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
+#include <thread>
 #include <vector>
 
 #include "common/error.h"
@@ -193,6 +194,52 @@ TEST(OrbExtractor, IsDeterministic) {
   for (const Keypoint& kp : a.keypoints) {
     EXPECT_TRUE(seen.insert({kp.uv.x(), kp.uv.y()}).second) << kp.uv.transpose();
   }
+}
+
+TEST(OrbExtractor, ConcurrentExtractionsFromOneFrontendAgree) {
+  // One front-end serves several cameras from several threads.
+  const OrbFrontend orb;
+  const cv::Mat image_a = test::make_textured_image(640, 480, 31);
+  const cv::Mat image_b = test::make_textured_image(752, 480, 32);
+  FeatureSet serial_a, serial_b, parallel_a, parallel_b;
+  orb.extract(image_a, cv::Mat(), &serial_a);
+  orb.extract(image_b, cv::Mat(), &serial_b);
+  std::thread ta([&] { orb.extract(image_a, cv::Mat(), &parallel_a); });
+  std::thread tb([&] { orb.extract(image_b, cv::Mat(), &parallel_b); });
+  ta.join();
+  tb.join();
+  ASSERT_EQ(parallel_a.size(), serial_a.size());
+  ASSERT_EQ(parallel_b.size(), serial_b.size());
+  EXPECT_EQ(cv::norm(parallel_a.descriptors, serial_a.descriptors, cv::NORM_HAMMING), 0.0);
+  EXPECT_EQ(cv::norm(parallel_b.descriptors, serial_b.descriptors, cv::NORM_HAMMING), 0.0);
+}
+
+TEST(OrbExtractor, UnusedBudgetMovesToCoarserLevels) {
+  // A strongly blurred image has few FAST corners at full resolution, where the blur spans many
+  // pixels, and more on coarse levels, where it shrinks: the finest levels' unused budget is
+  // spent there instead of being lost.
+  cv::Mat image = test::make_textured_image(640, 480, 33, 300);
+  cv::GaussianBlur(image, image, cv::Size(0, 0), 4.0);
+  image.convertTo(image, CV_8U, 0.6, 51.0);
+  OrbOptions no_carry;
+  no_carry.carry_unused_budget = false;
+  FeatureSet with, without;
+  OrbFrontend().extract(image, cv::Mat(), &with);
+  OrbFrontend(no_carry).extract(image, cv::Mat(), &without);
+  const OrbExtractor reference;
+  auto reference_budget = [&](int l) {
+    return reference.level_budgets()[static_cast<std::size_t>(l)];
+  };
+  std::vector<int> per_level(8, 0), per_level_carry(8, 0);
+  for (const Keypoint& kp : without.keypoints) ++per_level[static_cast<std::size_t>(kp.octave)];
+  for (const Keypoint& kp : with.keypoints) ++per_level_carry[static_cast<std::size_t>(kp.octave)];
+  EXPECT_LE(with.size(), 500u);
+  EXPECT_GE(with.size(), 480u);
+  EXPECT_LT(without.size(), 400u);
+  EXPECT_LT(per_level_carry[0], reference_budget(0));  // the finest level really ran short
+  // Without carrying, no level exceeds its own budget.
+  for (int l = 0; l < 8; ++l)
+    EXPECT_LE(per_level[static_cast<std::size_t>(l)], reference_budget(l));
 }
 
 TEST(OrbExtractor, DescriptorsEqualOpenCvOrbAtTheFinestLevel) {
