@@ -1,0 +1,214 @@
+#include "sim/sequence_presets.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <map>
+
+#include "camera/camera_factory.h"
+#include "common/error.h"
+#include "sim/rig_presets.h"
+#include "sim/sim_random.h"
+
+namespace geoflow {
+namespace {
+
+enum class Scene { kRoom, kCorridor };
+
+struct PresetInfo {
+  std::string description;
+  Scene scene = Scene::kRoom;
+  double default_seconds = 30.0;
+  std::function<Rig()> rig;
+};
+
+// A TUM-like RGB-D camera (640x480, fx = fy = 525, no distortion) looking forward.
+Rig make_rgbd_rig() {
+  Rig rig;
+  rig.add_camera({"cam0", make_camera_model("pinhole-radtan", 640, 480, {525.0, 525.0, 319.5, 239.5}, {}),
+                  SE3(camera_mount_rotation(0.0, 0.0), Eigen::Vector3d(0.05, 0.02, 0.0))});
+  return rig;
+}
+
+const std::map<std::string, PresetInfo>& presets() {
+  static const std::map<std::string, PresetInfo> table = {
+      {"room-mono", {"room, one EuRoC-like 752x480 pinhole camera", Scene::kRoom, 30.0, make_mono_pinhole_rig}},
+      {"room-stereo", {"room, EuRoC-like 752x480 stereo pair (11 cm)", Scene::kRoom, 30.0, make_stereo_pinhole_rig}},
+      {"room-rig3-fisheye",
+       {"room, three 190 deg Kannala-Brandt fisheyes (front, left, right), 640x480", Scene::kRoom, 30.0,
+        make_rig3_fisheye}},
+      {"rig5-pinhole",
+       {"room, Hilti-like rig of five 720x540 pinholes (front stereo, left, right, up)", Scene::kRoom, 30.0,
+        make_rig5_pinhole}},
+      {"corridor-loop-rig3",
+       {"one loop of a 30 x 12 m corridor ring, three fisheyes", Scene::kCorridor, 60.0, make_rig3_fisheye}},
+      {"room-rgbd",
+       {"room, 640x480 pinhole with noisy depth (EuRoC cam0 + depth0, and TUM RGB-D files)", Scene::kRoom, 30.0,
+        make_rgbd_rig}},
+      {"room-rig3-blackout",
+       {"room-rig3-fisheye with cam1 black for 10 s in the middle (a third of a shorter sequence)", Scene::kRoom,
+        30.0, make_rig3_fisheye}},
+      {"room-rig3-lighting",
+       {"room-rig3-fisheye with illumination ramps and sudden changes per camera", Scene::kRoom, 30.0,
+        make_rig3_fisheye}},
+      {"room-rig3-occlusion",
+       {"room-rig3-fisheye with cam0 half covered by a near object for a third of the sequence", Scene::kRoom, 30.0,
+        make_rig3_fisheye}},
+      {"room-rig3-lowtexture",
+       {"room-rig3-fisheye with nearly textureless walls (floor, ceiling and boxes textured)", Scene::kRoom, 30.0,
+        make_rig3_fisheye}},
+  };
+  return table;
+}
+
+std::string valid_names() {
+  std::string s;
+  for (const auto& [name, info] : presets()) s += (s.empty() ? "" : ", ") + name;
+  return s;
+}
+
+int64_t seconds_to_ns(double s) { return static_cast<int64_t>(std::llround(s * 1e9)); }
+
+// Lighting changes of room-rig3-lighting, as fractions of the sequence.
+void add_lighting_events(DegradationSchedule* d, int64_t start, double seconds) {
+  auto at = [&](double f) { return start + seconds_to_ns(f * seconds); };
+  // Everything slowly dims to 45 % (clouds, dimmer), then the light comes back at once.
+  IlluminationChange dim;
+  dim.camera = -1;
+  dim.start_ns = at(0.2);
+  dim.ramp_end_ns = at(0.4);
+  dim.until_ns = at(0.55);
+  dim.gain = 0.45;
+  d->illumination_changes.push_back(dim);
+  // cam2 is suddenly over-exposed for a while (facing a window).
+  IlluminationChange flash;
+  flash.camera = 2;
+  flash.start_ns = flash.ramp_end_ns = at(0.65);
+  flash.until_ns = at(0.8);
+  flash.gain = 1.6;
+  flash.offset = 25.0;
+  d->illumination_changes.push_back(flash);
+  // cam0's response curve changes (auto-exposure/gamma switch) and stays.
+  IlluminationChange gamma;
+  gamma.camera = 0;
+  gamma.start_ns = at(0.5);
+  gamma.ramp_end_ns = at(0.6);
+  gamma.gamma = 1.5;
+  gamma.gain = 1.15;
+  d->illumination_changes.push_back(gamma);
+}
+
+}  // namespace
+
+std::vector<int64_t> SequenceSpec::frame_times_ns() const {
+  std::vector<int64_t> times;
+  if (!trajectory || !(camera_rate_hz > 0.0)) return times;
+  const double period_ns = 1e9 / camera_rate_hz;
+  for (int64_t k = 0;; ++k) {
+    const int64_t t = trajectory->start_ns() + static_cast<int64_t>(std::llround(k * period_ns));
+    if (t > trajectory->end_ns()) break;
+    times.push_back(t);
+  }
+  return times;
+}
+
+std::vector<std::string> sequence_preset_names() {
+  std::vector<std::string> names;
+  for (const auto& [name, info] : presets()) names.push_back(name);
+  return names;
+}
+
+std::string sequence_preset_description(const std::string& name) {
+  const auto it = presets().find(name);
+  if (it == presets().end()) throw Error("unknown preset '" + name + "'; valid presets: " + valid_names());
+  return it->second.description + " (default " + std::to_string(static_cast<int>(it->second.default_seconds)) + " s)";
+}
+
+Rig scale_rig(const Rig& rig, double scale) {
+  if (!(scale > 0.0) || !std::isfinite(scale)) throw Error("scale_rig: the scale must be positive");
+  if (scale == 1.0) return rig;
+  Rig out;
+  for (const RigCamera& cam : rig.cameras()) {
+    const CameraModel& m = *cam.model;
+    const int w = std::max(8, static_cast<int>(std::lround(m.width() * scale)));
+    const int h = std::max(8, static_cast<int>(std::lround(m.height() * scale)));
+    const double sx = static_cast<double>(w) / m.width(), sy = static_cast<double>(h) / m.height();
+    std::vector<double> intr = m.intrinsics();
+    intr[0] *= sx;
+    intr[1] *= sy;
+    intr[2] = (intr[2] + 0.5) * sx - 0.5;
+    intr[3] = (intr[3] + 0.5) * sy - 0.5;
+    // A fisheye keeps its image circle; a pinhole's limit follows its (scaled) image border.
+    const double fov = m.type_name() == "kannala-brandt" ? m.max_half_fov() : 0.0;
+    RigCamera scaled = cam;
+    scaled.model = make_camera_model(m.type_name(), w, h, intr, m.distortion(), fov);
+    out.add_camera(scaled);
+  }
+  return out;
+}
+
+SequenceSpec make_sequence_preset(const std::string& name, const SequenceOptions& options) {
+  const auto it = presets().find(name);
+  if (it == presets().end()) throw Error("unknown preset '" + name + "'; valid presets: " + valid_names());
+  if (!(options.camera_rate_hz > 0.0) || !(options.imu_rate_hz > 0.0)) {
+    throw Error("simulate: camera and IMU rates must be positive");
+  }
+  if (!(options.image_scale > 0.0) || !(options.texels_per_metre > 0.0)) {
+    throw Error("simulate: image scale and texel density must be positive");
+  }
+  const PresetInfo& info = it->second;
+  SequenceSpec spec;
+  spec.preset = name;
+  spec.description = info.description;
+  spec.options = options;
+  spec.seed = options.seed;
+  const double seconds = options.seconds > 0.0 ? options.seconds : info.default_seconds;
+  spec.options.seconds = seconds;
+  spec.camera_rate_hz = options.camera_rate_hz;
+
+  // The world depends on the seed only: session 2 revisits the same place.
+  spec.world = info.scene == Scene::kRoom ? make_room_world(options.seed) : make_corridor_loop_world(options.seed);
+  if (name == "room-rig3-lowtexture") make_walls_low_texture(&spec.world);
+
+  const int64_t start = kSimEpochNs + (options.session2 ? kSession2OffsetNs : 0);
+  const uint64_t trajectory_seed = derive_seed(options.seed, options.session2 ? 2 : 1);
+  spec.trajectory = info.scene == Scene::kRoom
+                        ? std::shared_ptr<const SimTrajectory>(
+                              make_room_trajectory(MotionStyle::kHandheld, seconds, trajectory_seed, start))
+                        : std::shared_ptr<const SimTrajectory>(
+                              make_corridor_loop_trajectory(MotionStyle::kHandheld, seconds, trajectory_seed, start));
+
+  spec.rig = scale_rig(info.rig(), options.image_scale);
+  spec.imu.rate_hz = options.imu_rate_hz;
+  spec.imu.seed = derive_seed(options.seed, options.session2 ? 12 : 11);
+  spec.imu_noise.rate_hz = options.imu_rate_hz;
+
+  spec.textures.texels_per_metre = options.texels_per_metre;
+  spec.textures.image_folder = options.texture_folder;
+
+  DegradationSchedule& d = spec.degradations;
+  d.seed = derive_seed(options.seed, options.session2 ? 22 : 21);
+  if (options.session2) {
+    // Another time of day: darker, flatter response, a little haze.
+    d.base_lighting.gain = 0.72;
+    d.base_lighting.gamma = 1.2;
+    d.base_lighting.offset = 6.0;
+  }
+  const int64_t mid = start + seconds_to_ns(0.5 * seconds);
+  if (name == "room-rig3-blackout") {
+    const int64_t half = seconds_to_ns(0.5 * std::min(10.0, seconds / 3.0));
+    d.outages.push_back({1, mid - half, mid + half, OutageKind::kBlack});
+  } else if (name == "room-rig3-occlusion") {
+    const int64_t half = seconds_to_ns(seconds / 6.0);
+    d.outages.push_back({0, mid - half, mid + half, OutageKind::kOccluded});
+  } else if (name == "room-rig3-lighting") {
+    add_lighting_events(&d, start, seconds);
+  } else if (name == "room-rgbd") {
+    spec.depth_cameras = {0};
+    spec.add_depth_noise = true;
+    spec.write_tum_layout = true;
+  }
+  return spec;
+}
+
+}  // namespace geoflow
