@@ -1,1 +1,1 @@
-geoflow_module(map DEPS geoflow::features geoflow::imu)
+geoflow_module(map DEPS geoflow::features geoflow::camera geoflow::imu)

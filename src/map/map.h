@@ -2,12 +2,14 @@
 // Iteration is in id order everywhere, so deterministic runs stay bit-identical.
 #pragma once
 
+#include <Eigen/Core>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <utility>
 #include <vector>
 
+#include "camera/rig.h"
 #include "map/keyframe.h"
 #include "map/map_point.h"
 
@@ -23,8 +25,15 @@ class Map {
   // (ORB-SLAM's map-update mutex). Single calls below do not lock by themselves.
   std::mutex& update_mutex() const { return update_mutex_; }
 
+  // The rig whose cameras the keyframes hold: point normals and distance ranges are measured
+  // from the camera centres. Without one the body origin stands in for every camera centre.
+  void set_rig(std::shared_ptr<const Rig> rig) { rig_ = std::move(rig); }
+  const Rig* rig() const { return rig_.get(); }
+
   // Takes ownership; assigns and returns a fresh id (the argument's id is ignored). Links the
-  // keyframe after the newest keyframe in time (previous/next).
+  // keyframe after the newest keyframe in time (previous/next). The keyframe's point_ids that
+  // name good points become observations (add_observation); those of bad points are cleared,
+  // unknown ids throw Error. The point's observations given to add_point are linked likewise.
   KeyFrameId add_keyframe(std::unique_ptr<KeyFrame> keyframe);
   MapPointId add_point(std::unique_ptr<MapPoint> point);
 
@@ -35,18 +44,34 @@ class Map {
 
   // Links keypoint (camera, keypoint) of keyframe kf with point pid in both directions and
   // updates the point's descriptor, normal and distance range. Replaces an older association of
-  // that keypoint.
+  // that keypoint, and an older observation of pid by another keypoint of the same camera of kf
+  // (a point is seen at most once per keyframe camera). Throws Error for unknown or bad ids
+  // and indices out of range.
   void add_observation(MapPointId pid, KeyFrameId kf, int camera, int keypoint);
+  // Removes that link (both directions) if it exists. A point left without observations is
+  // marked bad.
   void erase_observation(MapPointId pid, KeyFrameId kf, int camera, int keypoint);
   // Marks the point bad and removes all its observation links.
   void erase_point(MapPointId pid);
   // Marks the keyframe bad, removes its observations, relinks previous/next and merges its IMU
-  // pre-integration into the next keyframe's. The first keyframe is never erased.
-  void erase_keyframe(KeyFrameId kf);
+  // pre-integration into the next keyframe's (next's then covers previous -> next; when only
+  // next has one, it no longer spans an edge of the chain and is dropped). The first keyframe
+  // (no previous), the newest one (no next: the tracker's pre-integration starts there) and
+  // fixed keyframes are never erased: returns false for them and for unknown or bad ids.
+  bool erase_keyframe(KeyFrameId kf);
   // Moves every observation of `from` to `into` (loop fusion), then erases `from`.
   void replace_point(MapPointId from, MapPointId into);
-  // Recomputes a point's representative descriptor, normal and distance range.
+  // Recomputes a point's representative descriptor (the observation descriptor with the least
+  // median distance to the others, ties to the earliest observation), normal and distance range.
   void update_point_statistics(MapPointId pid);
+
+  // Applies p -> s R p + t to every keyframe and point (good or bad): poses become
+  // (R R_w_b, s R p_w_b + t), velocities s R v_w. Used to make the map metric and
+  // gravity-aligned after IMU initialisation. Point statistics are recomputed.
+  void apply_similarity(double s, const Eigen::Matrix3d& R, const Eigen::Vector3d& t);
+
+  // Centre of camera `camera` of keyframe kf in the world (the body origin without a rig).
+  Eigen::Vector3d camera_center(const KeyFrame& kf, int camera) const;
 
   // Covisibility: keyframes sharing at least min_shared points with kf, most shared first.
   std::vector<std::pair<KeyFrameId, int>> covisible_keyframes(KeyFrameId kf, int min_shared = 1) const;
@@ -60,6 +85,7 @@ class Map {
   std::size_t num_keyframes() const;              // good ones
   std::size_t num_points() const;
   KeyFrameId newest_keyframe() const;             // kNoKeyFrame when empty
+  KeyFrameId oldest_keyframe() const;             // the first good one; kNoKeyFrame when empty
 
   const std::map<KeyFrameId, std::unique_ptr<KeyFrame>>& all_keyframes() const { return keyframes_; }
   const std::map<MapPointId, std::unique_ptr<MapPoint>>& all_points() const { return points_; }
@@ -69,6 +95,7 @@ class Map {
   std::map<MapPointId, std::unique_ptr<MapPoint>> points_;
   KeyFrameId next_keyframe_id_ = 0;
   MapPointId next_point_id_ = 0;
+  std::shared_ptr<const Rig> rig_;
   mutable std::mutex update_mutex_;
 };
 

@@ -1,0 +1,408 @@
+#include "map/map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <string>
+
+#include "common/error.h"
+#include "features/matcher.h"
+
+namespace geoflow {
+namespace {
+
+std::string kf_name(KeyFrameId id) { return "keyframe " + std::to_string(id); }
+std::string point_name(MapPointId id) { return "map point " + std::to_string(id); }
+
+}  // namespace
+
+KeyFrameId Map::add_keyframe(std::unique_ptr<KeyFrame> keyframe) {
+  if (!keyframe) throw Error("Map::add_keyframe: null keyframe");
+  const KeyFrameId id = next_keyframe_id_++;
+  keyframe->id = id;
+  keyframe->bad = false;
+  keyframe->next = kNoKeyFrame;
+  keyframe->previous = newest_keyframe();
+  // Links are made through add_observation only, so both directions always agree.
+  std::vector<std::vector<MapPointId>> requested;
+  for (KeyFrameCamera& camera : keyframe->cameras) {
+    camera.resize_associations();
+    requested.push_back(camera.point_ids);
+    std::fill(camera.point_ids.begin(), camera.point_ids.end(), kNoMapPoint);
+  }
+  for (const std::vector<MapPointId>& ids : requested) {
+    for (MapPointId pid : ids) {
+      if (pid != kNoMapPoint && point(pid) == nullptr) {
+        throw Error("Map::add_keyframe: the keyframe refers to unknown " + point_name(pid));
+      }
+    }
+  }
+  if (keyframe->previous != kNoKeyFrame) keyframes_.at(keyframe->previous)->next = id;
+  keyframes_.emplace(id, std::move(keyframe));
+  for (std::size_t c = 0; c < requested.size(); ++c) {
+    for (std::size_t i = 0; i < requested[c].size(); ++i) {
+      const MapPointId pid = requested[c][i];
+      // A point culled since the tracker saw it is simply not linked.
+      if (pid != kNoMapPoint && !point(pid)->bad) {
+        add_observation(pid, id, static_cast<int>(c), static_cast<int>(i));
+      }
+    }
+  }
+  return id;
+}
+
+MapPointId Map::add_point(std::unique_ptr<MapPoint> point) {
+  if (!point) throw Error("Map::add_point: null point");
+  if (!point->P_w.allFinite()) throw Error("Map::add_point: the position is not finite");
+  const MapPointId id = next_point_id_++;
+  point->id = id;
+  point->bad = false;
+  const std::vector<PointObservation> requested = std::move(point->observations);
+  point->observations.clear();
+  if (point->first_keyframe == kNoKeyFrame && !requested.empty()) {
+    point->first_keyframe = requested.front().keyframe;
+  }
+  points_.emplace(id, std::move(point));
+  for (const PointObservation& o : requested) add_observation(id, o.keyframe, o.camera, o.keypoint);
+  return id;
+}
+
+KeyFrame* Map::keyframe(KeyFrameId id) {
+  auto it = keyframes_.find(id);
+  return it == keyframes_.end() ? nullptr : it->second.get();
+}
+const KeyFrame* Map::keyframe(KeyFrameId id) const {
+  auto it = keyframes_.find(id);
+  return it == keyframes_.end() ? nullptr : it->second.get();
+}
+MapPoint* Map::point(MapPointId id) {
+  auto it = points_.find(id);
+  return it == points_.end() ? nullptr : it->second.get();
+}
+const MapPoint* Map::point(MapPointId id) const {
+  auto it = points_.find(id);
+  return it == points_.end() ? nullptr : it->second.get();
+}
+
+void Map::add_observation(MapPointId pid, KeyFrameId kf_id, int camera, int keypoint) {
+  MapPoint* p = point(pid);
+  KeyFrame* kf = keyframe(kf_id);
+  if (p == nullptr || p->bad) throw Error("Map::add_observation: unknown or bad " + point_name(pid));
+  if (kf == nullptr || kf->bad) throw Error("Map::add_observation: unknown or bad " + kf_name(kf_id));
+  if (camera < 0 || camera >= static_cast<int>(kf->cameras.size())) {
+    throw Error("Map::add_observation: " + kf_name(kf_id) + " has no camera " +
+                std::to_string(camera));
+  }
+  KeyFrameCamera& cam = kf->cameras[static_cast<std::size_t>(camera)];
+  cam.resize_associations();
+  if (keypoint < 0 || keypoint >= static_cast<int>(cam.size())) {
+    throw Error("Map::add_observation: camera " + std::to_string(camera) + " of " +
+                kf_name(kf_id) + " has no keypoint " + std::to_string(keypoint));
+  }
+  const MapPointId old = cam.point_ids[static_cast<std::size_t>(keypoint)];
+  if (old == pid) return;
+  if (old != kNoMapPoint) erase_observation(old, kf_id, camera, keypoint);
+  // One observation per keyframe camera: an older keypoint of this camera lets go of the point.
+  for (std::size_t i = 0; i < p->observations.size(); ++i) {
+    const PointObservation o = p->observations[i];
+    if (o.keyframe == kf_id && o.camera == camera) {
+      cam.point_ids[static_cast<std::size_t>(o.keypoint)] = kNoMapPoint;
+      p->observations.erase(p->observations.begin() + static_cast<std::ptrdiff_t>(i));
+      break;
+    }
+  }
+  cam.point_ids[static_cast<std::size_t>(keypoint)] = pid;
+  p->observations.push_back({kf_id, camera, keypoint});
+  if (p->first_keyframe == kNoKeyFrame) p->first_keyframe = kf_id;
+  update_point_statistics(pid);
+}
+
+void Map::erase_observation(MapPointId pid, KeyFrameId kf_id, int camera, int keypoint) {
+  MapPoint* p = point(pid);
+  if (p == nullptr) return;
+  const PointObservation target{kf_id, camera, keypoint};
+  auto it = std::find(p->observations.begin(), p->observations.end(), target);
+  if (it == p->observations.end()) return;
+  p->observations.erase(it);
+  KeyFrame* kf = keyframe(kf_id);
+  if (kf != nullptr && camera >= 0 && camera < static_cast<int>(kf->cameras.size())) {
+    KeyFrameCamera& cam = kf->cameras[static_cast<std::size_t>(camera)];
+    if (keypoint >= 0 && keypoint < static_cast<int>(cam.point_ids.size()) &&
+        cam.point_ids[static_cast<std::size_t>(keypoint)] == pid) {
+      cam.point_ids[static_cast<std::size_t>(keypoint)] = kNoMapPoint;
+    }
+  }
+  if (p->observations.empty()) {
+    p->bad = true;
+  } else {
+    update_point_statistics(pid);
+  }
+}
+
+void Map::erase_point(MapPointId pid) {
+  MapPoint* p = point(pid);
+  if (p == nullptr) return;
+  for (const PointObservation& o : p->observations) {
+    KeyFrame* kf = keyframe(o.keyframe);
+    if (kf == nullptr || o.camera < 0 || o.camera >= static_cast<int>(kf->cameras.size())) continue;
+    KeyFrameCamera& cam = kf->cameras[static_cast<std::size_t>(o.camera)];
+    if (o.keypoint >= 0 && o.keypoint < static_cast<int>(cam.point_ids.size()) &&
+        cam.point_ids[static_cast<std::size_t>(o.keypoint)] == pid) {
+      cam.point_ids[static_cast<std::size_t>(o.keypoint)] = kNoMapPoint;
+    }
+  }
+  p->observations.clear();
+  p->bad = true;
+}
+
+bool Map::erase_keyframe(KeyFrameId kf_id) {
+  KeyFrame* kf = keyframe(kf_id);
+  if (kf == nullptr || kf->bad || kf->fixed) return false;
+  if (kf->previous == kNoKeyFrame || kf->next == kNoKeyFrame) return false;
+  KeyFrame* prev = keyframe(kf->previous);
+  KeyFrame* next = keyframe(kf->next);
+  if (prev == nullptr || next == nullptr) {
+    throw Error("Map::erase_keyframe: broken previous/next chain at " + kf_name(kf_id));
+  }
+
+  // The IMU edge previous -> next is previous -> kf followed by kf -> next.
+  if (next->imu_from_previous) {
+    if (kf->imu_from_previous) {
+      PreintegratedImu merged = *kf->imu_from_previous;
+      merged.merge(*next->imu_from_previous);
+      next->imu_from_previous = std::move(merged);
+    } else {
+      next->imu_from_previous.reset();
+    }
+  }
+  prev->next = next->id;
+  next->previous = prev->id;
+
+  for (int c = 0; c < static_cast<int>(kf->cameras.size()); ++c) {
+    KeyFrameCamera& cam = kf->cameras[static_cast<std::size_t>(c)];
+    for (int i = 0; i < static_cast<int>(cam.point_ids.size()); ++i) {
+      const MapPointId pid = cam.point_ids[static_cast<std::size_t>(i)];
+      if (pid != kNoMapPoint) erase_observation(pid, kf_id, c, i);
+    }
+  }
+  kf->bad = true;
+  kf->previous = kNoKeyFrame;
+  kf->next = kNoKeyFrame;
+  return true;
+}
+
+void Map::replace_point(MapPointId from, MapPointId into) {
+  if (from == into) return;
+  MapPoint* src = point(from);
+  MapPoint* dst = point(into);
+  if (src == nullptr || dst == nullptr || dst->bad) {
+    throw Error("Map::replace_point: unknown point, or " + point_name(into) + " is bad");
+  }
+  const std::vector<PointObservation> moved = src->observations;
+  const int visible = src->visible, found = src->found;
+  erase_point(from);
+  for (const PointObservation& o : moved) {
+    bool seen = false;
+    for (const PointObservation& d : dst->observations) {
+      if (d.keyframe == o.keyframe && d.camera == o.camera) seen = true;
+    }
+    // A keyframe camera that already sees `into` keeps that keypoint; the other one is freed.
+    if (!seen) add_observation(into, o.keyframe, o.camera, o.keypoint);
+  }
+  dst->visible += visible;
+  dst->found += found;
+  update_point_statistics(into);
+}
+
+Eigen::Vector3d Map::camera_center(const KeyFrame& kf, int camera) const {
+  if (rig_ && camera >= 0 && static_cast<std::size_t>(camera) < rig_->size()) {
+    return kf.T_w_b * rig_->T_b_c(static_cast<std::size_t>(camera)).translation();
+  }
+  return kf.T_w_b.translation();
+}
+
+void Map::update_point_statistics(MapPointId pid) {
+  MapPoint* p = point(pid);
+  if (p == nullptr || p->bad || p->observations.empty()) return;
+
+  // Representative descriptor: least median distance to the other observations' descriptors.
+  std::vector<cv::Mat> rows;
+  DescriptorKind kind = DescriptorKind::kBinary256;
+  for (const PointObservation& o : p->observations) {
+    const KeyFrame* kf = keyframe(o.keyframe);
+    if (kf == nullptr || kf->bad) continue;
+    const FeatureSet& fs = kf->cameras[static_cast<std::size_t>(o.camera)].features;
+    if (o.keypoint < fs.descriptors.rows) {
+      rows.push_back(fs.descriptors.row(o.keypoint));
+      kind = fs.kind;
+    }
+  }
+  if (!rows.empty()) {
+    const std::size_t n = rows.size();
+    std::vector<std::vector<double>> dist(n, std::vector<double>(n, 0.0));
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = i + 1; j < n; ++j) {
+        dist[i][j] = dist[j][i] = descriptor_distance(kind, rows[i], rows[j]);
+      }
+    }
+    double best = std::numeric_limits<double>::infinity();
+    std::size_t best_i = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      std::vector<double> d = dist[i];
+      std::sort(d.begin(), d.end());
+      const double median = d[(n - 1) / 2];
+      if (median < best) {
+        best = median;
+        best_i = i;
+      }
+    }
+    p->descriptor = rows[best_i].clone();
+  }
+
+  // Mean viewing direction and ORB-SLAM's scale-invariance distances from the reference view
+  // (the creating keyframe when it still observes the point, else the first observation).
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  const PointObservation* reference = nullptr;
+  for (const PointObservation& o : p->observations) {
+    const KeyFrame* kf = keyframe(o.keyframe);
+    if (kf == nullptr || kf->bad) continue;
+    const Eigen::Vector3d ray = p->P_w - camera_center(*kf, o.camera);
+    if (ray.norm() > 0.0) normal += ray.normalized();
+    if (reference == nullptr || (o.keyframe == p->first_keyframe &&
+                                 reference->keyframe != p->first_keyframe)) {
+      reference = &o;
+    }
+  }
+  if (normal.norm() > 0.0) p->normal_w = normal.normalized();
+  if (reference != nullptr) {
+    const KeyFrame& kf = *keyframe(reference->keyframe);
+    const FeatureSet& fs = kf.cameras[static_cast<std::size_t>(reference->camera)].features;
+    const double distance = (p->P_w - camera_center(kf, reference->camera)).norm();
+    const double level_scale =
+        static_cast<double>(fs.keypoints[static_cast<std::size_t>(reference->keypoint)].scale);
+    const double top = std::pow(static_cast<double>(std::max(1.0f, fs.scale_factor)),
+                                std::max(0, fs.levels - 1));
+    p->max_distance = distance * level_scale;
+    p->min_distance = p->max_distance / top;
+  }
+}
+
+void Map::apply_similarity(double s, const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
+  if (!(s > 0.0) || !std::isfinite(s) || !R.allFinite() || !t.allFinite()) {
+    throw Error("Map::apply_similarity: scale must be positive and all values finite");
+  }
+  const Eigen::Quaterniond q(R);
+  for (auto& [id, kf] : keyframes_) {
+    kf->T_w_b = SE3(q * kf->T_w_b.quaternion(), s * (R * kf->T_w_b.translation()) + t);
+    kf->v_w = s * (R * kf->v_w);
+  }
+  for (auto& [id, p] : points_) p->P_w = s * (R * p->P_w) + t;
+  for (auto& [id, p] : points_) {
+    if (!p->bad) update_point_statistics(id);
+  }
+}
+
+std::vector<std::pair<KeyFrameId, int>> Map::covisible_keyframes(KeyFrameId kf_id,
+                                                                 int min_shared) const {
+  std::vector<std::pair<KeyFrameId, int>> result;
+  const KeyFrame* kf = keyframe(kf_id);
+  if (kf == nullptr || kf->bad) return result;
+  std::set<MapPointId> own;
+  for (const KeyFrameCamera& cam : kf->cameras) {
+    for (MapPointId pid : cam.point_ids) {
+      if (pid != kNoMapPoint) own.insert(pid);
+    }
+  }
+  std::map<KeyFrameId, int> shared;
+  for (MapPointId pid : own) {
+    const MapPoint* p = point(pid);
+    if (p == nullptr || p->bad) continue;
+    std::set<KeyFrameId> seen;
+    for (const PointObservation& o : p->observations) {
+      if (o.keyframe != kf_id) seen.insert(o.keyframe);
+    }
+    for (KeyFrameId other : seen) {
+      const KeyFrame* k = keyframe(other);
+      if (k != nullptr && !k->bad) ++shared[other];
+    }
+  }
+  for (const auto& [id, n] : shared) {
+    if (n >= min_shared) result.emplace_back(id, n);
+  }
+  std::stable_sort(result.begin(), result.end(),
+                   [](const auto& a, const auto& b) { return a.second > b.second; });
+  return result;
+}
+
+std::vector<KeyFrameId> Map::local_keyframes(KeyFrameId kf, int n) const {
+  std::vector<KeyFrameId> result;
+  const KeyFrame* k = keyframe(kf);
+  if (k == nullptr || k->bad || n < 1) return result;
+  result.push_back(kf);
+  for (const auto& [id, shared] : covisible_keyframes(kf)) {
+    if (static_cast<int>(result.size()) >= n) break;
+    result.push_back(id);
+  }
+  return result;
+}
+
+std::vector<MapPointId> Map::points_seen_by(const std::vector<KeyFrameId>& ids) const {
+  std::set<MapPointId> seen;
+  for (KeyFrameId id : ids) {
+    const KeyFrame* kf = keyframe(id);
+    if (kf == nullptr || kf->bad) continue;
+    for (const KeyFrameCamera& cam : kf->cameras) {
+      for (MapPointId pid : cam.point_ids) {
+        if (pid == kNoMapPoint) continue;
+        const MapPoint* p = point(pid);
+        if (p != nullptr && !p->bad) seen.insert(pid);
+      }
+    }
+  }
+  return std::vector<MapPointId>(seen.begin(), seen.end());
+}
+
+std::vector<KeyFrameId> Map::keyframe_ids() const {
+  std::vector<KeyFrameId> ids;
+  for (const auto& [id, kf] : keyframes_) {
+    if (!kf->bad) ids.push_back(id);
+  }
+  return ids;
+}
+
+std::vector<MapPointId> Map::point_ids() const {
+  std::vector<MapPointId> ids;
+  for (const auto& [id, p] : points_) {
+    if (!p->bad) ids.push_back(id);
+  }
+  return ids;
+}
+
+std::size_t Map::num_keyframes() const {
+  std::size_t n = 0;
+  for (const auto& [id, kf] : keyframes_) n += kf->bad ? 0 : 1;
+  return n;
+}
+
+std::size_t Map::num_points() const {
+  std::size_t n = 0;
+  for (const auto& [id, p] : points_) n += p->bad ? 0 : 1;
+  return n;
+}
+
+KeyFrameId Map::newest_keyframe() const {
+  for (auto it = keyframes_.rbegin(); it != keyframes_.rend(); ++it) {
+    if (!it->second->bad) return it->first;
+  }
+  return kNoKeyFrame;
+}
+
+KeyFrameId Map::oldest_keyframe() const {
+  for (const auto& [id, kf] : keyframes_) {
+    if (!kf->bad) return id;
+  }
+  return kNoKeyFrame;
+}
+
+}  // namespace geoflow
