@@ -62,11 +62,14 @@ std::string matrix_rows_yaml(const Eigen::Matrix4d& T, const std::string& indent
   return text;
 }
 
-std::vector<double> row_major(const Eigen::Matrix4d& T) {
-  std::vector<double> data;
-  for (int i = 0; i < 4; ++i)
-    for (int j = 0; j < 4; ++j) data.push_back(T(i, j));
-  return data;
+// EuRoC's layout: `data: [` then one matrix row per line.
+std::string euroc_matrix_yaml(const Eigen::Matrix4d& T) {
+  std::string text = "T_BS:\n  cols: 4\n  rows: 4\n  data: [";
+  for (int i = 0; i < 4; ++i) {
+    if (i > 0) text += ",\n         ";
+    for (int j = 0; j < 4; ++j) text += (j > 0 ? ", " : "") + format_double_exact(T(i, j));
+  }
+  return text + "]\n";
 }
 
 void write_text_file(const std::string& path, const std::string& text) {
@@ -326,7 +329,7 @@ void write_euroc_camera_yaml(const std::string& path, const RigCamera& camera, d
   text += "# EuRoC camera sensor definition, written by geoflow. T_BS = T_b_c.\n";
   text += "sensor_type: camera\n";
   text += "comment: " + yaml_quote(camera.name.empty() ? "camera" : camera.name) + "\n";
-  text += "T_BS:\n  cols: 4\n  rows: 4\n  data: " + format_flow_sequence(row_major(camera.T_b_c.matrix())) + "\n";
+  text += euroc_matrix_yaml(camera.T_b_c.matrix());
   text += "rate_hz: " + format_double_exact(rate_hz) + "\n";
   text += "resolution: " + int_pair(camera.model->width(), camera.model->height()) + "\n";
   text += "camera_model: pinhole\n";
@@ -378,8 +381,7 @@ void write_euroc_imu_yaml(const std::string& path, const ImuNoise& noise) {
   text += "# EuRoC IMU sensor definition, written by geoflow (Kalibr noise names and units).\n";
   text += "sensor_type: imu\n";
   text += "comment: geoflow IMU\n";
-  text += "T_BS:\n  cols: 4\n  rows: 4\n  data: " +
-          format_flow_sequence(row_major(Eigen::Matrix4d::Identity())) + "\n";
+  text += euroc_matrix_yaml(Eigen::Matrix4d::Identity());
   text += "rate_hz: " + format_double_exact(noise.rate_hz) + "\n";
   text += "gyroscope_noise_density: " + format_double_exact(noise.gyroscope_noise_density) +
           "     # [ rad / s / sqrt(Hz) ]\n";

@@ -302,6 +302,48 @@ TEST(EurocReader, MismatchedCameraTimestampsAreReportedNotPaired) {
   EXPECT_EQ(frames[3].imu.size(), 20u);
 }
 
+TEST(EurocReader, FiveCamerasOneMissingFrameDropsThatTimeStepOnly) {
+  TempDir dir;
+  FakeEurocSpec spec;
+  spec.num_cameras = 5;
+  const FakeEuroc fake = test::make_fake_euroc(dir.path(), spec);
+  std::vector<EurocImageEntry> entries = read_euroc_image_csv((dir.path() / "mav0/cam3/data.csv").string());
+  entries.erase(entries.begin() + 4);
+  write_euroc_image_csv((dir.path() / "mav0/cam3/data.csv").string(), entries);
+  EurocReader reader(dir.path().string());
+  EXPECT_EQ(reader.num_frames(), static_cast<std::size_t>(spec.num_frames - 1));
+  const SyncReport& report = reader.sync_report();
+  ASSERT_EQ(report.dropped.size(), 4u);  // cam0, 1, 2 and 4 at that time
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(report.dropped[i].camera, i < 3 ? i : 4u);
+    EXPECT_EQ(report.dropped[i].t_ns, fake.camera_t[0][4]);
+    EXPECT_NE(report.dropped[i].reason.find("nearest cam3 frame is 50.000 ms away"), std::string::npos) << report.dropped[i].reason;
+  }
+  const std::vector<MultiFrame> frames = read_all_and_check_imu(reader);
+  for (const MultiFrame& f : frames) {
+    for (int k = 0; k < 5; ++k) EXPECT_EQ(f.camera_t_ns[static_cast<std::size_t>(k)], f.t_ns);
+  }
+  expect_imu_covers_all_up_to(frames, fake.imu, INT64_MIN);
+}
+
+TEST(EurocReader, WindowsLineEndingsInCsvFiles) {
+  TempDir dir;
+  FakeEurocSpec spec;
+  spec.num_cameras = 1;
+  const FakeEuroc fake = test::make_fake_euroc(dir.path(), spec);
+  for (const char* rel : {"mav0/cam0/data.csv", "mav0/imu0/data.csv"}) {
+    std::string text = test::read_file(dir.path() / rel), crlf;
+    for (char c : text) crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
+    write_file(dir.path() / rel, crlf);
+  }
+  EurocReader reader(dir.path().string());
+  EXPECT_EQ(reader.num_frames(), static_cast<std::size_t>(spec.num_frames));
+  EXPECT_EQ(reader.imu_samples().size(), fake.imu.size());
+  MultiFrame f;
+  ASSERT_TRUE(reader.next(&f));
+  EXPECT_EQ(f.images[0].at<uint8_t>(0, 0), test::pixel_code(0, 0));
+}
+
 // ---- bad input: one test per case, each checking the message names the file ----
 
 class EurocReaderErrors : public ::testing::Test {
