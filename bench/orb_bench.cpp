@@ -3,6 +3,7 @@
 // brute-force / guided matching of two 500-keypoint sets. Single-threaded.
 #include <benchmark/benchmark.h>
 
+#include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "../tests/features/feature_test_images.h"
@@ -39,6 +40,31 @@ void BM_OrbExtract(benchmark::State& state) {
   state.counters["keypoints"] = static_cast<double>(features.size());
 }
 BENCHMARK(BM_OrbExtract)
+    ->ArgNames({"w", "h", "real"})
+    ->Args({752, 480, 0})
+    ->Args({640, 480, 0})
+    ->Args({752, 480, 1})
+    ->Args({640, 480, 1})
+    ->Unit(benchmark::kMillisecond);
+
+// OpenCV's own ORB (500 features, same pyramid) on the same images, as a yardstick.
+void BM_OpenCvOrbReference(benchmark::State& state) {
+  const int width = static_cast<int>(state.range(0)), height = static_cast<int>(state.range(1));
+  const cv::Mat image = bench_image(width, height, state.range(2) != 0);
+  if (image.empty()) {
+    state.SkipWithError("graf1.png not installed (opencv-doc)");
+    return;
+  }
+  const cv::Ptr<cv::ORB> orb = cv::ORB::create(500, 1.2f, 8);
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  for (auto _ : state) {
+    orb->detectAndCompute(image, cv::noArray(), keypoints, descriptors);
+    benchmark::DoNotOptimize(descriptors.data);
+  }
+  state.counters["keypoints"] = static_cast<double>(keypoints.size());
+}
+BENCHMARK(BM_OpenCvOrbReference)
     ->ArgNames({"w", "h", "real"})
     ->Args({752, 480, 0})
     ->Args({640, 480, 0})
