@@ -1,1 +1,1 @@
-geoflow_module(imu DEPS geoflow::geometry)
+geoflow_module(imu DEPS geoflow::geometry Ceres::ceres)
