@@ -7,6 +7,10 @@
 
 namespace geoflow {
 
+void FeatureFrontend::describe(const cv::Mat&, std::vector<Keypoint>*, cv::Mat*) const {
+  throw Error("feature front-end '" + name() + "' cannot describe given keypoints");
+}
+
 double FeatureFrontend::descriptor_distance(const cv::Mat& a_row, const cv::Mat& b_row) const {
   return geoflow::descriptor_distance(descriptor_kind(), a_row, b_row);
 }

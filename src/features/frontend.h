@@ -36,6 +36,13 @@ class FeatureFrontend {
   // cameras from several threads. Throws Error on a wrong image type or mask size.
   virtual void extract(const cv::Mat& gray, const cv::Mat& mask, FeatureSet* out) const = 0;
 
+  // Describes given keypoints (e.g. tracked by optical flow, so never detected here) of gray
+  // (CV_8UC1): sets each keypoint's orientation and writes one descriptor row per keypoint, in
+  // order, none dropped. Keypoints keep their octave (clamped to the pyramid). The base class
+  // throws Error: a front-end that cannot describe arbitrary keypoints says so.
+  virtual void describe(const cv::Mat& gray, std::vector<Keypoint>* keypoints,
+                        cv::Mat* descriptors) const;
+
   // Distance between two rows of this front-end's descriptors.
   virtual double descriptor_distance(const cv::Mat& a_row, const cv::Mat& b_row) const;
 

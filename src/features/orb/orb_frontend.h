@@ -19,6 +19,9 @@ class OrbFrontend : public FeatureFrontend {
   int max_keypoints() const override { return extractor_.options().max_keypoints; }
 
   void extract(const cv::Mat& gray, const cv::Mat& mask, FeatureSet* out) const override;
+  // Rotated BRIEF of the keypoints on the extractor's pyramid (orb_describe.cpp).
+  void describe(const cv::Mat& gray, std::vector<Keypoint>* keypoints,
+                cv::Mat* descriptors) const override;
 
   const OrbExtractor& extractor() const { return extractor_; }
 
