@@ -22,6 +22,9 @@ struct FrameCamera {
   std::vector<MapPointId> point_ids;    // map point tracked by this keypoint, or kNoMapPoint
   std::vector<bool> inlier;             // survived the geometric checks and motion-only BA
   std::vector<float> depth;             // RGB-D depth at the keypoint, metres (0 = none)
+  // Optional descriptors, one row per keypoint (e.g. from extract() for fresh detections); when
+  // empty the keyframe builder describes the keypoints on `image`.
+  cv::Mat descriptors;
   cv::Mat image;                        // the camera's 8-bit image (shared, not copied)
   cv::Mat depth_image;                  // CV_32F metres, empty without depth
   std::size_t size() const { return keypoints.size(); }
