@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -27,6 +28,9 @@ using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
+
+// Process CPU time (all threads) in ms.
+double cpu_ms() { return 1e3 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 constexpr const char* kMarker = "simulation.txt";
 
@@ -150,12 +154,13 @@ SequenceReport render_sequence(const SequenceSpec& spec, const std::string& out_
     preview_rows[spec.rig.size() + j].label = "depth" + std::to_string(spec.depth_cameras[j]);
   }
 
-  double render_ms_total = 0.0, write_ms_total = 0.0;
+  double render_ms_total = 0.0, render_cpu_ms_total = 0.0, write_ms_total = 0.0;
   for (std::size_t f = 0; f < times.size(); ++f) {
     const int64_t t = times[f];
     const BodyState state = spec.trajectory->at(t);
     std::vector<cv::Mat> images(spec.rig.size()), depth(spec.rig.size());
     t0 = Clock::now();
+    const double cpu0 = cpu_ms();
     for (std::size_t k = 0; k < spec.rig.size(); ++k) {
       const int cam = static_cast<int>(k);
       const bool want_depth = std::find(spec.depth_cameras.begin(), spec.depth_cameras.end(), cam) != spec.depth_cameras.end();
@@ -172,6 +177,7 @@ SequenceReport render_sequence(const SequenceSpec& spec, const std::string& out_
     }
     const double frame_ms = ms_since(t0);
     render_ms_total += frame_ms;
+    render_cpu_ms_total += cpu_ms() - cpu0;
 
     t0 = Clock::now();
     euroc.add_frame(t, images, depth);
@@ -193,6 +199,7 @@ SequenceReport render_sequence(const SequenceSpec& spec, const std::string& out_
       p.frames = times.size();
       p.render_ms = frame_ms;
       p.mean_render_ms_per_image = render_ms_total / static_cast<double>((f + 1) * spec.rig.size());
+      p.mean_render_cpu_ms_per_image = render_cpu_ms_total / static_cast<double>((f + 1) * spec.rig.size());
       options.progress(p);
     }
   }
@@ -208,6 +215,7 @@ SequenceReport render_sequence(const SequenceSpec& spec, const std::string& out_
     write_preview_png(options.preview_path, make_contact_sheet(preview_rows, preview_labels));
   }
   report.render_ms_per_image = render_ms_total / static_cast<double>(times.size() * spec.rig.size());
+  report.render_cpu_ms_per_image = render_cpu_ms_total / static_cast<double>(times.size() * spec.rig.size());
   report.write_ms_per_frame = write_ms_total / static_cast<double>(times.size());
   write_record(dir, record(spec, times.size(), true));
   report.total_seconds = ms_since(t_start) * 1e-3;

@@ -18,7 +18,8 @@ struct SequenceProgress {
   std::size_t frame = 0;   // frames done so far
   std::size_t frames = 0;  // total
   double render_ms = 0.0;  // wall ms of this frame's rendering, all cameras
-  double mean_render_ms_per_image = 0.0;  // so far, per camera image
+  double mean_render_ms_per_image = 0.0;  // so far, per camera image (wall)
+  double mean_render_cpu_ms_per_image = 0.0;  // so far, per camera image, CPU time of all threads
 };
 
 struct RenderSequenceOptions {
@@ -40,6 +41,8 @@ struct SequenceReport {
   double texture_seconds = 0.0;            // building the textures (wall)
   std::size_t texels = 0;                  // all mip levels
   double render_ms_per_image = 0.0;        // wall ms per camera image (mean)
+  // CPU ms (all threads) per camera image: the single-core cost, whatever the machine's load.
+  double render_cpu_ms_per_image = 0.0;
   double write_ms_per_frame = 0.0;         // wall ms to encode and write one multi-frame
   double total_seconds = 0.0;
 };
