@@ -76,6 +76,7 @@ void visit_config(SystemConfig& c, ConfigVisitor& v) {
   v.field("end_s", c.dataset.end_s, any_value(), "stop after first frame + end_s; < 0 = to the end");
   v.field("grayscale", c.dataset.grayscale, "convert colour images to gray");
   v.field("tum_intrinsics", c.dataset.tum_intrinsics, {"", "fr1", "fr2", "fr3", "ros"}, "TUM without camchain.yaml: fr1|fr2|fr3|ros; empty = from the folder name");
+  v.field("camera_count", c.dataset.camera_count, closed(0, 64), "use the first N cameras only (1: monocular); 0 = all");
 
   v.section("imu", "inertial measurements");
   v.field("use_imu", c.imu.use_imu, "false: visual-only even with an IMU");
