@@ -56,7 +56,6 @@ InertialWindow make_window(const std::vector<VisualInertialKeyframe>& keyframes,
   InertialWindow w;
   for (const VisualInertialKeyframe& kf : keyframes) {
     const Eigen::Matrix3d R_w_c = kf.T_w_c.rotation();
-    w.t_s.push_back(1e-9 * static_cast<double>(kf.t_ns));
     w.R_w_b.push_back(so3_normalize(R_w_c * T_c_b.rotation()));
     w.p_vision.push_back(kf.T_w_c.translation());
     w.offset.push_back(R_w_c * T_c_b.translation());

@@ -43,10 +43,10 @@ struct ImuResidualJacobians {
 //   r_v  = R_i^T (v_j - v_i - g dt) - dv(b_i)
 //   r_p  = R_i^T (p_j - p_i - v_i dt - g dt^2 / 2) - dp(b_i)
 //   r_bg = b_g_j - b_g_i,   r_ba = b_a_j - b_a_i
-// Weight it with preintegration.sqrt_information() (cost |S r|^2). Jacobians are filled when
-// `jacobians` is not null. To use them in Ceres with a 7-parameter pose block (quaternion and
-// translation), give the block a Manifold whose Plus is boxplus and whose PlusJacobian is
-// [I_6; 0] in a lifted form, or parametrise the pose block by its 6-vector tangent directly.
+// Weight it with preintegration.sqrt_information() (cost |S r|^2; S maps all 15 rows).
+// Jacobians are filled when `jacobians` is not null. The pose columns are tangent-space
+// derivatives for the same perturbation as backend/se3_manifold.h (x * exp([rho; phi])), so a
+// Ceres factor on 7-double pose blocks lifts them with lift_pose_jacobian<15>.
 ImuResidual imu_residual(const PreintegratedImu& preintegration, const ImuState& state_i,
                          const ImuState& state_j, const Eigen::Vector3d& g_w,
                          ImuResidualJacobians* jacobians = nullptr);

@@ -15,7 +15,6 @@ namespace geoflow {
 // Keyframes with vision poses: body rotations, and body positions p_w_b = s * p_vision + offset
 // (offset = R_w_c p_c_b: the camera-to-body lever arm, metric). preintegrations[k] is k -> k+1.
 struct InertialWindow {
-  std::vector<double> t_s;  // keyframe times, s
   std::vector<Eigen::Matrix3d> R_w_b;
   std::vector<Eigen::Vector3d> p_vision, offset;
   std::vector<PreintegratedImu> preintegrations;

@@ -273,6 +273,26 @@ TEST(Preintegration, CovarianceKnownAnswerAtRest) {
   EXPECT_LT((S.transpose() * S - info).norm(), 1e-9 * info.norm());
 }
 
+// Zero random-walk densities leave the bias block of the covariance zero: the information
+// stays finite (floored eigenvalues) and is still the inverse on the rest.
+TEST(Preintegration, InformationIsFiniteForRankDeficientCovariance) {
+  ImuNoise noise;
+  noise.gyroscope_random_walk = 0.0;
+  noise.accelerometer_random_walk = 0.0;
+  PreintegratedImu pre(ImuBias{}, noise);
+  for (int k = 0; k < 40; ++k) {
+    pre.integrate(0.005, Eigen::Vector3d(0.1, -0.2, 0.3), Eigen::Vector3d(0.5, 0.2, 9.7));
+  }
+  const Matrix15d P = pre.covariance();
+  EXPECT_EQ((P.bottomRightCorner<6, 6>().norm()), 0.0);
+  const Matrix15d info = pre.information();
+  ASSERT_TRUE(info.allFinite());
+  const Eigen::Matrix<double, 9, 9> P9 = P.topLeftCorner<9, 9>();
+  EXPECT_LT((info.topLeftCorner<9, 9>() * P9 - Eigen::Matrix<double, 9, 9>::Identity()).norm(),
+            1e-6);
+  EXPECT_TRUE(pre.sqrt_information().allFinite());
+}
+
 // Seeded noisy runs: the residual at the true states is distributed with the propagated
 // covariance (normalised estimation error squared ~ chi-square).
 TEST(Preintegration, CovarianceIsConsistentWithNoisySamples) {
