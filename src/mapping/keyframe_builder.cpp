@@ -1,0 +1,129 @@
+#include "mapping/keyframe_builder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <string>
+
+#include "common/error.h"
+#include "features/valid_mask.h"
+
+namespace geoflow {
+
+KeyFrameBuilder::KeyFrameBuilder(std::shared_ptr<const Rig> rig, const FeatureFrontend* frontend,
+                                 const KeyFrameBuilderOptions& options)
+    : rig_(std::move(rig)), frontend_(frontend), options_(options) {
+  if (!rig_) throw Error("KeyFrameBuilder: null rig");
+  valid_masks_.resize(rig_->size());
+}
+
+const cv::Mat& KeyFrameBuilder::valid_mask(std::size_t camera) const {
+  std::lock_guard<std::mutex> lock(masks_mutex_);
+  cv::Mat& mask = valid_masks_.at(camera);
+  if (mask.empty()) mask = make_valid_mask(rig_->model(camera), options_.valid_mask_border_px);
+  return mask;
+}
+
+std::unique_ptr<KeyFrame> KeyFrameBuilder::build(const Frame& frame) const {
+  if (frame.cameras.size() != rig_->size()) {
+    throw Error("KeyFrameBuilder: the frame has " + std::to_string(frame.cameras.size()) +
+                " cameras but the rig " + std::to_string(rig_->size()));
+  }
+  auto kf = std::make_unique<KeyFrame>();
+  kf->t_ns = frame.t_ns;
+  kf->T_w_b = frame.T_w_b;
+  kf->v_w = frame.v_w;
+  kf->bias = frame.bias;
+  kf->imu_from_previous = frame.imu_from_keyframe;
+  for (std::size_t c = 0; c < frame.cameras.size(); ++c) {
+    kf->cameras.push_back(build_camera(frame.cameras[c], c));
+  }
+  return kf;
+}
+
+KeyFrameId KeyFrameBuilder::insert(const Frame& frame, Map* map) const {
+  if (map == nullptr) throw Error("KeyFrameBuilder::insert: null map");
+  return map->add_keyframe(build(frame));
+}
+
+KeyFrameCamera KeyFrameBuilder::build_camera(const FrameCamera& in, std::size_t camera) const {
+  const std::size_t n = in.keypoints.size();
+  auto check = [&](std::size_t size, const char* what) {
+    if (size != n && size != 0) {
+      throw Error(std::string("KeyFrameBuilder: camera ") + std::to_string(camera) + " has " +
+                  std::to_string(n) + " keypoints but " + std::to_string(size) + " " + what);
+    }
+  };
+  check(in.track_ids.size(), "track ids");
+  check(in.point_ids.size(), "point ids");
+  check(in.inlier.size(), "inlier flags");
+  check(in.depth.size(), "depths");
+  if (!in.descriptors.empty()) check(static_cast<std::size_t>(in.descriptors.rows), "descriptor rows");
+
+  const CameraModel& model = rig_->model(camera);
+  KeyFrameCamera out;
+  FeatureSet& fs = out.features;
+  fs.kind = frontend_ != nullptr ? frontend_->descriptor_kind() : DescriptorKind::kBinary256;
+  fs.image_width = model.width();
+  fs.image_height = model.height();
+  fs.levels = options_.pyramid_levels;
+  fs.scale_factor = options_.scale_factor;
+  fs.keypoints = in.keypoints;
+  out.track_ids = in.track_ids.empty() ? std::vector<int64_t>(n, -1) : in.track_ids;
+  out.point_ids.assign(n, kNoMapPoint);
+  for (std::size_t i = 0; i < in.point_ids.size(); ++i) {
+    const bool inlier = in.inlier.empty() || in.inlier[i];
+    if (inlier) out.point_ids[i] = in.point_ids[i];
+  }
+  out.depth = in.depth.empty() ? std::vector<float>(n, 0.0f) : in.depth;
+
+  const bool has_image = !in.image.empty() && in.image.type() == CV_8UC1;
+  if (in.descriptors.rows == static_cast<int>(n) && n > 0) {
+    fs.descriptors = in.descriptors.clone();
+  } else if (has_image && frontend_ != nullptr) {
+    frontend_->describe(in.image, &fs.keypoints, &fs.descriptors);
+  }
+
+  const bool can_detect = options_.detect_new_features && has_image && frontend_ != nullptr &&
+                          (fs.descriptors.rows == static_cast<int>(n));
+  if (can_detect) {
+    cv::Mat mask;
+    if (in.image.cols == model.width() && in.image.rows == model.height()) {
+      mask = valid_mask(camera).clone();
+    } else {
+      mask = cv::Mat(in.image.size(), CV_8UC1, cv::Scalar(255));
+    }
+    for (const Keypoint& kp : fs.keypoints) {
+      cv::circle(mask, cv::Point(static_cast<int>(std::lround(kp.uv.x())), static_cast<int>(std::lround(kp.uv.y()))),
+                 options_.new_feature_min_distance_px, cv::Scalar(0), cv::FILLED);
+    }
+    FeatureSet fresh;
+    frontend_->extract(in.image, mask, &fresh);
+    fs.levels = fresh.levels;
+    fs.scale_factor = fresh.scale_factor;
+    if (!fresh.empty()) {
+      fs.keypoints.insert(fs.keypoints.end(), fresh.keypoints.begin(), fresh.keypoints.end());
+      if (fs.descriptors.empty()) {
+        fs.descriptors = fresh.descriptors.clone();
+      } else {
+        cv::vconcat(fs.descriptors, fresh.descriptors, fs.descriptors);
+      }
+      const bool has_depth = !in.depth_image.empty() && in.depth_image.type() == CV_32F;
+      for (const Keypoint& kp : fresh.keypoints) {
+        out.track_ids.push_back(-1);
+        out.point_ids.push_back(kNoMapPoint);
+        float d = 0.0f;
+        if (has_depth) {
+          const int u = std::clamp(static_cast<int>(std::lround(kp.uv.x())), 0, in.depth_image.cols - 1);
+          const int v = std::clamp(static_cast<int>(std::lround(kp.uv.y())), 0, in.depth_image.rows - 1);
+          d = in.depth_image.at<float>(v, u);
+          if (!std::isfinite(d) || d < 0.0f) d = 0.0f;
+        }
+        out.depth.push_back(d);
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace geoflow
