@@ -58,17 +58,18 @@ void occlude_image(cv::Mat* image, double coverage, uint64_t seed) {
   coverage = std::clamp(coverage, 0.0, 1.0);
   std::mt19937_64 rng(seed);
   const int w = image->cols, h = image->rows;
-  // An ellipse centred on one image side; its half-depth into the image sets the coverage.
+  // A half ellipse on one image side, reaching `coverage` of the way across: its area
+  // (pi / 2) * coverage * 0.75 (minus what leaves the image) is about `coverage` of the image.
   const int side = static_cast<int>(uniform_index(rng, 4));
   const double along = uniform(rng, 0.3, 0.7);
   cv::Point2d centre;
   cv::Size axes;
   if (side < 2) {  // left or right
     centre = cv::Point2d(side == 0 ? 0.0 : w - 1.0, along * h);
-    axes = cv::Size(static_cast<int>(2.0 * coverage * w), static_cast<int>(0.9 * h));
+    axes = cv::Size(static_cast<int>(coverage * w), static_cast<int>(0.75 * h));
   } else {  // top or bottom
     centre = cv::Point2d(along * w, side == 2 ? 0.0 : h - 1.0);
-    axes = cv::Size(static_cast<int>(0.9 * w), static_cast<int>(2.0 * coverage * h));
+    axes = cv::Size(static_cast<int>(0.75 * w), static_cast<int>(coverage * h));
   }
   cv::Mat mask = cv::Mat::zeros(h, w, CV_32F);
   cv::ellipse(mask, cv::Point(static_cast<int>(centre.x), static_cast<int>(centre.y)), axes,

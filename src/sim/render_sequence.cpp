@@ -109,6 +109,10 @@ SequenceReport render_sequence(const SequenceSpec& spec, const std::string& out_
     thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                          static_cast<std::size_t>(options.threads));
   }
+  std::error_code ec;
+  if (!spec.textures.image_folder.empty() && !fs::is_directory(spec.textures.image_folder, ec)) {
+    throw InputError(spec.textures.image_folder, "texture folder does not exist or is not a folder");
+  }
   const fs::path dir(out_dir);
   prepare_output(dir);
   write_record(dir, record(spec, 0, false));
