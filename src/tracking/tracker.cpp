@@ -1,0 +1,600 @@
+#include "tracking/tracker.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <opencv2/imgproc.hpp>
+#include <string>
+
+#include "backend/motion_only_ba.h"
+#include "common/error.h"
+#include "imu/imu_propagation.h"
+#include "tracking/motion_model.h"
+#include "tracking/stage1_tracker.h"
+#include "tracking/stage2_tracker.h"
+
+namespace geoflow {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+constexpr int64_t kNotInitializedImuKeepNs = 10'000'000'000;  // initializer keyframes may be older
+constexpr std::size_t kPoseHistory = 64;
+
+// Rotation of camera k from frame b to frame a: p_ca = R p_cb (+ t).
+Eigen::Matrix3d camera_rotation(const Rig& rig, std::size_t k, const SE3& T_w_a, const SE3& T_w_b) {
+  return ((T_w_a * rig.T_b_c(k)).inverse() * (T_w_b * rig.T_b_c(k))).rotation();
+}
+
+float depth_at(const cv::Mat& depth, const Eigen::Vector2f& uv) {
+  if (depth.empty() || depth.type() != CV_32FC1) return 0.0f;
+  const long u = std::lround(uv.x()), v = std::lround(uv.y());
+  if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) return 0.0f;
+  const float d = depth.at<float>(static_cast<int>(v), static_cast<int>(u));
+  return std::isfinite(d) && d > 0.0f ? d : 0.0f;
+}
+
+}  // namespace
+
+// One camera's tracks of this frame while they are being built.
+struct Tracker::CameraWork {
+  std::vector<Eigen::Vector2f> prev_uv, seeds, predicted, flowed_uv;
+  std::vector<uint8_t> guided, ok;
+  std::vector<Keypoint> keypoints;
+  std::vector<int64_t> track_ids;  // -1: a new track, id assigned after all cameras
+  std::vector<MapPointId> point_ids;
+  std::vector<int> prev_index;     // index in the previous frame's camera, -1 when new
+  std::vector<float> prediction_error;
+  std::vector<bool> inlier;
+  FeatureSet detections;
+  std::vector<MapPointId> visible;  // local-map points predicted inside this image
+
+  void add(const Keypoint& kp, int64_t track, MapPointId point, int prev, float err) {
+    keypoints.push_back(kp);
+    track_ids.push_back(track);
+    point_ids.push_back(point);
+    prev_index.push_back(prev);
+    prediction_error.push_back(err);
+    inlier.push_back(true);
+  }
+  std::size_t size() const { return keypoints.size(); }
+  std::vector<Eigen::Vector2f> positions() const {
+    std::vector<Eigen::Vector2f> out;
+    out.reserve(keypoints.size());
+    for (const Keypoint& kp : keypoints) out.push_back(kp.uv);
+    return out;
+  }
+};
+
+std::vector<cv::Mat> Tracker::gray_images(const MultiFrame& input) const {
+  if (input.images.size() != rig_.size()) {
+    throw Error("tracker: multi-frame " + std::to_string(input.index) + " has " +
+                std::to_string(input.images.size()) + " images for a rig of " +
+                std::to_string(rig_.size()) + " cameras");
+  }
+  std::vector<cv::Mat> gray(rig_.size());
+  for (std::size_t k = 0; k < rig_.size(); ++k) {
+    const cv::Mat& im = input.images[k];
+    if (im.empty()) throw Error("tracker: camera " + std::to_string(k) + " image is empty");
+    if (im.type() == CV_8UC1) {
+      gray[k] = im;
+    } else if (im.type() == CV_8UC3) {
+      cv::cvtColor(im, gray[k], cv::COLOR_BGR2GRAY);
+    } else if (im.type() == CV_8UC4) {
+      cv::cvtColor(im, gray[k], cv::COLOR_BGRA2GRAY);
+    } else {
+      throw Error("tracker: camera " + std::to_string(k) + " image is not 8-bit gray or colour");
+    }
+  }
+  return gray;
+}
+
+TrackingResult Tracker::process(const MultiFrame& input) {
+  const Clock::time_point t_begin = Clock::now();
+  const std::size_t nc = rig_.size();
+  const std::vector<cv::Mat> images = gray_images(input);
+  if (has_last_ && input.t_ns <= last_.t_ns) {
+    throw Error("tracker: frame time " + std::to_string(input.t_ns) + " ns does not follow " +
+                std::to_string(last_.t_ns) + " ns");
+  }
+  if (options_.use_imu) append_imu(input.imu);
+
+  TrackingResult result;
+  result.cameras.assign(nc, CameraTrackingStats());
+  std::vector<CameraWork> work(nc);
+  const Eigen::Vector3d g_w(0.0, 0.0, -options_.gravity_magnitude);
+
+  Clock::time_point t0 = Clock::now();
+  for_each_camera([&](std::size_t k) { trackers_[k].add_image(images[k]); });
+  result.timings.flow_ms += ms_since(t0);
+
+  // ---- Prediction and the map snapshot (stage 1).
+  t0 = Clock::now();
+  const bool first = !has_last_;
+  const bool mapped = !first && (state_ == TrackingState::kTracking || state_ == TrackingState::kLost);
+  const bool lost = state_ == TrackingState::kLost;
+  LocalMap local;
+  bool map_changed = false;
+  if (mapped) map_changed = sync_with_map(&local);
+  const bool imu_available = options_.use_imu && !first && imu_covers(last_.t_ns, input.t_ns);
+  NavState pred{last_.T_w_b, last_.v_w};
+  ImuBias bias = last_.bias;
+  bool imu_prediction = false, against_keyframe = false;
+  if (!first && mapped && imu_initialized_ && imu_available) {
+    try {
+      if ((map_changed || imu_just_initialized_ || !last_information_) && reference_.id != kNoKeyFrame &&
+          imu_from_keyframe_ && imu_covers(reference_.t_ns, input.t_ns)) {
+        bias = reference_.bias;
+        pred = propagate_imu(NavState{reference_.T_w_b, reference_.v_w}, reference_.t_ns, bias,
+                             imu_buffer_, input.t_ns, g_w);
+        against_keyframe = true;
+      } else {
+        pred = propagate_imu(NavState{last_.T_w_b, last_.v_w}, last_.t_ns, bias, imu_buffer_,
+                             input.t_ns, g_w);
+      }
+      imu_prediction = true;
+    } catch (const Error&) {
+      imu_prediction = against_keyframe = false;
+      pred = NavState{last_.T_w_b, last_.v_w};
+    }
+  }
+  if (!first && !imu_prediction) {
+    SE3 T = before_last_ ? constant_velocity_prediction(before_last_->second, before_last_->first,
+                                                        last_.T_w_b, last_.t_ns, input.t_ns)
+                         : last_.T_w_b;
+    if (imu_available) {
+      try {
+        T = SE3(last_.T_w_b.rotation() * gyro_rotation(imu_buffer_, last_.t_ns, input.t_ns, bias.b_g),
+                T.translation());
+      } catch (const Error&) {
+      }
+    }
+    pred.T_w_b = T;
+    if (before_last_) {
+      pred.v_w = constant_velocity_estimate(before_last_->second, before_last_->first, last_.T_w_b, last_.t_ns);
+    }
+  }
+  if (mapped) extend_imu_from_keyframe(input.t_ns);
+  const bool rotation_known = !first && (imu_available || mapped);
+
+  // Flow seeds: map points at their projections, the rest turned by the predicted rotation.
+  if (!first) {
+    for (std::size_t k = 0; k < nc; ++k) {
+      CameraWork& w = work[k];
+      const FrameCamera& pc = last_.cameras[k];
+      w.prev_uv.resize(pc.size());
+      for (std::size_t i = 0; i < pc.size(); ++i) w.prev_uv[i] = pc.keypoints[i].uv;
+      const std::vector<Eigen::Vector2f> fallback =
+          rotation_known ? rotation_compensated_seeds(rig_.model(k), camera_rotation(rig_, k, pred.T_w_b, last_.T_w_b), w.prev_uv)
+                         : w.prev_uv;
+      if (mapped) {
+        guided_flow_seeds(rig_, k, pred.T_w_b, local, pc.point_ids, fallback, &w.seeds, &w.guided, &w.predicted);
+      } else {
+        w.seeds = fallback;
+        w.guided.assign(fallback.size(), 0);
+        w.predicted.assign(fallback.size(), Eigen::Vector2f::Zero());
+      }
+    }
+  }
+  result.timings.stage1_ms += ms_since(t0);
+
+  // ---- Flow of every previous track.
+  t0 = Clock::now();
+  if (!first) {
+    for_each_camera([&](std::size_t k) {
+      trackers_[k].track(work[k].prev_uv, work[k].seeds, &work[k].flowed_uv, &work[k].ok);
+    });
+  }
+  result.timings.flow_ms += ms_since(t0);
+
+  // ---- Stage 1: bounded search of the guided tracks.
+  t0 = Clock::now();
+  for (std::size_t k = 0; k < nc && !first; ++k) {
+    CameraWork& w = work[k];
+    const FrameCamera& pc = last_.cameras[k];
+    for (std::size_t i = 0; i < pc.size(); ++i) {
+      if (!w.ok[i]) continue;
+      Keypoint kp = pc.keypoints[i];
+      kp.uv = w.flowed_uv[i];
+      MapPointId pid = mapped ? pc.point_ids[i] : kNoMapPoint;
+      float err = 0.0f;
+      if (pid != kNoMapPoint) {
+        if (!w.guided[i]) {
+          pid = kNoMapPoint;  // the point left the local map or its projection left the image
+        } else if (!within_search_radius(kp.uv, w.predicted[i], lost ? options_.lost_search_radius_px
+                                                                        : options_.search_radius_px)) {
+          pid = kNoMapPoint;
+          ++result.cameras[k].stage1_rejected;
+          dropped_links_.insert(pc.track_ids[i]);
+        } else {
+          err = (kp.uv - w.predicted[i]).norm();
+          w.visible.push_back(pc.point_ids[i]);
+        }
+      }
+      w.add(kp, pc.track_ids[i], pid, static_cast<int>(i), err);
+    }
+    result.cameras[k].flowed = static_cast<int>(w.size());
+  }
+  result.timings.stage1_ms += ms_since(t0);
+
+  // ---- Detection where a camera runs short of tracks (always while lost, to find the map).
+  t0 = Clock::now();
+  const int detect_below = static_cast<int>(std::ceil(options_.detect_below_ratio * options_.max_tracks_per_camera));
+  std::vector<uint8_t> detect(nc, 0);
+  for (std::size_t k = 0; k < nc; ++k) {
+    detect[k] = first || lost || static_cast<int>(work[k].size()) < detect_below ? 1 : 0;
+    result.cameras[k].ran_detection = detect[k] != 0;
+  }
+  for_each_camera([&](std::size_t k) {
+    if (detect[k]) trackers_[k].detect(frontend_, work[k].positions(), &work[k].detections);
+  });
+  for (std::size_t k = 0; k < nc; ++k) {
+    if (detect[k] && work[k].detections.scale_factor > 0.0f) scale_factor_ = work[k].detections.scale_factor;
+  }
+  result.timings.extraction_ms += ms_since(t0);
+
+  // ---- Stage 1: re-attach local-map points to fresh detections; new tracks from the rest.
+  t0 = Clock::now();
+  const double max_descriptor_distance = frontend_.descriptor_kind() == DescriptorKind::kBinary256
+                                             ? static_cast<double>(options_.descriptor_max_distance)
+                                             : frontend_.distance_thresholds().loose;
+  for (std::size_t k = 0; k < nc; ++k) {
+    CameraWork& w = work[k];
+    if (!detect[k]) continue;
+    const FeatureSet& det = w.detections;
+    std::vector<uint8_t> used(det.size(), 0);
+    if (mapped) {
+      std::vector<MapPointId> tracked;
+      for (MapPointId pid : w.point_ids) {
+        if (pid != kNoMapPoint) tracked.push_back(pid);
+      }
+      std::sort(tracked.begin(), tracked.end());
+      const std::vector<ProjectedPoint> projected =
+          project_local_points(rig_, k, pred.T_w_b, local, tracked, trackers_[k].valid_mask());
+      for (const ProjectedPoint& p : projected) w.visible.push_back(local.points()[p.local_index].id);
+      const double radius = lost ? options_.lost_search_radius_px : options_.descriptor_search_radius_px;
+      for (const auto& [q, d] : reattach_by_descriptor(frontend_, local, projected, det, radius,
+                                                       max_descriptor_distance, options_.descriptor_ratio)) {
+        const ProjectedPoint& p = projected[q];
+        w.add(det.keypoints[d], -1, local.points()[p.local_index].id, -1, (det.keypoints[d].uv - p.uv).norm());
+        used[d] = 1;
+        ++result.cameras[k].reattached;
+      }
+    }
+    std::vector<Keypoint> candidates;
+    std::vector<int> candidate_index;
+    for (std::size_t d = 0; d < det.size(); ++d) {
+      if (used[d]) continue;
+      candidates.push_back(det.keypoints[d]);
+      candidate_index.push_back(static_cast<int>(d));
+    }
+    const int room = options_.max_tracks_per_camera - static_cast<int>(w.size());
+    const CameraModel& model = rig_.model(k);
+    for (int c : select_spread_keypoints(candidates, w.positions(), options_.min_track_distance_px, room,
+                                         model.width(), model.height())) {
+      w.add(det.keypoints[candidate_index[c]], -1, kNoMapPoint, -1, 0.0f);
+      ++result.cameras[k].detected;
+    }
+  }
+
+  // ---- Stage 1: cross-view epipolar check of map points seen by two or more cameras.
+  if (mapped && nc > 1) {
+    std::vector<CrossViewObservation> obs;
+    for (std::size_t k = 0; k < nc; ++k) {
+      const CameraWork& w = work[k];
+      for (std::size_t i = 0; i < w.size(); ++i) {
+        if (w.point_ids[i] == kNoMapPoint) continue;
+        obs.push_back({w.point_ids[i], static_cast<int>(k), static_cast<int>(i),
+                       w.keypoints[i].uv.cast<double>(), w.prediction_error[i]});
+      }
+    }
+    for (int r : cross_view_epipolar_check(rig_, obs, options_.epipolar_threshold_deg * kDegToRad)) {
+      CameraWork& w = work[obs[r].camera];
+      w.point_ids[obs[r].index] = kNoMapPoint;
+      if (w.track_ids[obs[r].index] >= 0) dropped_links_.insert(w.track_ids[obs[r].index]);
+      ++result.cameras[obs[r].camera].epipolar_rejected;
+    }
+  }
+  result.timings.stage1_ms += ms_since(t0);
+
+  // ---- Motion-only BA on the body state, all cameras pooled.
+  t0 = Clock::now();
+  NavState estimate = pred;
+  ImuBias estimate_bias = bias;
+  bool good = false;
+  if (mapped) {
+    MotionOnlyBaProblem problem;
+    problem.rig = &rig_;
+    problem.frame.t_ns = input.t_ns;
+    problem.frame.T_w_b = pred.T_w_b;
+    problem.frame.v_w = pred.v_w;
+    problem.frame.bias = bias;
+    std::vector<std::pair<int, int>> where;  // (camera, index) of each observation
+    for (std::size_t k = 0; k < nc; ++k) {
+      const CameraWork& w = work[k];
+      for (std::size_t i = 0; i < w.size(); ++i) {
+        if (w.point_ids[i] == kNoMapPoint) continue;
+        const LocalMapPoint* p = local.find(w.point_ids[i]);
+        if (p == nullptr) continue;
+        MotionOnlyObservation o;
+        o.camera = static_cast<int>(k);
+        o.P_w = p->P_w;
+        o.uv = w.keypoints[i].uv.cast<double>();
+        o.octave = std::max(0, w.keypoints[i].octave);
+        o.depth = input.depth.size() == nc ? depth_at(input.depth[k], w.keypoints[i].uv) : 0.0;
+        problem.observations.push_back(o);
+        where.emplace_back(static_cast<int>(k), static_cast<int>(i));
+      }
+    }
+    const bool with_imu = imu_prediction;
+    if (with_imu) {
+      BaKeyframe previous;
+      if (against_keyframe) {
+        previous.t_ns = reference_.t_ns;
+        previous.T_w_b = reference_.T_w_b;
+        previous.v_w = reference_.v_w;
+        previous.bias = reference_.bias;
+        problem.imu = *imu_from_keyframe_;
+      } else {
+        previous.t_ns = last_.t_ns;
+        previous.T_w_b = last_.T_w_b;
+        previous.v_w = last_.v_w;
+        previous.bias = last_.bias;
+        PreintegratedImu imu(last_.bias, noise_);
+        imu.add_samples(imu_buffer_, last_.t_ns, input.t_ns);
+        problem.imu = imu;
+        if (last_information_ && last_information_->rows() == 15) {
+          problem.previous_prior_information = Eigen::Matrix<double, 15, 15>(*last_information_);
+        }
+      }
+      problem.previous = previous;
+    }
+    if (with_imu || problem.observations.size() >= 3) {
+      MotionOnlyBaReport report;
+      bool solved = true;
+      try {
+        report = motion_only_bundle_adjustment(&problem, motion_ba_options(options_, scale_factor_));
+      } catch (const Error&) {
+        solved = false;
+      }
+      if (solved) {
+        for (std::size_t j = 0; j < where.size(); ++j) {
+          if (!report.outlier[j]) continue;
+          CameraWork& w = work[where[j].first];
+          w.point_ids[where[j].second] = kNoMapPoint;
+          if (w.track_ids[where[j].second] >= 0) dropped_links_.insert(w.track_ids[where[j].second]);
+          ++result.cameras[where[j].first].ba_outliers;
+        }
+        result.map_inliers = report.num_inliers;
+        good = report.num_inliers >= options_.min_tracked_total;
+        if (good || with_imu) {
+          estimate.T_w_b = problem.frame.T_w_b;
+          estimate.v_w = problem.frame.v_w;
+          estimate_bias = problem.frame.bias;
+        }
+        last_information_.reset();
+        if (with_imu && report.information.rows() == 15) last_information_ = report.information;
+      }
+    }
+    if (!good) {
+      // Not enough map support for a visual pose: without the IMU the links found at the
+      // predicted pose are not trusted either.
+      if (!with_imu) {
+        for (CameraWork& w : work) std::fill(w.point_ids.begin(), w.point_ids.end(), kNoMapPoint);
+        result.map_inliers = 0;
+      }
+    }
+    if (!with_imu && !good) {
+      estimate = pred;
+    } else if (!with_imu) {
+      estimate.v_w = (estimate.T_w_b.translation() - last_.T_w_b.translation()) /
+                     (1e-9 * static_cast<double>(input.t_ns - last_.t_ns));
+    }
+    result.used_imu = with_imu;
+  }
+  result.timings.motion_ba_ms += ms_since(t0);
+
+  // ---- Stage 2: 2D-2D check of the tracks without map points, per camera.
+  t0 = Clock::now();
+  for (std::size_t k = 0; k < nc && !first; ++k) {
+    CameraWork& w = work[k];
+    std::vector<int> idx;
+    std::vector<Eigen::Vector2f> a, b;
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      if (w.prev_index[i] < 0 || w.point_ids[i] != kNoMapPoint) continue;
+      idx.push_back(static_cast<int>(i));
+      a.push_back(last_.cameras[k].keypoints[w.prev_index[i]].uv);
+      b.push_back(w.keypoints[i].uv);
+    }
+    std::optional<Eigen::Matrix3d> R_prev_cur;
+    if (rotation_known) R_prev_cur = camera_rotation(rig_, k, last_.T_w_b, estimate.T_w_b);
+    const Stage2Result s2 = check_tracks_2d(rig_.model(k), a, b, R_prev_cur, options_,
+                                            mix_seed(options_.seed, input.index, k));
+    std::vector<uint8_t> keep(w.size(), 1);
+    for (std::size_t j = 0; j < idx.size(); ++j) {
+      if (!s2.inlier[j]) {
+        keep[idx[j]] = 0;
+        ++result.cameras[k].stage2_outliers;
+      } else if (!s2.checked) {
+        w.inlier[idx[j]] = false;  // kept, but nothing verified it
+      }
+    }
+    CameraWork kept;
+    kept.visible = std::move(w.visible);
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      if (!keep[i]) continue;
+      kept.add(w.keypoints[i], w.track_ids[i], w.point_ids[i], w.prev_index[i], w.prediction_error[i]);
+      kept.inlier.back() = w.inlier[i];
+    }
+    kept.detections = std::move(w.detections);
+    w = std::move(kept);
+  }
+  result.timings.stage2_ms += ms_since(t0);
+
+  // ---- Track ids of new tracks, in camera order.
+  for (CameraWork& w : work) {
+    for (int64_t& id : w.track_ids) {
+      if (id < 0) id = next_track_id_++;
+    }
+  }
+
+  // ---- Map statistics (ORB-SLAM's visible / found counts for point culling).
+  if (mapped) {
+    std::vector<MapPointId> visible, found;
+    for (const CameraWork& w : work) {
+      visible.insert(visible.end(), w.visible.begin(), w.visible.end());
+      for (MapPointId pid : w.point_ids) {
+        if (pid != kNoMapPoint) found.push_back(pid);
+      }
+    }
+    for (std::vector<MapPointId>* v : {&visible, &found}) {
+      std::sort(v->begin(), v->end());
+      v->erase(std::unique(v->begin(), v->end()), v->end());
+    }
+    std::lock_guard<std::mutex> lock(map_->update_mutex());
+    for (MapPointId pid : visible) {
+      if (MapPoint* p = map_->point(pid); p != nullptr && !p->bad) ++p->visible;
+    }
+    for (MapPointId pid : found) {
+      if (MapPoint* p = map_->point(pid); p != nullptr && !p->bad) ++p->found;
+    }
+  }
+
+  // ---- State machine.
+  if (mapped) {
+    if (good) {
+      state_ = TrackingState::kTracking;
+    } else if (state_ == TrackingState::kTracking) {
+      state_ = TrackingState::kLost;
+      lost_since_ns_ = input.t_ns;
+    } else if (1e-9 * static_cast<double>(input.t_ns - lost_since_ns_) > options_.max_coast_s) {
+      state_ = TrackingState::kNeedsNewMap;
+    }
+  }
+
+  // ---- The output frame.
+  Frame& frame = result.frame;
+  frame.index = input.index;
+  frame.t_ns = input.t_ns;
+  frame.T_w_b = first ? SE3() : estimate.T_w_b;
+  frame.v_w = first ? Eigen::Vector3d::Zero() : estimate.v_w;
+  frame.bias = first ? ImuBias() : estimate_bias;
+  frame.reference_keyframe = mapped ? reference_.id : kNoKeyFrame;
+  if (mapped && imu_from_keyframe_ && imu_from_keyframe_->dt() > 0.0) frame.imu_from_keyframe = imu_from_keyframe_;
+  frame.cameras.resize(nc);
+  for (std::size_t k = 0; k < nc; ++k) {
+    CameraWork& w = work[k];
+    FrameCamera& c = frame.cameras[k];
+    c.keypoints = std::move(w.keypoints);
+    c.track_ids = std::move(w.track_ids);
+    c.point_ids = std::move(w.point_ids);
+    c.inlier = std::move(w.inlier);
+    c.image = images[k];
+    c.depth.assign(c.keypoints.size(), 0.0f);
+    if (input.depth.size() == nc) {
+      c.depth_image = input.depth[k];
+      for (std::size_t i = 0; i < c.size(); ++i) c.depth[i] = depth_at(input.depth[k], c.keypoints[i].uv);
+    }
+    CameraTrackingStats& s = result.cameras[k];
+    s.tracks = static_cast<int>(c.size());
+    s.map_points = static_cast<int>(std::count_if(c.point_ids.begin(), c.point_ids.end(),
+                                                  [](MapPointId p) { return p != kNoMapPoint; }));
+    s.lost = s.tracks < options_.min_tracked_per_camera;
+  }
+
+  // ---- Keyframe decision.
+  ++frames_since_keyframe_;
+  if (mapped && state_ == TrackingState::kTracking && reference_.id != kNoKeyFrame) {
+    KeyframePolicyInput in;
+    in.frames_since_keyframe = frames_since_keyframe_;
+    in.seconds_since_keyframe = 1e-9 * static_cast<double>(input.t_ns - std::max(reference_.t_ns, last_keyframe_request_ns_));
+    in.tracked_map_points = result.map_inliers;
+    in.reference_map_points = reference_.map_points;
+    in.camera_tracks_at_keyframe = reference_.camera_tracks;
+    in.camera_tracks_surviving.assign(nc, 0);
+    double parallax_sum = 0.0;
+    int parallax_count = 0;
+    for (std::size_t k = 0; k < nc && k < reference_.track_uv.size(); ++k) {
+      std::vector<Eigen::Vector2f> uv_kf, uv_cur;
+      const FrameCamera& c = frame.cameras[k];
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        const auto it = reference_.track_uv[k].find(c.track_ids[i]);
+        if (it == reference_.track_uv[k].end()) continue;
+        uv_kf.push_back(it->second);
+        uv_cur.push_back(c.keypoints[i].uv);
+      }
+      in.camera_tracks_surviving[k] = static_cast<int>(uv_kf.size());
+      int used = 0;
+      const double m = mean_rotation_compensated_parallax(
+          rig_.model(k), camera_rotation(rig_, k, frame.T_w_b, reference_.T_w_b), uv_kf, uv_cur, &used);
+      parallax_sum += m * used;
+      parallax_count += used;
+    }
+    in.mean_parallax_px = parallax_count > 0 ? parallax_sum / parallax_count : 0.0;
+    result.keyframe = decide_keyframe(in, options_.keyframe);
+    if (result.keyframe.make) {
+      last_keyframe_request_ns_ = input.t_ns;
+      frames_since_keyframe_ = 0;
+    }
+  }
+
+  // ---- Hand the frame to the initializer until it builds the map.
+  if (state_ == TrackingState::kNotInitialized && initializer_ != nullptr) {
+    Frame attempt = frame;
+    bool imu_init = false;
+    if (initializer_->initialize(input, &attempt, map_, &imu_init)) {
+      for (std::size_t k = 0; k < nc; ++k) {
+        if (attempt.cameras.size() != nc || attempt.cameras[k].track_ids != frame.cameras[k].track_ids ||
+            attempt.cameras[k].point_ids.size() != frame.cameras[k].size()) {
+          throw Error("tracker: the initializer changed the frame's tracks");
+        }
+      }
+      frame = std::move(attempt);
+      result.initialized_now = true;
+      result.state = TrackingState::kTracking;
+      for (std::size_t k = 0; k < nc; ++k) {
+        const FrameCamera& c = frame.cameras[k];
+        result.cameras[k].map_points = static_cast<int>(std::count_if(
+            c.point_ids.begin(), c.point_ids.end(), [](MapPointId p) { return p != kNoMapPoint; }));
+      }
+    }
+    if (result.initialized_now) {
+      has_last_ = true;
+      adopt_state(frame, imu_init);
+      trim_imu_buffer(frame.t_ns - kNotInitializedImuKeepNs);
+      result.timings.total_ms = ms_since(t_begin);
+      return result;
+    }
+  }
+
+  // ---- Remember this frame.
+  result.state = state_;
+  if (has_last_) before_last_ = std::make_pair(last_.t_ns, last_.T_w_b);
+  last_ = frame;
+  has_last_ = true;
+  imu_just_initialized_ = imu_just_initialized_ && !mapped;
+  pose_history_.emplace_back(frame.t_ns, frame.T_w_b);
+  if (pose_history_.size() > kPoseHistory) pose_history_.erase(pose_history_.begin());
+  {
+    // Forget rejected links of tracks that ended.
+    std::unordered_set<int64_t> alive;
+    for (const FrameCamera& c : frame.cameras) alive.insert(c.track_ids.begin(), c.track_ids.end());
+    for (auto it = dropped_links_.begin(); it != dropped_links_.end();) {
+      it = alive.count(*it) ? std::next(it) : dropped_links_.erase(it);
+    }
+  }
+  const int64_t keep_from = mapped && reference_.id != kNoKeyFrame
+                                ? std::min(reference_.t_ns, frame.t_ns)
+                                : frame.t_ns - kNotInitializedImuKeepNs;
+  trim_imu_buffer(keep_from);
+  result.timings.total_ms = ms_since(t_begin);
+  return result;
+}
+
+}  // namespace geoflow

@@ -1,0 +1,157 @@
+// The multi-camera tracker: per multi-frame, IMU (or constant-velocity) prediction, Stage 1
+// (pose-guided flow, descriptor re-attachment, cross-view check), motion-only BA, Stage 2
+// (2D-2D check per camera), keyframe decision, and the state machine around them.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <random>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "camera/rig.h"
+#include "features/frontend.h"
+#include "imu/preintegration.h"
+#include "io/dataset_reader.h"
+#include "map/frame.h"
+#include "map/map.h"
+#include "tracking/feature_tracker.h"
+#include "tracking/keyframe_policy.h"
+#include "tracking/local_map.h"
+#include "tracking/tracker_initializer.h"
+#include "tracking/tracking_options.h"
+
+namespace geoflow {
+
+// kNotInitialized: features are tracked and frames go to the initializer.
+// kTracking: the pose comes from map points (motion-only BA).
+// kLost: too few map-point inliers; the pose coasts on the IMU (or constant velocity) for up to
+//        max_coast_s while Stage 1 keeps trying to re-attach the map.
+// kNeedsNewMap: coasting ran out; the owner must call start_new_map() (no reset loop).
+enum class TrackingState { kNotInitialized, kTracking, kLost, kNeedsNewMap };
+const char* tracking_state_name(TrackingState state);
+
+// Wall milliseconds of one process() call by stage.
+struct TrackingTimings {
+  double flow_ms = 0.0;        // pyramids and Lucas-Kanade (all cameras)
+  double extraction_ms = 0.0;  // feature detection for new tracks
+  double stage1_ms = 0.0;      // prediction, map snapshot, guided seeds and checks, re-attachment, cross-view
+  double stage2_ms = 0.0;      // 2D-2D RANSAC per camera
+  double motion_ba_ms = 0.0;
+  double total_ms = 0.0;
+};
+
+struct CameraTrackingStats {
+  int tracks = 0;             // keypoints in the output frame
+  int map_points = 0;         // of those, linked to a map point (motion-BA inliers)
+  int flowed = 0;             // tracks continued by flow from the previous frame
+  int detected = 0;           // new tracks from detection
+  int reattached = 0;         // local-map points re-attached by descriptor search
+  int stage1_rejected = 0;    // guided flow ended outside the search radius
+  int epipolar_rejected = 0;  // cross-view check
+  int ba_outliers = 0;
+  int stage2_outliers = 0;    // tracks cut by the 2D-2D check
+  bool ran_detection = false;
+  bool lost = false;          // fewer than min_tracked_per_camera tracks
+};
+
+struct TrackingResult {
+  TrackingState state = TrackingState::kNotInitialized;
+  Frame frame;                 // this frame: state, tracks, map links, imu_from_keyframe
+  KeyframeDecision keyframe;   // make a keyframe from `frame`
+  TrackingTimings timings;
+  std::vector<CameraTrackingStats> cameras;
+  int map_inliers = 0;         // map-point observations kept by motion-only BA
+  bool used_imu = false;       // IMU propagation and the IMU factor were used
+  bool initialized_now = false;  // the initializer succeeded on this frame
+};
+
+class Tracker {
+ public:
+  // rig: copied; frontend and map (and initializer, may be null) must outlive the tracker.
+  // noise: the IMU noise model used for pre-integration.
+  Tracker(const Rig& rig, const FeatureFrontend& frontend, const TrackingOptions& options,
+          const ImuNoise& noise, Map* map, TrackerInitializer* initializer = nullptr);
+
+  // Tracks one multi-frame (one 8-bit image per rig camera, of the calibrated size; colour is
+  // converted). Timestamps must increase. Throws Error on malformed input.
+  TrackingResult process(const MultiFrame& input);
+
+  // Starts tracking from a state set by the caller: `frame` must be the frame the last
+  // process() returned (same index and track ids), now carrying its pose, velocity, bias,
+  // reference keyframe and point_ids; the map holds that keyframe and the points.
+  void initialize_from(const Frame& frame, bool imu_initialized);
+
+  // After the mapper's IMU initialisation (gravity-aligned metric map with velocities and
+  // biases): the next frame is predicted from the newest keyframe's state with the IMU.
+  void set_imu_initialized(bool initialized);
+  bool imu_initialized() const { return imu_initialized_; }
+
+  // Continue in a fresh (empty) map: back to kNotInitialized; feature tracks are kept, their
+  // map links dropped; the initializer is reset.
+  void start_new_map(Map* map);
+  // Forget everything (tracks, state, map links); the next frame is a first frame.
+  void reset();
+
+  TrackingState state() const { return state_; }
+  const TrackingOptions& options() const { return options_; }
+
+ private:
+  struct CameraWork;  // per-camera scratch of one process() call
+  struct ReferenceInfo {
+    KeyFrameId id = kNoKeyFrame;
+    int64_t t_ns = 0;
+    SE3 T_w_b;
+    Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
+    ImuBias bias;
+    int map_points = 0;
+    std::vector<std::unordered_map<int64_t, Eigen::Vector2f>> track_uv;  // per camera
+    std::vector<int> camera_tracks;
+  };
+
+  // Runs fn(k) for every camera, on options_.threads threads (1 = inline).
+  void for_each_camera(const std::function<void(std::size_t)>& fn) const;
+  std::vector<cv::Mat> gray_images(const MultiFrame& input) const;
+  void append_imu(const ImuSamples& samples);
+  void trim_imu_buffer(int64_t keep_from_ns);
+  bool imu_covers(int64_t t0, int64_t t1) const;
+  // Reads the map under its lock: the reference (newest) keyframe, map links of recent
+  // keyframes for the tracks, the local map. When the reference keyframe is new or its state
+  // moved, re-anchors the last frame on it and returns true.
+  bool sync_with_map(LocalMap* local);
+  void rebuild_imu_from_keyframe();
+  void extend_imu_from_keyframe(int64_t t_now_ns);
+  void adopt_state(const Frame& frame, bool imu_initialized);
+
+  Rig rig_;
+  const FeatureFrontend& frontend_;
+  TrackingOptions options_;
+  ImuNoise noise_;
+  Map* map_;
+  TrackerInitializer* initializer_;
+  std::vector<FeatureTracker> trackers_;
+
+  TrackingState state_ = TrackingState::kNotInitialized;
+  bool imu_initialized_ = false;
+  bool imu_just_initialized_ = false;
+  bool has_last_ = false;
+  Frame last_;
+  std::optional<std::pair<int64_t, SE3>> before_last_;  // for the constant-velocity model
+  std::vector<std::pair<int64_t, SE3>> pose_history_;   // recent frames, to re-anchor on map changes
+  std::optional<Eigen::MatrixXd> last_information_;     // 15x15 of the last IMU motion BA
+  ImuSamples imu_buffer_;
+  ReferenceInfo reference_;
+  std::optional<PreintegratedImu> imu_from_keyframe_;  // reference keyframe -> last frame
+  int64_t imu_from_keyframe_end_ns_ = 0;
+  int frames_since_keyframe_ = 0;
+  int64_t last_keyframe_request_ns_ = 0;
+  int64_t lost_since_ns_ = 0;
+  int64_t next_track_id_ = 0;
+  std::unordered_set<int64_t> dropped_links_;  // tracks whose map link was rejected: not re-adopted
+  float scale_factor_ = 1.2f;
+};
+
+}  // namespace geoflow
