@@ -64,4 +64,22 @@ class VelocityBiasPriorFactor final : public ceres::SizedCostFunction<9, 3, 3, 3
   Matrix9d sqrt_info_;
 };
 
+using Matrix15d = Eigen::Matrix<double, 15, 15>;
+
+// Prior on a full inertial state [log(T_prior^-1 T); v - v0; b_g - b_g0; b_a - b_a0] with a
+// 15x15 information in that order (the marginal of a previous motion-only BA). Parameter blocks:
+// pose (7, SE3Manifold), velocity (3), b_g (3), b_a (3).
+class InertialStatePriorFactor final : public ceres::SizedCostFunction<15, 7, 3, 3, 3> {
+ public:
+  InertialStatePriorFactor(const SE3& T_prior, const Vector9d& v_bg_ba_prior,
+                           const Matrix15d& information);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  SE3 T_prior_inverse_;
+  Vector9d v_bg_ba_prior_;
+  Matrix15d sqrt_info_;
+};
+
 }  // namespace geoflow

@@ -1,5 +1,6 @@
 #include "backend/reprojection_factor.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "backend/se3_manifold.h"
@@ -48,7 +49,26 @@ bool reprojection_residual(const Rig& rig, const ReprojectionMeasurement& m, boo
   return true;
 }
 
+bool inside_field_of_view(const Rig& rig, int camera, const SE3& T_w_b, const Eigen::Vector3d& P_w,
+                          double margin_rad) {
+  const std::size_t k = static_cast<std::size_t>(camera);
+  Eigen::Vector2d uv;
+  if (!rig.project(k, T_w_b, P_w, &uv)) return false;
+  const Eigen::Vector3d p_c = rig.T_b_c(k).inverse() * (T_w_b.inverse() * P_w);
+  const double theta = std::atan2(p_c.head<2>().norm(), p_c.z());
+  return theta <= rig.model(k).max_half_fov() - margin_rad;
+}
+
 namespace {
+
+template <int Rows>
+void fill_invalid(double* residuals, double** jacobians, int num_blocks, const int* block_sizes) {
+  for (int i = 0; i < Rows; ++i) residuals[i] = i < 2 ? kInvalidProjectionResidual : 0.0;
+  if (!jacobians) return;
+  for (int b = 0; b < num_blocks; ++b) {
+    if (jacobians[b]) std::fill(jacobians[b], jacobians[b] + Rows * block_sizes[b], 0.0);
+  }
+}
 
 template <int Rows>
 bool evaluate_free_point(const Rig& rig, const ReprojectionMeasurement& m,
@@ -62,7 +82,9 @@ bool evaluate_free_point(const Rig& rig, const ReprojectionMeasurement& m,
   double r[3];
   if (!reprojection_residual(rig, m, Rows == 3, T_w_b, P_w, r, j_pose ? &Jp : nullptr,
                              j_point ? &Jx : nullptr)) {
-    return false;
+    constexpr int kSizes[2] = {7, 3};
+    fill_invalid<Rows>(residuals, jacobians, 2, kSizes);
+    return true;
   }
   for (int i = 0; i < Rows; ++i) residuals[i] = r[i];
   if (j_pose) {
@@ -85,7 +107,9 @@ bool evaluate_fixed_point(const Rig& rig, const ReprojectionMeasurement& m,
   Eigen::Matrix<double, 3, 6> Jp;
   double r[3];
   if (!reprojection_residual(rig, m, Rows == 3, T_w_b, P_w, r, j_pose ? &Jp : nullptr, nullptr)) {
-    return false;
+    constexpr int kSizes[1] = {7};
+    fill_invalid<Rows>(residuals, jacobians, 1, kSizes);
+    return true;
   }
   for (int i = 0; i < Rows; ++i) residuals[i] = r[i];
   if (j_pose) {

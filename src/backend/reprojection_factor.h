@@ -33,6 +33,19 @@ bool reprojection_residual(const Rig& rig, const ReprojectionMeasurement& m, boo
                            Eigen::Matrix<double, 3, 6>* J_pose,
                            Eigen::Matrix<double, 3, 3>* J_point);
 
+// True when camera k projects P_w and the point is at least margin_rad inside the model's
+// field of view (max_half_fov). The problems use it to decide which observations take part: a
+// point right at a fisheye's rim would flip in and out of the valid region between steps.
+bool inside_field_of_view(const Rig& rig, int camera, const SE3& T_w_b, const Eigen::Vector3d& P_w,
+                          double margin_rad);
+
+// Whitened value of each pixel row of a factor whose point the camera model rejects (behind the
+// camera, beyond its field of view), with zero Jacobians. Ceres rejects a whole step when any
+// residual fails to evaluate, so one point leaving the field of view would stall the solver;
+// this constant instead costs more than any inlier (so LM does not gain by pushing points out
+// of view) and the problems flag such observations as outliers after the round.
+constexpr double kInvalidProjectionResidual = 30.0;
+
 // Parameter blocks: pose (7, SE3Manifold), point P_w (3).
 // The rig must outlive the factor (it is held by reference: one rig serves every factor).
 class ReprojectionFactor final : public ceres::SizedCostFunction<2, 7, 3> {

@@ -121,7 +121,7 @@ TEST(ReprojectionFactor, ResidualIsWhitenedPixelAndDepthError) {
   EXPECT_NEAR(r[2], 2.0, 1e-9);
 }
 
-TEST(ReprojectionFactor, PointBehindPinholeFailsEvaluation) {
+TEST(ReprojectionFactor, PointBehindPinholeGivesConstantPenaltyAndZeroJacobian) {
   const Rig rig = test::make_mixed_test_rig();
   const SE3 T_w_b;
   const Eigen::Vector3d P_w(-3.0, 0.0, 0.0);  // behind the front pinhole camera
@@ -131,7 +131,17 @@ TEST(ReprojectionFactor, PointBehindPinholeFailsEvaluation) {
   const PoseParams pose = pose_to_params(T_w_b);
   const double* params[2] = {pose.data(), P_w.data()};
   double r[2];
-  EXPECT_FALSE(f.Evaluate(params, r, nullptr));
+  double J0[14], J1[6];
+  std::fill(J0, J0 + 14, 1.0);
+  std::fill(J1, J1 + 6, 1.0);
+  double* jac[2] = {J0, J1};
+  ASSERT_TRUE(f.Evaluate(params, r, jac));
+  EXPECT_EQ(r[0], kInvalidProjectionResidual);
+  EXPECT_EQ(r[1], kInvalidProjectionResidual);
+  for (double v : J0) EXPECT_EQ(v, 0.0);
+  for (double v : J1) EXPECT_EQ(v, 0.0);
+  EXPECT_FALSE(inside_field_of_view(rig, 0, T_w_b, P_w, 0.0));
+  EXPECT_TRUE(inside_field_of_view(rig, 0, T_w_b, Eigen::Vector3d(3.0, 0.1, 0.2), 0.0));
 }
 
 TEST(ReprojectionFactor, DepthVariantRejectsMissingDepth) {

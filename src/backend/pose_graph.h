@@ -1,0 +1,64 @@
+// Pose-graph optimisation after a loop closure: 4-DoF (x, y, z, yaw) for visual-inertial maps,
+// whose roll and pitch are observable from gravity, and 6-DoF SE(3) for visual-only maps.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "geometry/se3.h"
+
+namespace geoflow {
+
+struct PoseGraphNode {
+  SE3 T_w_b;
+  bool fixed = false;
+};
+
+// Relative pose T_i_j (p_i = T_i_j p_j) with information in the tangent order [rho; phi].
+// Odometry edges normally come from the current estimates (so they are satisfied before the
+// loop edges pull); loop edges from loop verification. Loop edges get a Cauchy kernel.
+struct PoseGraphEdge {
+  int i = 0;
+  int j = 0;
+  SE3 T_i_j;
+  Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Identity();
+  bool loop = false;
+};
+
+struct PoseGraphOptions {
+  int max_iterations = 100;
+  double max_solver_time_s = 2.0;
+  double loop_cauchy_scale = 1.0;  // whitened units; <= 0 disables the kernel
+  int num_threads = 1;
+};
+
+struct PoseGraphReport {
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  int iterations = 0;
+  bool converged = false;
+  double solve_time_s = 0.0;
+  int gauge_node = -1;  // node fixed for the gauge when none was fixed
+  std::string message;
+};
+
+// The edge T_i_j that the current estimates of nodes i and j satisfy exactly.
+PoseGraphEdge odometry_edge(const std::vector<PoseGraphNode>& nodes, int i, int j,
+                            const Eigen::Matrix<double, 6, 6>& information);
+
+// SE(3) graph with RelativePoseFactor edges on the SE3 manifold. Writes the optimised poses
+// into *nodes. If no node is fixed, node 0 is fixed for the gauge. Throws geoflow::Error for
+// an edge whose indices are out of range.
+PoseGraphReport optimize_pose_graph_6dof(std::vector<PoseGraphNode>* nodes,
+                                         const std::vector<PoseGraphEdge>& edges,
+                                         const PoseGraphOptions& options = PoseGraphOptions());
+
+// 4-DoF graph: each node's position and yaw are optimised, its roll and pitch kept. Edge
+// residuals follow PoseGraph4DofFactor, with the roll/pitch of node i taken from its current
+// estimate; the 4x4 information is the 6x6 one restricted to [rho, yaw about world z].
+PoseGraphReport optimize_pose_graph_4dof(std::vector<PoseGraphNode>* nodes,
+                                         const std::vector<PoseGraphEdge>& edges,
+                                         const PoseGraphOptions& options = PoseGraphOptions());
+
+}  // namespace geoflow
