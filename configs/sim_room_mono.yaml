@@ -1,0 +1,15 @@
+# Simulator preset room-mono (geoflow simulate --preset room-mono --out DIR): one 752x480 pinhole + IMU, monocular-inertial (scale from the IMU).
+# Pixel-sized options (pyramid, flow window, search radius, keyframe parallax) are left to the
+# defaults derived from the calibration, so the file suits any --image-scale.
+# Usage: geoflow run --dataset DIR --config configs/sim_room_mono.yaml --out traj.txt
+run:
+  mode: realtime
+dataset:
+  format: euroc
+imu:
+  use_imu: true
+mapping:
+  keyframe_max_interval_s: 0.5
+  local_window_size: 10
+loop:
+  enabled: false

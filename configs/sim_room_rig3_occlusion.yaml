@@ -1,0 +1,15 @@
+# Simulator preset room-rig3-occlusion (geoflow simulate --preset room-rig3-occlusion --out DIR): the three fisheyes with cam0 half covered for a third of the sequence.
+# Pixel-sized options (pyramid, flow window, search radius, keyframe parallax) are left to the
+# defaults derived from the calibration, so the file suits any --image-scale.
+# Usage: geoflow run --dataset DIR --config configs/sim_room_rig3_occlusion.yaml --out traj.txt
+run:
+  mode: realtime
+dataset:
+  format: euroc
+imu:
+  use_imu: true
+mapping:
+  keyframe_max_interval_s: 0.5
+  local_window_size: 10
+loop:
+  enabled: false
