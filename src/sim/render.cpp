@@ -49,6 +49,17 @@ float hashed_gaussian(uint64_t seed, uint64_t index) {
   return static_cast<float>((sum * kScale - 2.0) * 1.7320508075688772);
 }
 
+// One quad a pixel tile's rays may hit, with the terms of the ray-plane intersection that are
+// fixed for one camera position.
+struct Candidate {
+  Eigen::Vector3d normal, axis_u, axis_v;
+  double plane = 0.0;     // normal . (quad origin - camera origin)
+  double origin_u = 0.0;  // (camera origin - quad origin) . axis_u
+  double origin_v = 0.0;
+  double size_u = 0.0, size_v = 0.0;
+  int quad = -1;
+};
+
 }  // namespace
 
 RigRenderer::RigRenderer(const World& world, const SceneTextures& textures, const Rig& rig,
@@ -185,23 +196,20 @@ RenderedView RigRenderer::render(std::size_t camera, const SE3& T_w_b, const Cam
   const float noise_sigma = static_cast<float>(options_.sensor_noise_sigma);
 
   // Texture sample with the pixel's footprint, camera response, noise, depth of one ray hit.
-  auto shade = [&](const RayHit& hit, const Eigen::Vector3d& dir, const PixelRay& ray, std::size_t idx,
-                   uint8_t* out, float* depth, float* incidence) {
-    const TexturedQuad& quad = world_.quads[static_cast<std::size_t>(hit.quad_index)];
-    const double cos_incidence = std::abs(dir.dot(hit.normal_w));
-    const double minor = hit.distance * ray.angle;
+  // dir_st is the ray direction's component in the surface (axis_u, axis_v) coordinates.
+  auto shade = [&](int quad_index, double distance, const Eigen::Vector2d& st, double cos_incidence,
+                   const Eigen::Vector2d& dir_st, const PixelRay& ray, std::size_t idx, uint8_t* out, float* depth,
+                   float* incidence) {
+    const double minor = distance * ray.angle;
     const double major = minor / std::max(cos_incidence, 0.02);
-    const Texture& texture = textures_.texture(hit.quad_index);
+    const Texture& texture = textures_.texture(quad_index);
     float radiance;
     if (options_.anisotropic && major > 1.5 * minor) {
       // The footprint stretches along the ray's projection onto the surface.
-      const Eigen::Vector3d along = dir - dir.dot(hit.normal_w) * hit.normal_w;
-      const Eigen::Vector2d dir_st(along.dot(quad.axis_u), along.dot(quad.axis_v));
       const double n = dir_st.norm();
-      radiance = n > 1e-9 ? texture.sample_anisotropic(hit.surface_st, dir_st / n, minor, major)
-                          : texture.sample(hit.surface_st, major);
+      radiance = n > 1e-9 ? texture.sample_anisotropic(st, dir_st / n, minor, major) : texture.sample(st, major);
     } else {
-      radiance = texture.sample(hit.surface_st, options_.anisotropic ? minor : major);
+      radiance = texture.sample(st, options_.anisotropic ? minor : major);
     }
     radiance *= ray.vignetting;
     const float pos = std::clamp(radiance, 0.0f, 255.999f) * (kLutSize / 256.0f);
@@ -209,9 +217,9 @@ RenderedView RigRenderer::render(std::size_t camera, const SE3& T_w_b, const Cam
     float value = response[static_cast<std::size_t>(i0)] +
                   (pos - i0) * (response[static_cast<std::size_t>(i0) + 1] - response[static_cast<std::size_t>(i0)]);
     if (noise_sigma > 0.0f) value += noise_sigma * hashed_gaussian(noise_seed, idx);
-    *out = static_cast<uint8_t>(std::clamp(std::lround(value), 0L, 255L));
+    *out = static_cast<uint8_t>(std::clamp(value + 0.5f, 0.0f, 255.0f));  // round half up
     if (depth != nullptr) {
-      const double d = depth_kind == DepthKind::kZ ? hit.distance * ray.bearing_c.z() : hit.distance;
+      const double d = depth_kind == DepthKind::kZ ? distance * ray.bearing_c.z() : distance;
       *depth = d > 0.0 ? static_cast<float>(d) : 0.0f;
       *incidence = static_cast<float>(cos_incidence);
     }
@@ -220,20 +228,21 @@ RenderedView RigRenderer::render(std::size_t camera, const SE3& T_w_b, const Cam
   const auto& tiles = tiles_.at(camera);
   const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile;
   const std::size_t num_quads = world_.quads.size();
+  const double max_distance = options_.max_distance_m;
 
   parallel_->for_rows(tiles_y, [&](int ty0, int ty1) {
-    World candidates;  // the quads one tile's rays can reach
-    std::vector<int> candidate_index;
+    std::vector<Candidate> candidates;  // the quads one tile's rays can reach
+    World candidate_world;              // the same, for the World::intersect reference path
     for (int ty = ty0; ty < ty1; ++ty) {
       for (int tx = 0; tx < tiles_x; ++tx) {
         const TileCone& cone = tiles[static_cast<std::size_t>(ty) * tiles_x + tx];
         if (!cone.any_valid) continue;
-        // Bounding-sphere test against the cone: conservative, so the nearest hit is unchanged.
         const Eigen::Vector3d axis_w = R_w_c * cone.axis_c;
-        candidates.quads.clear();
-        candidate_index.clear();
+        candidates.clear();
+        candidate_world.quads.clear();
         for (std::size_t q = 0; q < num_quads; ++q) {
           const TexturedQuad& quad = world_.quads[q];
+          // Both tests are conservative, so the nearest hit is unchanged.
           // (1) Some ray of the cone must point towards the quad's plane: with beta the angle
           // between the axis and the normal pointing at the camera, the rays make angles in
           // [beta - alpha, beta + alpha] with it, and one must exceed 90 deg.
@@ -249,10 +258,20 @@ RenderedView RigRenderer::render(std::size_t camera, const SE3& T_w_b, const Cam
             const double angle = std::acos(std::clamp(axis_w.dot(d) / dist, -1.0, 1.0));
             if (angle > cone.half_angle + std::asin(r / dist)) continue;
           }
-          candidates.quads.push_back(world_.quads[q]);
-          candidate_index.push_back(static_cast<int>(q));
+          Candidate c;
+          c.normal = quad_normals_[q];
+          c.axis_u = quad.axis_u;
+          c.axis_v = quad.axis_v;
+          c.plane = c.normal.dot(quad.origin - origin);
+          c.origin_u = (origin - quad.origin).dot(quad.axis_u);
+          c.origin_v = (origin - quad.origin).dot(quad.axis_v);
+          c.size_u = quad.size_u;
+          c.size_v = quad.size_v;
+          c.quad = static_cast<int>(q);
+          candidates.push_back(c);
+          if (options_.exact_world_intersect) candidate_world.quads.push_back(quad);
         }
-        if (candidates.quads.empty()) continue;
+        if (candidates.empty()) continue;
         const int u1 = std::min(w, (tx + 1) * kTile), v1 = std::min(h, (ty + 1) * kTile);
         for (int v = ty * kTile; v < v1; ++v) {
           uint8_t* out = view.image.ptr<uint8_t>(v);
@@ -262,11 +281,43 @@ RenderedView RigRenderer::render(std::size_t camera, const SE3& T_w_b, const Cam
             const std::size_t idx = static_cast<std::size_t>(v) * w + u;
             const PixelRay& ray = rays[idx];
             if (!ray.valid) continue;
-            const Eigen::Vector3d dir = R_w_c * ray.bearing_c.cast<double>();
-            RayHit hit;
-            if (!candidates.intersect(origin, dir, &hit, options_.max_distance_m)) continue;
-            hit.quad_index = candidate_index[static_cast<std::size_t>(hit.quad_index)];
-            shade(hit, dir, ray, idx, &out[u], want_depth ? &depth_row[u] : nullptr, want_depth ? &cos_row[u] : nullptr);
+            const Eigen::Vector3d dir = (R_w_c * ray.bearing_c.cast<double>()).normalized();
+            float* depth_px = want_depth ? &depth_row[u] : nullptr;
+            float* cos_px = want_depth ? &cos_row[u] : nullptr;
+            if (options_.exact_world_intersect) {
+              RayHit hit;
+              if (!candidate_world.intersect(origin, dir, &hit, max_distance)) continue;
+              const Candidate& c = candidates[static_cast<std::size_t>(hit.quad_index)];
+              shade(c.quad, hit.distance, hit.surface_st, std::abs(dir.dot(c.normal)),
+                    Eigen::Vector2d(dir.dot(c.axis_u), dir.dot(c.axis_v)), ray, idx, &out[u], depth_px, cos_px);
+              continue;
+            }
+            // World::intersect's ray-rectangle test on the candidates, with the per-frame terms
+            // precomputed: distance = n.(q0 - o) / n.d, s = (o - q0).u + distance d.u, same for t.
+            double best = max_distance, best_s = 0.0, best_t = 0.0, best_denom = 0.0, best_du = 0.0, best_dv = 0.0;
+            const Candidate* best_c = nullptr;
+            for (const Candidate& c : candidates) {
+              const double denom = c.normal.dot(dir);
+              if (std::abs(denom) < 1e-14) continue;
+              const double distance = c.plane / denom;
+              if (!(distance > 1e-9) || distance >= best) continue;
+              const double du = c.axis_u.dot(dir);
+              const double s_hit = c.origin_u + distance * du;
+              if (s_hit < 0.0 || s_hit > c.size_u) continue;
+              const double dv = c.axis_v.dot(dir);
+              const double t_hit = c.origin_v + distance * dv;
+              if (t_hit < 0.0 || t_hit > c.size_v) continue;
+              best = distance;
+              best_s = s_hit;
+              best_t = t_hit;
+              best_denom = denom;
+              best_du = du;
+              best_dv = dv;
+              best_c = &c;
+            }
+            if (best_c == nullptr) continue;
+            shade(best_c->quad, best, Eigen::Vector2d(best_s, best_t), std::abs(best_denom),
+                  Eigen::Vector2d(best_du, best_dv), ray, idx, &out[u], depth_px, cos_px);
           }
         }
       }

@@ -41,6 +41,9 @@ struct RenderOptions {
   // Worker threads for one image (0 = all hardware threads, 1 = the calling thread only).
   int threads = 0;
   double max_distance_m = 1000.0;
+  // Cast every ray with World::intersect (on the tile's candidate quads) instead of the
+  // renderer's equivalent test with per-frame precomputed terms; slower, for reference.
+  bool exact_world_intersect = false;
 };
 
 // One rendered view. `depth_m` (CV_32F, metres, 0 = no hit) and `incidence_cos` (CV_32F,
@@ -56,8 +59,10 @@ struct RenderedView {
 // angular footprint and vignetting (pixels the model cannot unproject, e.g. outside the fisheye
 // image circle, stay black), so a frame costs one ray intersection and one texture sample per
 // pixel. Per frame, each 16x16-pixel tile first culls the quads its cone of rays cannot reach
-// (wrong side of the plane, outside the bounding sphere), and World::intersect then runs on the few that remain: the same nearest
-// hit, several times faster. The world and textures must outlive the renderer, unchanged.
+// (wrong side of the plane, outside the bounding sphere); the rays then run World::intersect's
+// ray-rectangle test on the few that remain, with the terms that depend only on the camera
+// position computed once per tile (same nearest hit, several times faster; see
+// RenderOptions::exact_world_intersect). The world and textures must outlive the renderer, unchanged.
 class RigRenderer {
  public:
   RigRenderer(const World& world, const SceneTextures& textures, const Rig& rig,

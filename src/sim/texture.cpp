@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -165,7 +166,7 @@ cv::Mat make_procedural_texture_image(int width, int height, double texels_per_m
     acc.setTo(cv::Scalar(115.0 + 30.0 * uniform01(rng)));
     add_fractal_noise(&acc, texels_per_metre, 1.0, 5.0, 0.5, rng);
   } else {
-    acc.setTo(cv::Scalar(90.0 + 70.0 * uniform01(rng)));
+    acc.setTo(cv::Scalar(70.0 + 110.0 * uniform01(rng)));  // per-surface albedo
     add_fractal_noise(&acc, texels_per_metre, 1.2, 30.0, 0.75, rng);
     draw_shapes(&acc, texels_per_metre, rng);
     // Fine grain on top of the shapes so flat shape interiors still carry texture.
@@ -186,9 +187,10 @@ Texture::Texture(const cv::Mat& level0, double texels_per_metre) : texels_per_me
     cv::pyrDown(prev, next, cv::Size((prev.cols + 1) / 2, (prev.rows + 1) / 2));
     levels_.push_back(next);
   }
+  for (std::size_t l = 0; l < levels_.size(); ++l) level_scale_.push_back(std::ldexp(1.0, -static_cast<int>(l)));
 }
 
-float Texture::bilinear(int level, double x, double y) const {
+inline float Texture::bilinear(int level, double x, double y) const {
   const cv::Mat& img = levels_[static_cast<std::size_t>(level)];
   x = std::clamp(x, 0.0, static_cast<double>(img.cols - 1));
   y = std::clamp(y, 0.0, static_cast<double>(img.rows - 1));
@@ -208,20 +210,39 @@ float Texture::trilinear(double x0, double y0, double lod) const {
   const int max_level = levels() - 1;
   if (lod <= 0.0) return bilinear(0, x0, y0);
   if (lod >= max_level) {
-    const double scale = std::ldexp(1.0, -max_level);
+    const double scale = level_scale_[static_cast<std::size_t>(max_level)];
     return bilinear(max_level, x0 * scale, y0 * scale);
   }
   const int l = static_cast<int>(lod);
   const float f = static_cast<float>(lod - l);
-  const double scale = std::ldexp(1.0, -l);
+  const double scale = level_scale_[static_cast<std::size_t>(l)];
   const float a = bilinear(l, x0 * scale, y0 * scale);
   const float b = bilinear(l + 1, x0 * scale * 0.5, y0 * scale * 0.5);
   return a + f * (b - a);
 }
 
+namespace {
+
+// log2 for mip selection, to about 0.01: exponent from the bits plus a quadratic fit of the
+// mantissa. Hand-written because std::log2 was a visible share of the per-pixel cost and the
+// level of detail needs no more precision.
+// Only for normal x > 0.
+inline double fast_log2(double x) {
+  uint64_t bits;
+  std::memcpy(&bits, &x, sizeof(bits));
+  const int exponent = static_cast<int>((bits >> 52) & 0x7FF) - 1023;
+  bits = (bits & ((uint64_t{1} << 52) - 1)) | (uint64_t{1023} << 52);
+  double m;
+  std::memcpy(&m, &bits, sizeof(m));  // x = m * 2^exponent, m in [1, 2)
+  const double t = m - 1.0;           // log2(1 + t) ~ t (1.3465 - 0.3465 t)
+  return exponent + t * (1.3465 - 0.3465 * t);
+}
+
+}  // namespace
+
 float Texture::sample(const Eigen::Vector2d& st, double footprint_m) const {
   const double footprint_texels = footprint_m * texels_per_metre_;
-  const double lod = footprint_texels > 1.0 ? std::log2(footprint_texels) : 0.0;
+  const double lod = footprint_texels > 1.0 ? fast_log2(footprint_texels) : 0.0;
   return trilinear(st.x() * texels_per_metre_ - 0.5, st.y() * texels_per_metre_ - 0.5, lod);
 }
 
@@ -233,7 +254,7 @@ float Texture::sample_anisotropic(const Eigen::Vector2d& st, const Eigen::Vector
   const int taps = std::min(kMaxTaps, static_cast<int>(std::ceil(ratio)));
   const double tap_width_m = major_m / taps;  // each tap filters one slice of the major axis
   const double footprint_texels = std::max(minor_m, tap_width_m) * texels_per_metre_;
-  const double lod = footprint_texels > 1.0 ? std::log2(footprint_texels) : 0.0;
+  const double lod = footprint_texels > 1.0 ? fast_log2(footprint_texels) : 0.0;
   float sum = 0.0f;
   for (int i = 0; i < taps; ++i) {
     const double offset = ((i + 0.5) / taps - 0.5) * major_m;

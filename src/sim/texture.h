@@ -58,6 +58,7 @@ class Texture {
   float trilinear(double x0, double y0, double lod) const;
 
   std::vector<cv::Mat> levels_;  // CV_8UC1, level k is 2^k times coarser
+  std::vector<double> level_scale_;  // 2^-k
   double texels_per_metre_ = 1.0;
 };
 

@@ -236,6 +236,28 @@ TEST(RigRenderer, FootprintFilteringAntiAliases) {
   EXPECT_LT(cv::mean(diff)[0], 0.22 * s[0]) << "mean abs diff " << cv::mean(diff)[0] << " image stddev " << s[0];
 }
 
+// The renderer's own ray-rectangle test (precomputed per-frame terms) finds the same hits as
+// World::intersect on every pixel of both camera types.
+TEST(RigRenderer, FastIntersectionEqualsWorldIntersect) {
+  RenderOptions exact = noiseless();
+  exact.exact_world_intersect = true;
+  const RigRenderer fast(scene().world, scene().textures, small_rig(), noiseless());
+  const RigRenderer reference(scene().world, scene().textures, small_rig(), exact);
+  for (const SE3& pose : {kBodyPose, SE3(Eigen::AngleAxisd(2.0, Eigen::Vector3d(0.2, 0.3, 1.0).normalized()).toRotationMatrix(),
+                                         Eigen::Vector3d(2.5, -1.7, 1.2))}) {
+    for (std::size_t k = 0; k < 2; ++k) {
+      const RenderedView a = fast.render(k, pose, CameraLighting(), 1, true, DepthKind::kRange);
+      const RenderedView b = reference.render(k, pose, CameraLighting(), 1, true, DepthKind::kRange);
+      cv::Mat diff;
+      cv::absdiff(a.image, b.image, diff);
+      EXPECT_LE(cv::norm(diff, cv::NORM_INF), 1.0);
+      EXPECT_LE(cv::countNonZero(diff), static_cast<int>(diff.total() / 1000));
+      EXPECT_LE(cv::norm(a.depth_m, b.depth_m, cv::NORM_INF), 1e-5);
+      EXPECT_GT(cv::countNonZero(a.depth_m), static_cast<int>(a.depth_m.total() * 4 / 10));
+    }
+  }
+}
+
 TEST(RigRenderer, RejectsTexturesOfAnotherWorld) {
   World other;
   other.quads.push_back(make_quad({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 1.0, 1.0, 1));
