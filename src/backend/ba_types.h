@@ -91,8 +91,9 @@ struct BaOptions {
   double outlier_chi2_2dof = 10.597; // 99.5 %, 2 degrees of freedom
   double outlier_chi2_3dof = 12.838; // 99.5 %, 3 degrees of freedom
   bool robust_last_round = true;
-  // Observations closer than this to the camera model's field-of-view limit are left out (a
-  // fisheye's rim): a point there would flip in and out of the valid region between steps.
+  // Observations closer than this to the camera model's field-of-view limit sit out the next
+  // round (without being flagged): a point at a fisheye's rim would flip in and out of the valid
+  // region between steps.
   double fov_margin_rad = 1.0 * 3.14159265358979323846 / 180.0;
   // Cauchy scale for the relative-pose (GICP) edges, in whitened units.
   double relative_pose_cauchy_scale = 1.0;

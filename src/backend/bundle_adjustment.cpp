@@ -150,30 +150,32 @@ BaReport solve(BaProblem* p, std::vector<Role> kf, std::vector<Role> pt, const B
   }
   for (std::size_t i = 0; i < np; ++i) s.P[i] = p->points[i].P_w;
 
+  // After each round: the chi-square test sets the outlier flags (a point the camera cannot
+  // project fails it), and only observations that pass and lie inside the field of view with
+  // a margin take part in the next round. A point right at a fisheye's rim would flip in and
+  // out of the valid region between steps (each flip changes the cost by a constant).
+  std::vector<bool> active(no, false);
   auto classify = [&]() {
-    int outliers = 0;  // chi-square test; points beyond the field of view fail
     for (std::size_t i = 0; i < no; ++i) {
       if (!report.used[i]) continue;
       const BaObservation& ob = p->observations[i];
+      const SE3 T_w_b = pose_from_params(s.pose[ob.keyframe].data());
       double r[3];
-      const bool ok = reprojection_residual(rig, meas[i], with_depth[i],
-                                            pose_from_params(s.pose[ob.keyframe].data()),
-                                            s.P[ob.point], r, nullptr, nullptr);
-      const double chi2 = with_depth[i] ? r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
-                                        : r[0] * r[0] + r[1] * r[1];
+      const bool ok = reprojection_residual(rig, meas[i], with_depth[i], T_w_b, s.P[ob.point], r,
+                                            nullptr, nullptr);
+      const double chi2 = r[0] * r[0] + r[1] * r[1] + (with_depth[i] ? r[2] * r[2] : 0.0);
       report.outlier[i] = !ok || chi2 > (with_depth[i] ? o.outlier_chi2_3dof : o.outlier_chi2_2dof);
-      outliers += report.outlier[i] ? 1 : 0;
+      active[i] = !report.outlier[i] &&
+                  inside_field_of_view(rig, ob.camera, T_w_b, s.P[ob.point], o.fov_margin_rad);
     }
-    return outliers;
   };
-  // Observations the camera cannot project at the initial values, or right at the edge of its
-  // field of view, start as outliers (the chi-square test after a round may bring them back).
+  // Before the first round every observation inside the field of view takes part.
   for (std::size_t i = 0; i < no; ++i) {
     if (!report.used[i]) continue;
     const BaObservation& ob = p->observations[i];
-    report.outlier[i] = !inside_field_of_view(rig, ob.camera,
-                                              pose_from_params(s.pose[ob.keyframe].data()),
-                                              s.P[ob.point], o.fov_margin_rad);
+    active[i] = inside_field_of_view(rig, ob.camera, pose_from_params(s.pose[ob.keyframe].data()),
+                                     s.P[ob.point], o.fov_margin_rad);
+    report.outlier[i] = !active[i];
   }
 
   SE3Manifold se3_manifold;
@@ -207,7 +209,7 @@ BaReport solve(BaProblem* p, std::vector<Role> kf, std::vector<Role> pt, const B
     };
     const bool robust = o.robust_last_round || round + 1 < o.rounds;
     for (std::size_t i = 0; i < no; ++i) {
-      if (!report.used[i] || report.outlier[i]) continue;
+      if (!active[i]) continue;
       const BaObservation& ob = p->observations[i];
       double* pose = pose_block(ob.keyframe);
       double* point = vector_block(s.P[ob.point], pt[ob.point] != Role::kFree);

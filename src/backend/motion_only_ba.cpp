@@ -73,6 +73,9 @@ MotionOnlyBaReport motion_only_bundle_adjustment(MotionOnlyBaProblem* p, const B
 
   StateBlocks cur(p->frame);
   StateBlocks prev(p->previous ? *p->previous : p->frame);
+  // As in bundle_adjustment.cpp: the chi-square test sets the flags; observations that pass
+  // and lie inside the field of view with a margin take part in the next round.
+  std::vector<bool> active(no, false);
   auto classify = [&]() {
     const SE3 T = pose_from_params(cur.pose.data());
     for (std::size_t i = 0; i < no; ++i) {
@@ -81,13 +84,16 @@ MotionOnlyBaReport motion_only_bundle_adjustment(MotionOnlyBaProblem* p, const B
                                             r, nullptr, nullptr);
       const double chi2 = r[0] * r[0] + r[1] * r[1] + (with_depth[i] ? r[2] * r[2] : 0.0);
       report.outlier[i] = !ok || chi2 > (with_depth[i] ? o.outlier_chi2_3dof : o.outlier_chi2_2dof);
+      active[i] = !report.outlier[i] && inside_field_of_view(rig, meas[i].camera, T,
+                                                             p->observations[i].P_w, o.fov_margin_rad);
     }
   };
   {
     const SE3 T = pose_from_params(cur.pose.data());
     for (std::size_t i = 0; i < no; ++i) {
-      report.outlier[i] = !inside_field_of_view(rig, meas[i].camera, T, p->observations[i].P_w,
-                                                o.fov_margin_rad);
+      active[i] = inside_field_of_view(rig, meas[i].camera, T, p->observations[i].P_w,
+                                       o.fov_margin_rad);
+      report.outlier[i] = !active[i];
     }
   }
 
@@ -111,7 +117,7 @@ MotionOnlyBaReport motion_only_bundle_adjustment(MotionOnlyBaProblem* p, const B
     const bool robust = o.robust_last_round || round + 1 < o.rounds;
     int added = 0;
     for (std::size_t i = 0; i < no; ++i) {
-      if (report.outlier[i]) continue;
+      if (!active[i]) continue;
       const Eigen::Vector3d& P = p->observations[i].P_w;
       if (with_depth[i]) {
         problem.AddResidualBlock(new FixedPointReprojectionDepthFactor(rig, meas[i], P),

@@ -29,7 +29,10 @@ struct PoseGraphEdge {
 struct PoseGraphOptions {
   int max_iterations = 100;
   double max_solver_time_s = 2.0;
-  double loop_cauchy_scale = 1.0;  // whitened units; <= 0 disables the kernel
+  // Cauchy kernel on loop edges, in whitened units; <= 0 (default) disables it. Loops arrive
+  // verified (multi-camera PnP + RANSAC) and their residual before correction is the drift
+  // itself (tens of sigmas), which a kernel would all but ignore.
+  double loop_cauchy_scale = 0.0;
   int num_threads = 1;
 };
 
