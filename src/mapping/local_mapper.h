@@ -1,0 +1,189 @@
+// Local mapping: inserts keyframes made from tracked frames, triangulates new points, runs the
+// visual-inertial initialisation and local VI-BA, and culls points and redundant keyframes.
+#pragma once
+
+#include <Eigen/Core>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "backend/ba_types.h"
+#include "camera/rig.h"
+#include "features/frontend.h"
+#include "imu/imu_initialization.h"
+#include "map/frame.h"
+#include "map/map.h"
+#include "mapping/keyframe_builder.h"
+#include "mapping/triangulator.h"
+
+namespace geoflow {
+
+struct LocalMapperOptions {
+  // Realtime: keyframes are processed on the mapper's own thread from a queue. Deterministic
+  // (false): insert_keyframe processes the keyframe before it returns.
+  bool realtime = false;
+
+  int local_window_size = 10;       // keyframes optimised by local BA (the local keyframes)
+  int triangulation_keyframes = 10;  // keyframes searched for the new keyframe's tracks
+
+  bool local_ba = true;
+  // Keyframes outside the window that see its points enter local BA fixed, at most this many
+  // (those with the most such observations).
+  int max_fixed_keyframes = 10;
+  BaOptions ba;                     // ba.max_iterations = config local_ba_iterations
+
+  // Metric map (overlapping cameras or depth): points need 3 observations rather than 2 to
+  // survive, and the IMU initialisation keeps the scale. Unset: decided from the rig overlap
+  // and whether keyframes carry depth.
+  std::optional<bool> metric;
+
+  // Recent-point culling (ORB-SLAM): a point is culled when its found ratio drops below
+  // min_found_ratio, or when recent_point_keyframes keyframes after its creation it has fewer
+  // than 2 (non-metric) / 3 (metric) observations; after recent_point_keyframes + 1 it is safe.
+  double min_found_ratio = 0.25;
+  int recent_point_keyframes = 2;
+
+  // Redundant keyframes: redundant_keyframe_ratio of its point observations are seen by at
+  // least redundant_min_observers other keyframes at the same or a finer scale. Never the
+  // first, a fixed one, or one of the newest protected_newest_keyframes; with the IMU only when
+  // the merged pre-integration spans less than max_imu_keyframe_gap_s.
+  bool cull_keyframes = true;
+  double redundant_keyframe_ratio = 0.9;
+  int redundant_min_observers = 3;
+  int protected_newest_keyframes = 2;
+  double max_imu_keyframe_gap_s = 0.5;
+
+  // Visual-inertial initialisation (scale for non-metric maps, gravity, velocities, biases):
+  // once the keyframes span imu_init_min_duration_s with at least imu_init_min_keyframes.
+  // Then the map is rotated (and scaled) so gravity is -z and a full VI-BA runs. Non-metric
+  // maps refine scale and gravity again when the map spans each of imu_refine_at_s.
+  bool use_imu = true;
+  double imu_init_min_duration_s = 2.0;
+  int imu_init_min_keyframes = 10;
+  std::vector<double> imu_refine_at_s = {5.0, 15.0};
+  VisualInertialInitOptions imu_init;  // T_b_c and fix_scale are set by the mapper
+  int global_ba_iterations = 20;       // the full VI-BA after (re-)initialisation
+
+  TriangulatorOptions triangulation;
+  KeyFrameBuilderOptions builder;
+};
+
+// How the IMU initialisation moved the map: new = s * R * old for camera-0 centres and points
+// (body positions follow through the metric lever arm), R on rotations and velocities.
+struct ImuInitializationEvent {
+  int generation = 0;               // 1 for the first initialisation, +1 per refinement
+  double scale = 1.0;
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  ImuBias bias;
+  SE3 T_b_c0;                       // the lever arm used for body positions
+  KeyFrameId newest_keyframe = kNoKeyFrame;  // at the time of the initialisation
+  // A body pose of the old map frame in the new one.
+  SE3 transform_pose(const SE3& T_w_b_old) const;
+  Eigen::Vector3d transform_velocity(const Eigen::Vector3d& v_old) const { return scale * (R * v_old); }
+};
+
+struct LocalMappingStats {
+  int64_t keyframes_inserted = 0;
+  int64_t keyframes_processed = 0;
+  double last_local_ba_ms = 0.0;    // wall time of the last local BA solve
+  double total_local_ba_ms = 0.0;
+  double last_process_ms = 0.0;     // the whole processing of the last keyframe
+  BaReport last_ba;
+  TriangulationStats last_triangulation;
+  int last_new_points = 0;
+  int last_removed_observations = 0;  // BA outliers unlinked
+  int last_culled_points = 0;
+  int last_culled_keyframes = 0;
+  int64_t total_new_points = 0;
+  int64_t total_culled_points = 0;
+  int64_t total_culled_keyframes = 0;
+  bool imu_initialized = false;
+  int imu_generation = 0;
+  std::string last_imu_init_message;  // why the last attempt failed, or "ok"
+};
+
+class LocalMapper {
+ public:
+  // map and the frontend (may be nullptr) must outlive the mapper. Throws Error for a null map
+  // or rig.
+  LocalMapper(Map* map, std::shared_ptr<const Rig> rig, const FeatureFrontend* frontend,
+              const LocalMapperOptions& options = LocalMapperOptions());
+  // Finishes the queued keyframes, then stops the thread.
+  ~LocalMapper();
+  LocalMapper(const LocalMapper&) = delete;
+  LocalMapper& operator=(const LocalMapper&) = delete;
+
+  // Makes a keyframe of the frame (KeyFrameBuilder) and adds it to the map at once, so its id
+  // is valid on return; then processes it (deterministic) or queues it (realtime). The frame's
+  // pre-integration must start at the newest keyframe's time (Error otherwise).
+  KeyFrameId insert_keyframe(const Frame& frame);
+  // Queues (or processes) a keyframe already in the map, e.g. the initializer's.
+  void process_keyframe(KeyFrameId id);
+
+  // Blocks until the queue is empty and nothing is being processed (no-op when deterministic).
+  void wait_until_idle();
+  // Stops the thread after the queue is done; later keyframes are processed inline.
+  void stop();
+  std::size_t queue_size() const;
+
+  // Whether the map is gravity-aligned with IMU states (velocities, biases) estimated.
+  bool imu_initialized() const;
+  // Declares the map already IMU-initialised (gravity -z, metric, states set), e.g. a map
+  // built on ground truth or loaded from disk; it is never re-aligned.
+  void set_imu_initialized(bool initialized);
+  int imu_generation() const;
+  std::optional<ImuInitializationEvent> last_imu_initialization() const;
+
+  LocalMappingStats stats() const;
+  bool metric() const { return metric_; }
+  const Triangulator& triangulator() const { return triangulator_; }
+  const KeyFrameBuilder& builder() const { return builder_; }
+  const LocalMapperOptions& options() const { return options_; }
+
+ private:
+  void worker();
+  void process(KeyFrameId id);
+  int triangulate(KeyFrameId id, TriangulationStats* stats);
+  int cull_recent_points();
+  void run_local_ba(KeyFrameId id, LocalMappingStats* stats);
+  int cull_keyframes(KeyFrameId id);
+  void try_imu_initialization();
+  BaReport run_ba(const std::vector<KeyFrameId>& window, bool global, int iterations,
+                  int* removed_observations, double* solve_ms);
+  void rethrow_worker_error();
+
+  Map* map_;
+  std::shared_ptr<const Rig> rig_;
+  const FeatureFrontend* frontend_;
+  LocalMapperOptions options_;
+  KeyFrameBuilder builder_;
+  Triangulator triangulator_;
+  bool metric_ = false;
+
+  // Points created recently: (id, keyframes_processed when created).
+  std::vector<std::pair<MapPointId, int64_t>> recent_points_;
+  int64_t processed_count_ = 0;  // keyframes processed (the processing thread's clock)
+
+  mutable std::mutex state_mutex_;  // stats_, imu state, queue
+  std::condition_variable queue_cv_, idle_cv_;
+  std::deque<KeyFrameId> queue_;
+  bool busy_ = false;
+  bool stopping_ = false;
+  std::thread thread_;
+  LocalMappingStats stats_;
+  bool imu_initialized_ = false;
+  int imu_generation_ = 0;
+  std::size_t imu_refinements_done_ = 0;
+  std::size_t imu_init_attempt_keyframes_ = 0;
+  std::optional<ImuInitializationEvent> last_imu_event_;
+  std::exception_ptr worker_error_;  // a failure on the thread, rethrown to the caller
+};
+
+}  // namespace geoflow
