@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "geoflow 0.1.0");
   geoflow::app::add_eval_command(app);
   geoflow::app::add_simulate_command(app);
+  geoflow::app::add_vocab_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
