@@ -32,8 +32,8 @@ struct Dataset {
 std::unique_ptr<Dataset> render_and_read(const std::string& preset) {
   auto d = std::make_unique<Dataset>();
   SequenceOptions o;
-  o.seconds = 2.6;
-  o.camera_rate_hz = 5.0;
+  o.seconds = 2.4;
+  o.camera_rate_hz = 2.5;
   o.image_scale = 0.5;
   o.texels_per_metre = 150.0;
   o.seed = 11;
@@ -146,52 +146,52 @@ Scores compare(const Dataset& d, std::size_t fa, std::size_t ka, std::size_t fb,
   return s;
 }
 
-TEST(PatchConsistency, DatasetsHaveMovingFrames) {
-  for (const Dataset* d : {&pinhole(), &fisheye()}) {
-    ASSERT_EQ(d->frames.size(), 14u);  // 0, 0.2, ..., 2.6 s
-    // After the static first second the body moves.
-    const SE3& a = d->poses.at(d->frames[7].t_ns);
-    const SE3& b = d->poses.at(d->frames[13].t_ns);
-    EXPECT_GT((a.translation() - b.translation()).norm() + (a.inverse() * b).log().tail<3>().norm(), 0.1);
-  }
+void expect_moving(const Dataset& d) {
+  ASSERT_EQ(d.frames.size(), 7u);  // 0, 0.4, ..., 2.4 s
+  // After the static first second the body moves.
+  const SE3& a = d.poses.at(d.frames[3].t_ns);
+  const SE3& b = d.poses.at(d.frames[6].t_ns);
+  EXPECT_GT((a.translation() - b.translation()).norm() + (a.inverse() * b).log().tail<3>().norm(), 0.1);
 }
 
-TEST(PatchConsistency, PinholePatchesMatchAcrossFrames) {
-  const Scores s = compare(pinhole(), 10, 0, 11, 0);
+// One test per camera type, so that each renders its dataset once.
+TEST(PatchConsistency, PinholePatchesMatchAcrossFramesAndCameras) {
+  const Dataset& d = pinhole();
+  expect_moving(d);
+  // Consecutive frames of one camera: patches at the projections match directly, and not
+  // 5 px away.
+  const Scores s = compare(d, 5, 0, 6, 0);
   ASSERT_GT(s.direct.size(), 60u);
   EXPECT_GT(median(s.direct), 0.9);
   EXPECT_LT(median(s.shifted), 0.5);
   EXPECT_GT(median(s.transferred), 0.95);
   // Over a longer baseline the geometric transfer still matches.
-  const Scores far = compare(pinhole(), 8, 0, 13, 0);
+  const Scores far = compare(d, 3, 0, 6, 0);
   ASSERT_GT(far.transferred.size(), 40u);
   EXPECT_GT(median(far.transferred), 0.95);
+  // The stereo pair at one time; a 2 degree extrinsic error breaks the match.
+  const Scores stereo = compare(d, 6, 0, 6, 1);
+  ASSERT_GT(stereo.direct.size(), 60u);
+  EXPECT_GT(median(stereo.direct), 0.9);
+  EXPECT_GT(median(stereo.transferred), 0.95);
+  EXPECT_LT(median(stereo.wrong_extrinsics), 0.5);
 }
 
-TEST(PatchConsistency, PinholeStereoPatchesMatchAcrossCameras) {
-  const Scores s = compare(pinhole(), 12, 0, 12, 1);
-  ASSERT_GT(s.direct.size(), 60u);
-  EXPECT_GT(median(s.direct), 0.9);
-  EXPECT_GT(median(s.transferred), 0.95);
-  EXPECT_LT(median(s.wrong_extrinsics), 0.5);
-}
-
-TEST(PatchConsistency, FisheyePatchesMatchAcrossFrames) {
+TEST(PatchConsistency, FisheyePatchesMatchAcrossFramesAndCameras) {
+  const Dataset& d = fisheye();
+  expect_moving(d);
   for (std::size_t k = 0; k < 3; ++k) {
-    const Scores s = compare(fisheye(), 10, k, 11, k);
+    const Scores s = compare(d, 5, k, 6, k);
     ASSERT_GT(s.direct.size(), 100u) << "cam" << k;
     EXPECT_GT(median(s.direct), 0.9) << "cam" << k;
     EXPECT_LT(median(s.shifted), 0.5) << "cam" << k;
     EXPECT_GT(median(s.transferred), 0.95) << "cam" << k;
     EXPECT_LT(median(s.wrong_extrinsics), 0.5) << "cam" << k;
   }
-}
-
-TEST(PatchConsistency, FisheyePatchesMatchAcrossCamerasInTheOverlap) {
-  // Front (cam0) and left (cam1) fisheyes, 90 degrees apart, overlap by ~100 degrees; the
-  // geometric transfer undoes the different distortion and orientation of the two views.
+  // Front (cam0) and left/right (cam1/cam2) fisheyes, 90 degrees apart, overlap by ~100
+  // degrees; the geometric transfer undoes the different distortion and orientation.
   for (std::size_t kb : {1u, 2u}) {
-    const Scores s = compare(fisheye(), 12, 0, 12, kb);
+    const Scores s = compare(d, 6, 0, 6, kb);
     ASSERT_GT(s.transferred.size(), 40u) << "cam" << kb;
     EXPECT_GT(median(s.transferred), 0.95) << "cam" << kb;
     EXPECT_LT(median(s.wrong_extrinsics), 0.5) << "cam" << kb;
