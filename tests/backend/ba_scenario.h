@@ -1,7 +1,6 @@
-// Test helper: a synthetic multi-camera visual-inertial BA problem built from the simulator's
-// room world, trajectory, rig presets and IMU simulator: ground truth, noisy pixel
-// observations with known outliers, pre-integrated IMU between keyframes, perturbed initial
-// values.
+// Test helper: a multi-camera visual-inertial BA problem from the feature-level simulator (room
+// world, handheld trajectory, 3-fisheye rig, IMU): ground truth, noisy observations with known
+// outliers, pre-integrated IMU between keyframes, perturbed initial values.
 #pragma once
 
 #include <Eigen/Core>
@@ -14,22 +13,20 @@
 #include "backend/ba_types.h"
 #include "geometry/so3.h"
 #include "imu/preintegration.h"
-#include "sim/imu_simulator.h"
+#include "sim/feature_sim.h"
 #include "sim/rig_presets.h"
-#include "sim/trajectory.h"
-#include "sim/world.h"
 
 namespace geoflow::test {
 
 struct BaScenarioOptions {
   uint64_t seed = 1;
-  int num_keyframes = 12;
+  int num_keyframes = 13;
   double keyframe_interval_s = 0.3;
   double first_keyframe_s = 3.0;  // after the handheld trajectory's static start and blend
   int num_landmarks = 450;
   double pixel_sigma0 = 1.0;      // noise at octave 0 (matches BaOptions::sigma0_px)
   double scale_factor = 1.2;
-  int max_octave = 2;
+  int max_octave = 2;             // octaves 0..max_octave
   double outlier_fraction = 0.0;
   bool with_imu = true;
   double gyro_bias_norm = 0.02;   // rad/s
@@ -41,12 +38,13 @@ struct BaScenarioOptions {
   double pose_error_rad = 5.0 * M_PI / 180.0;
   double point_error_m = 0.05;    // Gaussian per axis
   double velocity_error = 0.1;    // m/s Gaussian per axis
-  int num_fixed_keyframes = 2;    // the oldest ones keep ground truth and `fixed`
+  int num_fixed_keyframes = 3;    // the oldest ones keep ground truth and `fixed` (older
+                                  // covisible keyframes of a local BA)
   bool imu_edges_to_fixed = false;
 };
 
 struct BaScenario {
-  std::unique_ptr<Rig> rig;
+  std::unique_ptr<FeatureScenario> feature;  // the simulator's scenario (owns the rig)
   BaProblem problem;                 // initial values, fixed flags
   std::vector<BaKeyframe> truth;     // ground-truth keyframe states (with true biases)
   std::vector<Eigen::Vector3d> true_points;
@@ -60,104 +58,69 @@ inline Eigen::Vector3d random_unit(std::mt19937_64& rng) {
 }
 
 inline BaScenario make_ba_scenario(const BaScenarioOptions& o) {
-  BaScenario sc;
-  sc.rig = std::make_unique<Rig>(make_rig3_fisheye());
-  const Rig& rig = *sc.rig;
-  sc.problem.rig = sc.rig.get();
+  FeatureScenarioOptions fo;
+  fo.world = SimWorldKind::kRoom;
+  fo.rig = make_rig3_fisheye();
+  fo.motion = MotionStyle::kHandheld;
+  fo.seconds = o.first_keyframe_s + o.keyframe_interval_s * o.num_keyframes + 1.0;
+  fo.keyframe_rate_hz = 1.0 / o.keyframe_interval_s;
+  fo.num_landmarks = o.num_landmarks;
+  fo.observation.pixel_noise_sigma = o.pixel_sigma0;
+  fo.observation.octave_scale = o.scale_factor;
+  fo.observation.num_octaves = o.max_octave + 1;
+  fo.observation.outlier_fraction = o.outlier_fraction;
+  fo.imu.random_initial_bias = false;
   std::mt19937_64 rng(o.seed);
+  fo.imu.initial_b_g = o.gyro_bias_norm * random_unit(rng);
+  fo.imu.initial_b_a = o.accel_bias_norm * random_unit(rng);
+  fo.seed = o.seed;
+
+  BaScenario sc;
+  sc.feature = std::make_unique<FeatureScenario>(make_feature_scenario(fo));
+  const FeatureScenario& fs = *sc.feature;
+  sc.problem.rig = &fs.rig;
   std::normal_distribution<double> n01(0.0, 1.0);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
 
-  const World world = make_room_world(o.seed);
-  const double seconds = o.first_keyframe_s + o.keyframe_interval_s * o.num_keyframes + 1.0;
-  const auto traj = make_room_trajectory(MotionStyle::kHandheld, seconds, o.seed);
-
-  ImuNoise noise;
-  ImuSimOptions imu_options;
-  imu_options.random_initial_bias = false;
-  imu_options.initial_b_g = o.gyro_bias_norm * random_unit(rng);
-  imu_options.initial_b_a = o.accel_bias_norm * random_unit(rng);
-  imu_options.seed = o.seed + 100;
-  const SimulatedImu imu = simulate_imu(*traj, noise, imu_options);
-
-  auto bias_at = [&](int64_t t_ns) {
-    std::size_t best = 0;
-    for (std::size_t i = 0; i < imu.samples.size(); ++i) {
-      if (std::llabs(imu.samples[i].t_ns - t_ns) < std::llabs(imu.samples[best].t_ns - t_ns)) best = i;
-    }
-    ImuBias b;
-    b.b_g = imu.b_g[best];
-    b.b_a = imu.b_a[best];
-    return b;
-  };
-
-  for (int k = 0; k < o.num_keyframes; ++k) {
-    const int64_t t = traj->start_ns() +
-                      static_cast<int64_t>(1e9 * (o.first_keyframe_s + k * o.keyframe_interval_s));
-    const BodyState s = traj->at(t);
+  // Keyframes from first_keyframe_s on (after the handheld start's rest and blend).
+  const int64_t t_first = fs.trajectory->start_ns() + static_cast<int64_t>(1e9 * o.first_keyframe_s);
+  std::vector<int> kf_index(fs.keyframes.size(), -1);
+  for (std::size_t i = 0; i < fs.keyframes.size(); ++i) {
+    if (fs.keyframes[i].t_ns + 1000 < t_first || static_cast<int>(sc.truth.size()) >= o.num_keyframes) continue;
+    kf_index[i] = static_cast<int>(sc.truth.size());
     BaKeyframe f;
-    f.t_ns = t;
-    f.T_w_b = s.T_w_b;
-    f.v_w = s.v_w;
-    f.bias = bias_at(t);
+    f.t_ns = fs.keyframes[i].t_ns;
+    f.T_w_b = fs.keyframes[i].T_w_b;
+    f.v_w = fs.keyframes[i].v_w;
+    f.bias.b_g = fs.keyframe_b_g[i];
+    f.bias.b_a = fs.keyframe_b_a[i];
     sc.truth.push_back(f);
   }
 
-  sc.true_points = sample_surface_points(world, o.num_landmarks, o.seed + 7);
+  sc.true_points = fs.landmarks_w;
   for (const Eigen::Vector3d& P : sc.true_points) {
     BaPoint bp;
     bp.P_w = P + o.point_error_m * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
     sc.problem.points.push_back(bp);
   }
-
-  // Observations: in the image, in front, not occluded by another quad.
-  for (int k = 0; k < o.num_keyframes; ++k) {
-    const SE3& T_w_b = sc.truth[k].T_w_b;
-    for (std::size_t c = 0; c < rig.size(); ++c) {
-      const SE3 T_w_c = T_w_b * rig.T_b_c(c);
-      const CameraModel& model = rig.model(c);
-      for (std::size_t i = 0; i < sc.true_points.size(); ++i) {
-        const Eigen::Vector3d& P = sc.true_points[i];
-        Eigen::Vector2d uv;
-        if (!rig.project(c, T_w_b, P, &uv) || !model.in_image(uv, 2.0)) continue;
-        const Eigen::Vector3d ray = P - T_w_c.translation();
-        const double dist = ray.norm();
-        if (dist < 0.3) continue;
-        RayHit hit;
-        if (world.intersect(T_w_c.translation(), ray / dist, &hit, dist + 1.0) &&
-            hit.distance < dist - 0.02) {
-          continue;
-        }
-        BaObservation ob;
-        ob.keyframe = k;
-        ob.camera = static_cast<int>(c);
-        ob.point = static_cast<int>(i);
-        ob.octave = static_cast<int>(u01(rng) * (o.max_octave + 1)) % (o.max_octave + 1);
-        const double sigma = o.pixel_sigma0 * std::pow(o.scale_factor, ob.octave);
-        ob.uv = uv + sigma * Eigen::Vector2d(n01(rng), n01(rng));
-        bool outlier = false;
-        if (u01(rng) < o.outlier_fraction) {
-          // A wrong match: anywhere in the image at least 30 px from the true projection.
-          for (;;) {
-            const Eigen::Vector2d w(u01(rng) * (model.width() - 1), u01(rng) * (model.height() - 1));
-            if ((w - uv).norm() > 30.0) {
-              ob.uv = w;
-              break;
-            }
-          }
-          outlier = true;
-        }
-        if (o.depth_on_camera0 && c == 0) {
-          const Eigen::Vector3d p_c = T_w_c.inverse() * P;
-          ob.depth = p_c.z() + (outlier ? 0.0 : o.depth_sigma * n01(rng));
-        }
-        sc.problem.observations.push_back(ob);
-        sc.true_outlier.push_back(outlier);
-      }
+  for (const FeatureObservation& fob : fs.observations) {
+    const int k = kf_index[fob.keyframe];
+    if (k < 0) continue;
+    BaObservation ob;
+    ob.keyframe = k;
+    ob.camera = fob.camera;
+    ob.point = fob.landmark;
+    ob.uv = fob.uv;
+    ob.octave = fob.octave;
+    if (o.depth_on_camera0 && ob.camera == 0) {
+      const Eigen::Vector3d p_c =
+          (sc.truth[k].T_w_b * fs.rig.T_b_c(0)).inverse() * sc.true_points[ob.point];
+      ob.depth = p_c.z() + (fob.is_outlier ? 0.0 : o.depth_sigma * n01(rng));
     }
+    sc.problem.observations.push_back(ob);
+    sc.true_outlier.push_back(fob.is_outlier);
   }
 
-  for (int k = 0; k < o.num_keyframes; ++k) {
+  for (int k = 0; k < static_cast<int>(sc.truth.size()); ++k) {
     BaKeyframe f = sc.truth[k];
     if (k < o.num_fixed_keyframes) {
       f.fixed = true;
@@ -170,13 +133,13 @@ inline BaScenario make_ba_scenario(const BaScenarioOptions& o) {
     sc.problem.keyframes.push_back(f);
   }
   if (o.with_imu) {
-    for (int k = 0; k + 1 < o.num_keyframes; ++k) {
+    for (int k = 0; k + 1 < static_cast<int>(sc.truth.size()); ++k) {
       if (!o.imu_edges_to_fixed && k < o.num_fixed_keyframes) continue;
       BaImuEdge e;
       e.from = k;
       e.to = k + 1;
-      e.preintegration = PreintegratedImu(sc.problem.keyframes[k].bias, noise);
-      e.preintegration.add_samples(imu.samples, sc.truth[k].t_ns, sc.truth[k + 1].t_ns);
+      e.preintegration = PreintegratedImu(sc.problem.keyframes[k].bias, fs.noise);
+      e.preintegration.add_samples(fs.imu.samples, sc.truth[k].t_ns, sc.truth[k + 1].t_ns);
       sc.problem.imu_edges.push_back(std::move(e));
     }
   }

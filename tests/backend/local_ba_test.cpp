@@ -23,7 +23,7 @@ TEST(LocalBundleAdjustment, ScenarioHasRealisticCounts) {
   EXPECT_GT(per_camera, 80.0);
   EXPECT_LT(per_camera, 250.0);
   EXPECT_EQ(sc.problem.imu_edges.size(), 9u);
-  const test::PoseErrors e0 = test::pose_errors(sc.problem.keyframes, sc.truth, 2);
+  const test::PoseErrors e0 = test::pose_errors(sc.problem.keyframes, sc.truth, 3);
   EXPECT_NEAR(e0.position_rmse_m, 0.10, 1e-9);
   EXPECT_NEAR(e0.rotation_rmse_deg, 5.0, 1e-6);
 }
@@ -33,12 +33,12 @@ TEST(LocalBundleAdjustment, VisualInertialConvergesAndRecoversBiases) {
   test::BaScenario sc = test::make_ba_scenario(so);
   const BaReport r = local_bundle_adjustment(&sc.problem, 10, test_options());
   EXPECT_EQ(r.num_free_keyframes, 10);
-  EXPECT_EQ(r.num_fixed_keyframes, 2);
-  const test::PoseErrors e = test::pose_errors(sc.problem.keyframes, sc.truth, 2);
+  EXPECT_EQ(r.num_fixed_keyframes, 3);
+  const test::PoseErrors e = test::pose_errors(sc.problem.keyframes, sc.truth, 3);
   EXPECT_LT(e.position_rmse_m, 0.01) << r.message;
   EXPECT_LT(e.rotation_rmse_deg, 0.2) << r.message;
   double bg_err = 0.0, ba_err = 0.0, bg_true = 0.0, ba_true = 0.0, v_err = 0.0;
-  for (int k = 2; k < 12; ++k) {
+  for (int k = 3; k < 13; ++k) {
     bg_err = std::max(bg_err, (sc.problem.keyframes[k].bias.b_g - sc.truth[k].bias.b_g).norm());
     ba_err = std::max(ba_err, (sc.problem.keyframes[k].bias.b_a - sc.truth[k].bias.b_a).norm());
     v_err = std::max(v_err, (sc.problem.keyframes[k].v_w - sc.truth[k].v_w).norm());
@@ -60,7 +60,7 @@ TEST(LocalBundleAdjustment, FlagsTenPercentOutliers) {
   so.outlier_fraction = 0.10;
   test::BaScenario sc = test::make_ba_scenario(so);
   const BaReport r = local_bundle_adjustment(&sc.problem, 10, test_options());
-  const test::PoseErrors e = test::pose_errors(sc.problem.keyframes, sc.truth, 2);
+  const test::PoseErrors e = test::pose_errors(sc.problem.keyframes, sc.truth, 3);
   EXPECT_LT(e.position_rmse_m, 0.01);
   EXPECT_LT(e.rotation_rmse_deg, 0.2);
   int tp = 0, fp = 0, fn = 0;

@@ -15,7 +15,7 @@ namespace {
 
 MotionOnlyBaProblem frame_problem(const test::BaScenario& sc, int k, std::mt19937_64& rng) {
   MotionOnlyBaProblem p;
-  p.rig = sc.rig.get();
+  p.rig = sc.problem.rig;
   p.frame = sc.truth[k];
   p.frame.T_w_b = SE3(p.frame.T_w_b.rotation() * so3_exp(5.0 * M_PI / 180.0 * test::random_unit(rng)),
                       p.frame.T_w_b.translation() + 0.10 * test::random_unit(rng));
