@@ -14,3 +14,8 @@ endforeach()
 if(TARGET orb_bench)
   target_link_libraries(orb_bench PRIVATE geoflow_features)
 endif()
+if(TARGET backend_bench)
+  # The scenario helper lives with the back-end tests (tests/backend/ba_scenario.h).
+  target_link_libraries(backend_bench PRIVATE geoflow_backend geoflow_sim)
+  target_include_directories(backend_bench PRIVATE "${PROJECT_SOURCE_DIR}/tests")
+endif()

@@ -103,6 +103,20 @@ bool least_squares_translation(const std::vector<Eigen::Vector3d>& normals, cons
   return t->allFinite();
 }
 
+// Pairs whose bearings agree after the rotation alone: angle(f1, R f2) <= threshold.
+int rotation_only_inliers(const std::vector<Eigen::Vector3d>& f1, const std::vector<Eigen::Vector3d>& f2,
+                          const Eigen::Matrix3d& R_1_2, double threshold, std::vector<bool>* inlier) {
+  int count = 0;
+  inlier->assign(f1.size(), false);
+  for (std::size_t i = 0; i < f1.size(); ++i) {
+    const Eigen::Vector3d a = f1[i].normalized(), b = (R_1_2 * f2[i]).normalized();
+    const double angle = std::atan2(a.cross(b).norm(), a.dot(b));
+    (*inlier)[i] = angle <= threshold;
+    count += (*inlier)[i] ? 1 : 0;
+  }
+  return count;
+}
+
 }  // namespace
 
 double symmetric_plane_angle(const Eigen::Matrix3d& E, const Eigen::Vector3d& f1,
@@ -147,16 +161,9 @@ BearingRansacResult ransac_translation_known_rotation(const std::vector<Eigen::V
   }
   result.iterations = it;
   if (best < 0) {
-    // Every sample was degenerate: no translation is visible (all normals vanish or agree),
-    // so no pair is evidence against the rotation-only motion; judge by that alone.
+    // Every sample was degenerate (no translation is visible): judge by the rotation alone.
     result.estimated = true;
-    result.E = Eigen::Matrix3d::Zero();
-    result.num_inliers = 0;
-    for (int i = 0; i < n; ++i) {
-      const double a = std::acos(std::clamp(f1[i].normalized().dot((R_1_2 * f2[i]).normalized()), -1.0, 1.0));
-      result.inlier[i] = a <= options.threshold_rad;
-      result.num_inliers += result.inlier[i] ? 1 : 0;
-    }
+    result.num_inliers = rotation_only_inliers(f1, f2, R_1_2, options.threshold_rad, &result.inlier);
     return result;
   }
   // Refine over the inliers and re-classify (twice: the inlier set may grow).
@@ -181,6 +188,19 @@ BearingRansacResult ransac_translation_known_rotation(const std::vector<Eigen::V
   result.E = skew(t) * R_1_2;
   result.inlier = inl;
   result.num_inliers = best;
+
+  // Model selection against pure rotation: without translation every direction t explains the
+  // inliers, and the winner is the one that also explains a few outliers. When the rotation
+  // alone explains about as many pairs, it is the model (GRIC-like, with a slack of a few).
+  std::vector<bool> rot;
+  const int rot_count = rotation_only_inliers(f1, f2, R_1_2, options.threshold_rad, &rot);
+  const int slack = std::max(3, static_cast<int>(std::ceil(0.03 * n)));
+  if (rot_count + slack >= best) {
+    result.t.setZero();
+    result.E.setZero();
+    result.inlier = rot;
+    result.num_inliers = rot_count;
+  }
   return result;
 }
 

@@ -32,7 +32,9 @@ double symmetric_plane_angle(const Eigen::Matrix3d& E, const Eigen::Vector3d& f1
 
 // Pairs (f1[i] in view 1, f2[i] in view 2) with p_1 = R_1_2 p_2 + t: only the translation
 // direction is unknown, so two pairs fix it (t is orthogonal to (R f2) x f1 of both). The
-// winner is refined by least squares over its inliers. Needs >= min_pairs (>= 2) pairs.
+// winner is refined by least squares over its inliers. When the rotation alone explains about
+// as many pairs (no visible translation), the pure-rotation model wins: t = 0, E = 0 and the
+// inliers are the pairs with angle(f1, R f2) <= threshold. Needs >= min_pairs (>= 2) pairs.
 BearingRansacResult ransac_translation_known_rotation(const std::vector<Eigen::Vector3d>& f1,
                                                       const std::vector<Eigen::Vector3d>& f2,
                                                       const Eigen::Matrix3d& R_1_2,

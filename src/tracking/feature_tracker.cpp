@@ -50,53 +50,78 @@ void FeatureTracker::add_image(const cv::Mat& gray) {
 
 bool FeatureTracker::is_valid(const Eigen::Vector2f& uv) const { return mask_at(valid_mask_, uv); }
 
+void FeatureTracker::flow(const ImagePyramid& a, const ImagePyramid& b, const std::vector<cv::Point2f>& p0,
+                          std::vector<cv::Point2f>* p1, std::vector<uint8_t>* status, int levels) const {
+  status->clear();
+  if (p0.empty()) return;
+  const cv::Size window(options_.klt_window, options_.klt_window);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                  options_.klt_max_iterations, options_.klt_epsilon);
+  std::vector<float> error;
+  cv::calcOpticalFlowPyrLK(a.levels, b.levels, p0, *p1, *status, error, window, levels, criteria,
+                           cv::OPTFLOW_USE_INITIAL_FLOW, options_.klt_min_eigen);
+}
+
 void FeatureTracker::track(const std::vector<Eigen::Vector2f>& from,
                            const std::vector<Eigen::Vector2f>& initial,
-                           std::vector<Eigen::Vector2f>* to, std::vector<uint8_t>* ok) const {
+                           std::vector<Eigen::Vector2f>* to, std::vector<uint8_t>* ok,
+                           const std::vector<uint8_t>& predicted) const {
   const std::size_t n = from.size();
-  if (!initial.empty() && initial.size() != n) {
-    throw Error("feature tracker: " + std::to_string(initial.size()) + " initial guesses for " +
-                std::to_string(n) + " points");
+  if ((!initial.empty() && initial.size() != n) || (!predicted.empty() && predicted.size() != n)) {
+    throw Error("feature tracker: " + std::to_string(initial.size()) + " initial guesses and " +
+                std::to_string(predicted.size()) + " prediction flags for " + std::to_string(n) +
+                " points");
   }
   to->assign(n, Eigen::Vector2f::Zero());
   ok->assign(n, 0);
   if (n == 0 || previous_.empty() || current_.empty()) return;
+  const int full = options_.klt_levels;
+  const int few = std::min(options_.klt_predicted_levels, full);
 
-  std::vector<cv::Point2f> p0(n), p1(n);
+  // Forward: predicted tracks on few levels (retried on all where that fails), the rest on all.
+  std::vector<cv::Point2f> result(n);
+  std::vector<uint8_t> forward_ok(n, 0);
+  std::vector<int> groups[2];  // 0: few levels, 1: all levels
   for (std::size_t i = 0; i < n; ++i) {
-    p0[i] = to_cv(from[i]);
-    p1[i] = initial.empty() ? p0[i] : to_cv(initial[i]);
+    result[i] = initial.empty() ? to_cv(from[i]) : to_cv(initial[i]);
+    groups[!predicted.empty() && predicted[i] && few < full ? 0 : 1].push_back(static_cast<int>(i));
   }
-  const cv::Size window(options_.klt_window, options_.klt_window);
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
-                                  options_.klt_max_iterations, options_.klt_epsilon);
-  std::vector<uint8_t> status;
-  std::vector<float> error;
-  cv::calcOpticalFlowPyrLK(previous_.levels, current_.levels, p0, p1, status, error, window,
-                           options_.klt_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW,
-                           options_.klt_min_eigen);
+  for (int pass = 0; pass < 2; ++pass) {
+    const int levels = pass == 0 ? few : full;
+    std::vector<cv::Point2f> p0, p1;
+    for (int i : groups[pass]) {
+      p0.push_back(to_cv(from[i]));
+      p1.push_back(result[i]);
+    }
+    std::vector<uint8_t> status;
+    flow(previous_, current_, p0, &p1, &status, levels);
+    for (std::size_t j = 0; j < groups[pass].size(); ++j) {
+      const int i = groups[pass][j];
+      if (status[j] && is_valid(Eigen::Vector2f(p1[j].x, p1[j].y))) {
+        result[i] = p1[j];
+        forward_ok[i] = 1;
+      } else if (pass == 0) {
+        groups[1].push_back(i);  // retry from the same guess with every level
+      }
+    }
+  }
 
   // Backward flow of the survivors, starting from where they came from.
   std::vector<int> alive;
   std::vector<cv::Point2f> q1, q0;
   for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector2f uv(p1[i].x, p1[i].y);
-    if (status[i] && is_valid(uv)) {
-      alive.push_back(static_cast<int>(i));
-      q1.push_back(p1[i]);
-      q0.push_back(p0[i]);
-    }
+    if (!forward_ok[i]) continue;
+    alive.push_back(static_cast<int>(i));
+    q1.push_back(result[i]);
+    q0.push_back(to_cv(from[i]));
   }
-  if (alive.empty()) return;
   std::vector<uint8_t> back_status;
-  cv::calcOpticalFlowPyrLK(current_.levels, previous_.levels, q1, q0, back_status, error, window,
-                           options_.klt_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW,
-                           options_.klt_min_eigen);
+  flow(current_, previous_, q1, &q0, &back_status, std::min(options_.klt_backward_levels, full));
   const float fb2 = static_cast<float>(options_.klt_forward_backward_px * options_.klt_forward_backward_px);
   for (std::size_t a = 0; a < alive.size(); ++a) {
     const int i = alive[a];
-    const cv::Point2f d = q0[a] - p0[i];
-    (*to)[i] = Eigen::Vector2f(p1[i].x, p1[i].y);
+    const cv::Point2f d = q0[a] - to_cv(from[i]);
+    (*to)[i] = Eigen::Vector2f(result[i].x, result[i].y);
     (*ok)[i] = back_status[a] && d.x * d.x + d.y * d.y <= fb2 ? 1 : 0;
   }
 }

@@ -34,11 +34,15 @@ class FeatureTracker {
   const cv::Mat& current_image() const { return current_.image; }
 
   // Flow of `from` (pixels in the previous image) into the current one. initial[i] is the
-  // starting guess (OPTFLOW_USE_INITIAL_FLOW); pass an empty vector to start at `from`. ok[i]
-  // is true when the flow converged, came back within klt_forward_backward_px from the current
-  // image, and ended inside the valid region. Without a previous image nothing is ok.
+  // starting guess (OPTFLOW_USE_INITIAL_FLOW); pass an empty vector to start at `from`. Where
+  // predicted[i] is set (empty = none) the guess is trusted to a few pixels and the flow uses
+  // klt_predicted_levels first. ok[i] is true when the flow converged, came back within
+  // klt_forward_backward_px from the current image (backward flow started at from[i], on
+  // klt_backward_levels), and
+  // ended inside the valid region. Without a previous image nothing is ok.
   void track(const std::vector<Eigen::Vector2f>& from, const std::vector<Eigen::Vector2f>& initial,
-             std::vector<Eigen::Vector2f>* to, std::vector<uint8_t>* ok) const;
+             std::vector<Eigen::Vector2f>* to, std::vector<uint8_t>* ok,
+             const std::vector<uint8_t>& predicted = {}) const;
 
   // The detection mask of the current image: the valid region minus discs of radius
   // min_track_distance_px around `occupied`.
@@ -52,6 +56,10 @@ class FeatureTracker {
   bool is_valid(const Eigen::Vector2f& uv) const;
 
  private:
+  // One Lucas-Kanade call from `a` into `b` for the listed points (OPTFLOW_USE_INITIAL_FLOW).
+  void flow(const ImagePyramid& a, const ImagePyramid& b, const std::vector<cv::Point2f>& p0,
+            std::vector<cv::Point2f>* p1, std::vector<uint8_t>* status, int levels) const;
+
   const CameraModel& model_;
   TrackingOptions options_;
   cv::Mat valid_mask_;

@@ -183,8 +183,10 @@ BaOptions motion_ba_options(const TrackingOptions& options, double scale_factor)
   BaOptions o;
   o.sigma0_px = 1.0;
   o.scale_factor = scale_factor > 0.0 ? scale_factor : 1.2;
-  o.chi2_2dof = options.reprojection_threshold_px * options.reprojection_threshold_px;
-  o.chi2_3dof = o.chi2_2dof * 7.815 / 5.991;
+  // Rejection at the pixel threshold (whitened at octave 0); the 3-dof (depth) test at the
+  // same quantile scaled like the backend's defaults.
+  o.outlier_chi2_2dof = options.reprojection_threshold_px * options.reprojection_threshold_px;
+  o.outlier_chi2_3dof = o.outlier_chi2_2dof * 12.838 / 10.597;
   o.rounds = options.motion_ba_rounds;
   o.max_iterations = options.motion_ba_iterations;
   o.gravity_w = Eigen::Vector3d(0.0, 0.0, -options.gravity_magnitude);

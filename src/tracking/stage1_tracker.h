@@ -82,7 +82,7 @@ std::vector<int> cross_view_epipolar_check(const Rig& rig,
                                            double threshold_rad);
 
 // BaOptions for motion-only BA from the tracking options: pixel sigma 1 at octave 0, inlier
-// threshold reprojection_threshold_px (chi-square of 2 dof = threshold^2).
+// rejection at reprojection_threshold_px (outlier chi-square of 2 dof = threshold^2).
 BaOptions motion_ba_options(const TrackingOptions& options, double scale_factor);
 
 }  // namespace geoflow

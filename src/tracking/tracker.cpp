@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
 #include <string>
@@ -19,9 +20,27 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+double thread_cpu_ms() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
 }
+
+// Wall and calling-thread CPU time since construction, added to a stage's two counters.
+class StageTimer {
+ public:
+  StageTimer() : wall_(Clock::now()), cpu_(thread_cpu_ms()) {}
+  void add_to(double* wall_ms, double* cpu_ms) {
+    *wall_ms += std::chrono::duration<double, std::milli>(Clock::now() - wall_).count();
+    *cpu_ms += thread_cpu_ms() - cpu_;
+    wall_ = Clock::now();
+    cpu_ = thread_cpu_ms();
+  }
+
+ private:
+  Clock::time_point wall_;
+  double cpu_;
+};
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 constexpr int64_t kNotInitializedImuKeepNs = 10'000'000'000;  // initializer keyframes may be older
@@ -96,7 +115,7 @@ std::vector<cv::Mat> Tracker::gray_images(const MultiFrame& input) const {
 }
 
 TrackingResult Tracker::process(const MultiFrame& input) {
-  const Clock::time_point t_begin = Clock::now();
+  StageTimer t_begin;
   const std::size_t nc = rig_.size();
   const std::vector<cv::Mat> images = gray_images(input);
   if (has_last_ && input.t_ns <= last_.t_ns) {
@@ -110,12 +129,12 @@ TrackingResult Tracker::process(const MultiFrame& input) {
   std::vector<CameraWork> work(nc);
   const Eigen::Vector3d g_w(0.0, 0.0, -options_.gravity_magnitude);
 
-  Clock::time_point t0 = Clock::now();
+  StageTimer t0;
   for_each_camera([&](std::size_t k) { trackers_[k].add_image(images[k]); });
-  result.timings.flow_ms += ms_since(t0);
+  t0.add_to(&result.timings.flow_ms, &result.timings.cpu.flow_ms);
 
   // ---- Prediction and the map snapshot (stage 1).
-  t0 = Clock::now();
+  t0 = StageTimer();
   const bool first = !has_last_;
   const bool mapped = !first && (state_ == TrackingState::kTracking || state_ == TrackingState::kLost);
   const bool lost = state_ == TrackingState::kLost;
@@ -182,19 +201,19 @@ TrackingResult Tracker::process(const MultiFrame& input) {
       }
     }
   }
-  result.timings.stage1_ms += ms_since(t0);
+  t0.add_to(&result.timings.stage1_ms, &result.timings.cpu.stage1_ms);
 
   // ---- Flow of every previous track.
-  t0 = Clock::now();
+  t0 = StageTimer();
   if (!first) {
     for_each_camera([&](std::size_t k) {
-      trackers_[k].track(work[k].prev_uv, work[k].seeds, &work[k].flowed_uv, &work[k].ok);
+      trackers_[k].track(work[k].prev_uv, work[k].seeds, &work[k].flowed_uv, &work[k].ok, work[k].guided);
     });
   }
-  result.timings.flow_ms += ms_since(t0);
+  t0.add_to(&result.timings.flow_ms, &result.timings.cpu.flow_ms);
 
   // ---- Stage 1: bounded search of the guided tracks.
-  t0 = Clock::now();
+  t0 = StageTimer();
   for (std::size_t k = 0; k < nc && !first; ++k) {
     CameraWork& w = work[k];
     const FrameCamera& pc = last_.cameras[k];
@@ -221,10 +240,10 @@ TrackingResult Tracker::process(const MultiFrame& input) {
     }
     result.cameras[k].flowed = static_cast<int>(w.size());
   }
-  result.timings.stage1_ms += ms_since(t0);
+  t0.add_to(&result.timings.stage1_ms, &result.timings.cpu.stage1_ms);
 
   // ---- Detection where a camera runs short of tracks (always while lost, to find the map).
-  t0 = Clock::now();
+  t0 = StageTimer();
   const int detect_below = static_cast<int>(std::ceil(options_.detect_below_ratio * options_.max_tracks_per_camera));
   std::vector<uint8_t> detect(nc, 0);
   for (std::size_t k = 0; k < nc; ++k) {
@@ -237,10 +256,10 @@ TrackingResult Tracker::process(const MultiFrame& input) {
   for (std::size_t k = 0; k < nc; ++k) {
     if (detect[k] && work[k].detections.scale_factor > 0.0f) scale_factor_ = work[k].detections.scale_factor;
   }
-  result.timings.extraction_ms += ms_since(t0);
+  t0.add_to(&result.timings.extraction_ms, &result.timings.cpu.extraction_ms);
 
   // ---- Stage 1: re-attach local-map points to fresh detections; new tracks from the rest.
-  t0 = Clock::now();
+  t0 = StageTimer();
   const double max_descriptor_distance = frontend_.descriptor_kind() == DescriptorKind::kBinary256
                                              ? static_cast<double>(options_.descriptor_max_distance)
                                              : frontend_.distance_thresholds().loose;
@@ -301,10 +320,10 @@ TrackingResult Tracker::process(const MultiFrame& input) {
       ++result.cameras[obs[r].camera].epipolar_rejected;
     }
   }
-  result.timings.stage1_ms += ms_since(t0);
+  t0.add_to(&result.timings.stage1_ms, &result.timings.cpu.stage1_ms);
 
   // ---- Motion-only BA on the body state, all cameras pooled.
-  t0 = Clock::now();
+  t0 = StageTimer();
   NavState estimate = pred;
   ImuBias estimate_bias = bias;
   bool good = false;
@@ -372,6 +391,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
           ++result.cameras[where[j].first].ba_outliers;
         }
         result.map_inliers = report.num_inliers;
+        result.motion_ba_iterations = report.iterations;
         good = report.num_inliers >= options_.min_tracked_total;
         if (good || with_imu) {
           estimate.T_w_b = problem.frame.T_w_b;
@@ -398,10 +418,10 @@ TrackingResult Tracker::process(const MultiFrame& input) {
     }
     result.used_imu = with_imu;
   }
-  result.timings.motion_ba_ms += ms_since(t0);
+  t0.add_to(&result.timings.motion_ba_ms, &result.timings.cpu.motion_ba_ms);
 
   // ---- Stage 2: 2D-2D check of the tracks without map points, per camera.
-  t0 = Clock::now();
+  t0 = StageTimer();
   for (std::size_t k = 0; k < nc && !first; ++k) {
     CameraWork& w = work[k];
     std::vector<int> idx;
@@ -435,7 +455,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
     kept.detections = std::move(w.detections);
     w = std::move(kept);
   }
-  result.timings.stage2_ms += ms_since(t0);
+  t0.add_to(&result.timings.stage2_ms, &result.timings.cpu.stage2_ms);
 
   // ---- Track ids of new tracks, in camera order.
   for (CameraWork& w : work) {
@@ -568,7 +588,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
       has_last_ = true;
       adopt_state(frame, imu_init);
       trim_imu_buffer(frame.t_ns - kNotInitializedImuKeepNs);
-      result.timings.total_ms = ms_since(t_begin);
+      t_begin.add_to(&result.timings.total_ms, &result.timings.cpu.total_ms);
       return result;
     }
   }
@@ -593,7 +613,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
                                 ? std::min(reference_.t_ns, frame.t_ns)
                                 : frame.t_ns - kNotInitializedImuKeepNs;
   trim_imu_buffer(keep_from);
-  result.timings.total_ms = ms_since(t_begin);
+  t_begin.add_to(&result.timings.total_ms, &result.timings.cpu.total_ms);
   return result;
 }
 

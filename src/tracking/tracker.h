@@ -34,14 +34,20 @@ namespace geoflow {
 enum class TrackingState { kNotInitialized, kTracking, kLost, kNeedsNewMap };
 const char* tracking_state_name(TrackingState state);
 
-// Wall milliseconds of one process() call by stage.
-struct TrackingTimings {
+// Milliseconds of one process() call by stage: wall time, and the CPU time of the calling
+// thread (the per-camera worker threads and OpenCV's pool are not in it; with threads = 1 and
+// cv::setNumThreads(1) it is all the work, whatever the machine's load).
+struct StageTimes {
   double flow_ms = 0.0;        // pyramids and Lucas-Kanade (all cameras)
   double extraction_ms = 0.0;  // feature detection for new tracks
   double stage1_ms = 0.0;      // prediction, map snapshot, guided seeds and checks, re-attachment, cross-view
   double stage2_ms = 0.0;      // 2D-2D RANSAC per camera
   double motion_ba_ms = 0.0;
   double total_ms = 0.0;
+};
+
+struct TrackingTimings : StageTimes {
+  StageTimes cpu;  // calling-thread CPU time of the same stages
 };
 
 struct CameraTrackingStats {
@@ -65,6 +71,7 @@ struct TrackingResult {
   TrackingTimings timings;
   std::vector<CameraTrackingStats> cameras;
   int map_inliers = 0;         // map-point observations kept by motion-only BA
+  int motion_ba_iterations = 0;  // solver iterations over all rounds
   bool used_imu = false;       // IMU propagation and the IMU factor were used
   bool initialized_now = false;  // the initializer succeeded on this frame
 };

@@ -19,6 +19,10 @@ bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
 void validate_tracking_options(const TrackingOptions& o) {
   require(o.klt_window >= 3 && o.klt_window % 2 == 1, "klt_window", "must be odd and >= 3");
   require(o.klt_levels >= 0 && o.klt_levels <= 8, "klt_levels", "must be in [0, 8]");
+  require(o.klt_predicted_levels >= 0 && o.klt_predicted_levels <= 8, "klt_predicted_levels",
+          "must be in [0, 8]");
+  require(o.klt_backward_levels >= 0 && o.klt_backward_levels <= 8, "klt_backward_levels",
+          "must be in [0, 8]");
   require(o.klt_max_iterations >= 1, "klt_max_iterations", "must be >= 1");
   require(finite_positive(o.klt_epsilon), "klt_epsilon", "must be > 0");
   require(finite_positive(o.klt_forward_backward_px), "klt_forward_backward_px", "must be > 0");

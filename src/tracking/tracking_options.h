@@ -26,6 +26,11 @@ struct TrackingOptions {
   // Pyramidal Lucas-Kanade (cv::calcOpticalFlowPyrLK).
   int klt_window = 21;                 // odd, pixels
   int klt_levels = 3;                  // pyramid levels above the image
+  // Levels for flow that starts at a good prediction (a map point's projection; VINS-Fusion's
+  // choice of 1 roughly halves the cost; a predicted track that fails there is retried with
+  // klt_levels) and for the backward check, which starts where the track came from.
+  int klt_predicted_levels = 1;
+  int klt_backward_levels = 0;
   int klt_max_iterations = 30;
   double klt_epsilon = 0.01;           // stop when the update is below this (pixels)
   double klt_forward_backward_px = 1.0;  // the backward flow must come back within this
@@ -47,7 +52,7 @@ struct TrackingOptions {
   double epipolar_threshold_deg = 0.5;  // cross-view check
   double reprojection_threshold_px = 3.0;  // motion-only BA inlier threshold (octave 0)
   int local_map_keyframes = 10;        // reference keyframe + its best covisible ones
-  int motion_ba_rounds = 4;
+  int motion_ba_rounds = 2;           // robust solve, reject, solve again (converges in ~2 iterations each)
   int motion_ba_iterations = 10;
 
   // Stage 2 (2D -> 2D) geometric check per camera.

@@ -13,10 +13,7 @@
 namespace geoflow {
 namespace {
 
-const test::SimScene& fisheye_scene() {
-  static const test::SimScene* s = new test::SimScene("room-rig3-fisheye", 4.0, 1.0, 200.0);
-  return *s;
-}
+const test::SimScene& fisheye_scene() { return test::shared_fisheye_scene(); }
 
 TEST(FeatureTracker, FollowsGroundTruthProjectionsOnRenderedFisheyeImages) {
   const test::SimScene& scene = fisheye_scene();

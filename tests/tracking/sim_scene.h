@@ -66,7 +66,8 @@ class SimScene {
       f.camera_t_ns.push_back(f.t_ns);
       bool black = false;
       for (std::size_t b : black_cameras) black = black || b == k;
-      f.images.push_back(black ? cv::Mat::zeros(image(i, k).size(), CV_8UC1) : image(i, k).clone());
+      const CameraModel& m = rig().model(k);
+      f.images.push_back(black ? cv::Mat(cv::Mat::zeros(m.height(), m.width(), CV_8UC1)) : image(i, k).clone());
     }
     const int64_t t_prev = i == 0 ? std::numeric_limits<int64_t>::min() : time(i - 1);
     for (const ImuSample& s : imu_.samples) {
@@ -116,5 +117,11 @@ class SimScene {
   std::vector<int64_t> times_;
   mutable std::map<std::pair<std::size_t, std::size_t>, cv::Mat> cache_;
 };
+
+// The 3-fisheye room scene (5 s, full 640x480 images) shared by the tests of this binary.
+inline const SimScene& shared_fisheye_scene() {
+  static const SimScene* scene = new SimScene("room-rig3-fisheye", 5.0, 1.0, 200.0);
+  return *scene;
+}
 
 }  // namespace geoflow::test

@@ -1,0 +1,347 @@
+#include "tracking/tracker.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <opencv2/core/utility.hpp>
+
+#include "common/error.h"
+#include "features/orb/orb_frontend.h"
+#include "tracking/sim_scene.h"
+
+namespace geoflow {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// Builds the map from ground truth on one frame: a keyframe at the true pose and a map point
+// at the ray-cast surface point of every keypoint (with ORB descriptors).
+class GroundTruthInitializer : public TrackerInitializer {
+ public:
+  GroundTruthInitializer(const test::SimScene& scene, std::size_t at_frame, bool imu_initialized,
+                         const Eigen::Vector3d& velocity_error = Eigen::Vector3d::Zero())
+      : scene_(scene), at_frame_(at_frame), imu_initialized_(imu_initialized), velocity_error_(velocity_error) {}
+
+  bool initialize(const MultiFrame& input, Frame* frame, Map* map, bool* imu_initialized) override {
+    ++calls;
+    if (input.index < at_frame_) return false;
+    const std::size_t i = input.index;
+    auto kf = std::make_unique<KeyFrame>();
+    kf->t_ns = frame->t_ns;
+    kf->T_w_b = scene_.pose(i);
+    kf->v_w = scene_.velocity(i) + velocity_error_;
+    for (std::size_t k = 0; k < frame->cameras.size(); ++k) {
+      FrameCamera& c = frame->cameras[k];
+      KeyFrameCamera kc;
+      kc.features.keypoints = c.keypoints;
+      orb_.describe(c.image, &kc.features.keypoints, &kc.features.descriptors);
+      kc.features.image_width = c.image.cols;
+      kc.features.image_height = c.image.rows;
+      kc.features.levels = 8;
+      kc.features.scale_factor = 1.2f;
+      kc.track_ids = c.track_ids;
+      kc.point_ids.assign(c.size(), kNoMapPoint);
+      for (std::size_t j = 0; j < c.size(); ++j) {
+        auto p = std::make_unique<MapPoint>();
+        if (!scene_.surface_point(i, k, c.keypoints[j].uv.cast<double>(), &p->P_w)) continue;
+        kc.point_ids[j] = map->add_point(std::move(p));
+      }
+      c.point_ids = kc.point_ids;
+      kf->cameras.push_back(std::move(kc));
+    }
+    frame->T_w_b = kf->T_w_b;
+    frame->v_w = kf->v_w;
+    frame->bias = ImuBias();
+    frame->reference_keyframe = map->add_keyframe(std::move(kf));
+    *imu_initialized = imu_initialized_;
+    return true;
+  }
+  void reset() override { ++resets; }
+
+  int calls = 0;
+  int resets = 0;
+
+ private:
+  const test::SimScene& scene_;
+  std::size_t at_frame_;
+  bool imu_initialized_;
+  Eigen::Vector3d velocity_error_;
+  OrbFrontend orb_;
+};
+
+struct TrackerRun {
+  std::vector<TrackingResult> results;
+  std::vector<double> position_error, rotation_error;
+};
+
+struct RunSetup {
+  bool use_imu = true;
+  bool imu_initialized = true;
+  std::size_t start = 0;       // first frame given to the tracker
+  std::size_t init_at = 0;     // frame the initializer succeeds on
+  std::size_t frames = 6;
+  std::vector<std::size_t> black_cameras;  // black from black_from on
+  std::size_t black_from = 0;
+  std::size_t black_until = 1u << 30;
+  Eigen::Vector3d velocity_error = Eigen::Vector3d::Zero();
+  int threads = 1;
+};
+
+TrackerRun run_tracker(const RunSetup& s) {
+  const test::SimScene& scene = test::shared_fisheye_scene();
+  auto rig = std::make_shared<const Rig>(scene.rig());
+  Map map;
+  map.set_rig(rig);
+  OrbFrontend orb;
+  TrackingOptions options;
+  options.use_imu = s.use_imu;
+  options.threads = s.threads;
+  GroundTruthInitializer init(scene, s.init_at, s.imu_initialized, s.velocity_error);
+  Tracker tracker(*rig, orb, options, scene.imu_noise(), &map, &init);
+  TrackerRun run;
+  for (std::size_t i = s.start; i < s.start + s.frames; ++i) {
+    const bool black = i >= s.black_from && i < s.black_until;
+    TrackingResult r = tracker.process(scene.frame(i, black ? s.black_cameras : std::vector<std::size_t>{}));
+    const SE3 d = scene.pose(i).inverse() * r.frame.T_w_b;
+    run.position_error.push_back(d.translation().norm());
+    run.rotation_error.push_back(Eigen::AngleAxisd(d.quaternion()).angle() / kDeg);
+    run.results.push_back(std::move(r));
+  }
+  return run;
+}
+
+void print_timings(const char* what, const TrackerRun& run, std::size_t skip) {
+  StageTimes wall, cpu;
+  int n = 0;
+  auto add = [](StageTimes* sum, const StageTimes& t) {
+    sum->flow_ms += t.flow_ms;
+    sum->extraction_ms += t.extraction_ms;
+    sum->stage1_ms += t.stage1_ms;
+    sum->stage2_ms += t.stage2_ms;
+    sum->motion_ba_ms += t.motion_ba_ms;
+    sum->total_ms += t.total_ms;
+  };
+  for (std::size_t i = skip; i < run.results.size(); ++i, ++n) {
+    add(&wall, run.results[i].timings);
+    add(&cpu, run.results[i].timings.cpu);
+  }
+  if (n == 0) return;
+  int iterations = 0;
+  for (std::size_t i = skip; i < run.results.size(); ++i) iterations += run.results[i].motion_ba_iterations;
+  std::printf("%s: %.1f motion-BA iterations per frame\n", what, static_cast<double>(iterations) / n);
+  for (const auto& [name, t] : {std::make_pair("wall", wall), std::make_pair("cpu", cpu)}) {
+    std::printf("%s, %s ms per multi-frame (mean of %d): flow %.2f, extraction %.2f, stage1 %.2f, stage2 %.2f, motion BA %.2f, total %.2f\n",
+                what, name, n, t.flow_ms / n, t.extraction_ms / n, t.stage1_ms / n, t.stage2_ms / n,
+                t.motion_ba_ms / n, t.total_ms / n);
+  }
+}
+
+std::size_t moving() { return test::shared_fisheye_scene().first_moving_frame(); }
+
+TEST(Tracker, TracksRenderedFisheyeFramesWithTheImu) {
+  // Everything on this thread, so the CPU figures printed below hold all the work.
+  const int cv_threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  RunSetup s;
+  s.start = s.init_at = moving();
+  s.frames = 8;
+  const TrackerRun run = run_tracker(s);
+  EXPECT_TRUE(run.results[0].initialized_now);
+  for (std::size_t i = 1; i < run.results.size(); ++i) {
+    const TrackingResult& r = run.results[i];
+    EXPECT_EQ(r.state, TrackingState::kTracking) << i;
+    EXPECT_TRUE(r.used_imu) << i;
+    EXPECT_GT(r.map_inliers, 200) << i;
+    EXPECT_LT(run.position_error[i], 0.01) << i;
+    EXPECT_LT(run.rotation_error[i], 0.2) << i;
+    ASSERT_TRUE(r.frame.imu_from_keyframe.has_value());
+    EXPECT_NEAR(r.frame.imu_from_keyframe->dt(), 1e-9 * (r.frame.t_ns - run.results[0].frame.t_ns), 1e-9);
+    EXPECT_EQ(r.frame.reference_keyframe, run.results[0].frame.reference_keyframe);
+    for (const CameraTrackingStats& c : r.cameras) {
+      EXPECT_GT(c.map_points, 50);
+      EXPECT_FALSE(c.lost);
+    }
+  }
+  std::printf("max error %.2f mm %.3f deg\n", 1e3 * *std::max_element(run.position_error.begin(), run.position_error.end()),
+              *std::max_element(run.rotation_error.begin(), run.rotation_error.end()));
+  print_timings("3 fisheye 640x480, IMU", run, 1);
+  cv::setNumThreads(cv_threads);
+}
+
+TEST(Tracker, WithoutImuTheConstantVelocityPredictionIsCorrectedByStage1) {
+  RunSetup s;
+  s.use_imu = false;
+  s.imu_initialized = false;
+  s.start = s.init_at = moving() + 2;
+  s.frames = 5;
+  const TrackerRun run = run_tracker(s);
+  for (std::size_t i = 1; i < run.results.size(); ++i) {
+    EXPECT_EQ(run.results[i].state, TrackingState::kTracking) << i;
+    EXPECT_FALSE(run.results[i].used_imu);
+    EXPECT_LT(run.position_error[i], 0.01) << i;
+    EXPECT_LT(run.rotation_error[i], 0.2) << i;
+  }
+  // The first tracked frame predicted "no motion": its flow seeds were a walking step off.
+  const SE3 step = test::shared_fisheye_scene().pose(s.start).inverse() * test::shared_fisheye_scene().pose(s.start + 1);
+  EXPECT_GT(step.translation().norm(), 0.02);
+  print_timings("3 fisheye 640x480, no IMU", run, 1);
+}
+
+TEST(Tracker, ABlackCameraDoesNotLoseTrackingAndItsMapPointsComeBack) {
+  RunSetup s;
+  s.start = s.init_at = moving();
+  s.frames = 7;
+  s.black_cameras = {1};
+  s.black_from = s.start + 2;
+  s.black_until = s.start + 4;
+  const TrackerRun run = run_tracker(s);
+  for (std::size_t j = 1; j < run.results.size(); ++j) {
+    const TrackingResult& r = run.results[j];
+    EXPECT_EQ(r.state, TrackingState::kTracking) << j;
+    EXPECT_LT(run.position_error[j], 0.01) << j;
+    EXPECT_LT(run.rotation_error[j], 0.2) << j;
+  }
+  for (std::size_t j = 2; j < 4; ++j) {
+    EXPECT_EQ(run.results[j].cameras[1].tracks, 0) << j;
+    EXPECT_TRUE(run.results[j].cameras[1].lost) << j;
+    EXPECT_GT(run.results[j].cameras[0].map_points, 100) << j;
+  }
+  // Back from black: detection runs and the keyframe's points are re-attached by descriptor.
+  const CameraTrackingStats& back = run.results[4].cameras[1];
+  EXPECT_TRUE(back.ran_detection);
+  EXPECT_GT(back.reattached, 40);
+  EXPECT_GT(back.map_points, 40);
+  EXPECT_GT(run.results[6].cameras[1].map_points, 40);
+}
+
+TEST(Tracker, SameInputGivesBitIdenticalOutput) {
+  RunSetup s;
+  s.start = s.init_at = moving();
+  s.frames = 4;
+  s.threads = 0;  // per-camera threads must not change anything
+  const TrackerRun a = run_tracker(s);
+  s.threads = 1;
+  const TrackerRun b = run_tracker(s);
+  ASSERT_EQ(a.results.size(), b.results.size());
+  for (std::size_t i = 0; i < a.results.size(); ++i) {
+    const Frame& fa = a.results[i].frame;
+    const Frame& fb = b.results[i].frame;
+    EXPECT_EQ(fa.T_w_b.matrix(), fb.T_w_b.matrix()) << i;
+    EXPECT_EQ(fa.v_w, fb.v_w) << i;
+    ASSERT_EQ(fa.cameras.size(), fb.cameras.size());
+    for (std::size_t k = 0; k < fa.cameras.size(); ++k) {
+      EXPECT_EQ(fa.cameras[k].track_ids, fb.cameras[k].track_ids);
+      EXPECT_EQ(fa.cameras[k].point_ids, fb.cameras[k].point_ids);
+      ASSERT_EQ(fa.cameras[k].size(), fb.cameras[k].size());
+      for (std::size_t j = 0; j < fa.cameras[k].size(); ++j) {
+        EXPECT_EQ(fa.cameras[k].keypoints[j].uv, fb.cameras[k].keypoints[j].uv);
+      }
+    }
+  }
+}
+
+TEST(Tracker, AllCamerasBlackCoastsOnTheImuThenAsksForANewMap) {
+  const test::SimScene& scene = test::shared_fisheye_scene();
+  auto rig = std::make_shared<const Rig>(scene.rig());
+  Map map;
+  map.set_rig(rig);
+  OrbFrontend orb;
+  TrackingOptions options;
+  const std::size_t a = moving();
+  GroundTruthInitializer init(scene, a, true);
+  Tracker tracker(*rig, orb, options, scene.imu_noise(), &map, &init);
+  ASSERT_TRUE(tracker.process(scene.frame(a)).initialized_now);
+  EXPECT_EQ(tracker.process(scene.frame(a + 1)).state, TrackingState::kTracking);
+  const std::vector<std::size_t> all = {0, 1, 2};
+  std::size_t i = a + 2;
+  TrackingResult r = tracker.process(scene.frame(i, all));
+  EXPECT_EQ(r.state, TrackingState::kLost);
+  const int64_t lost_at = scene.time(i);
+  double worst = 0.0;
+  while (r.state == TrackingState::kLost) {
+    ASSERT_LT(i + 1, scene.num_frames());
+    r = tracker.process(scene.frame(++i, all));
+    EXPECT_FALSE(r.keyframe.make);
+    EXPECT_EQ(r.map_inliers, 0);
+    worst = std::max(worst, (r.frame.T_w_b.translation() - scene.pose(i).translation()).norm());
+  }
+  EXPECT_EQ(r.state, TrackingState::kNeedsNewMap);
+  const double coasted = 1e-9 * (scene.time(i) - lost_at);
+  EXPECT_GT(coasted, options.max_coast_s);
+  EXPECT_LT(coasted, options.max_coast_s + 0.1);
+  // Noise-free IMU and the true velocity: coasting stays close for the second it lasts.
+  EXPECT_LT(worst, 0.05);
+  std::printf("coasted %.2f s, worst position error %.1f mm\n", coasted, 1e3 * worst);
+  // No reset loop: it stays there until the owner starts a new map.
+  EXPECT_EQ(tracker.process(scene.frame(++i, all)).state, TrackingState::kNeedsNewMap);
+  Map fresh;
+  const int resets = init.resets;
+  tracker.start_new_map(&fresh);
+  EXPECT_EQ(init.resets, resets + 1);
+  EXPECT_EQ(tracker.state(), TrackingState::kNotInitialized);
+  // The initializer builds the new map on the next (visible) frame.
+  r = tracker.process(scene.frame(++i));
+  EXPECT_TRUE(r.initialized_now);
+  EXPECT_GT(fresh.num_points(), 100u);
+  r = tracker.process(scene.frame(++i));
+  EXPECT_EQ(r.state, TrackingState::kTracking);
+}
+
+TEST(Tracker, BeforeInitialisationFeaturesAreTrackedWithStableIds) {
+  const test::SimScene& scene = test::shared_fisheye_scene();
+  Map map;
+  OrbFrontend orb;
+  TrackingOptions options;
+  GroundTruthInitializer init(scene, 1u << 30, true);  // never succeeds
+  Tracker tracker(scene.rig(), orb, options, scene.imu_noise(), &map, &init);
+  const std::size_t a = moving();
+  TrackingResult r0 = tracker.process(scene.frame(a));
+  TrackingResult r1 = tracker.process(scene.frame(a + 1));
+  EXPECT_EQ(init.calls, 2);
+  EXPECT_EQ(r1.state, TrackingState::kNotInitialized);
+  EXPECT_EQ(map.num_keyframes(), 0u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_GT(r0.cameras[k].detected, 100);
+    EXPECT_GT(r1.cameras[k].flowed, 100);
+    // Flowed tracks keep their ids; ids are unique over cameras.
+    int kept = 0;
+    for (int64_t id : r1.frame.cameras[k].track_ids) {
+      kept += std::count(r0.frame.cameras[k].track_ids.begin(), r0.frame.cameras[k].track_ids.end(), id) ? 1 : 0;
+      for (std::size_t o = 0; o < 3; ++o) {
+        if (o == k) continue;
+        EXPECT_EQ(std::count(r1.frame.cameras[o].track_ids.begin(), r1.frame.cameras[o].track_ids.end(), id), 0);
+      }
+    }
+    EXPECT_EQ(kept, r1.cameras[k].flowed);
+    for (bool in : r1.frame.cameras[k].inlier) EXPECT_TRUE(in);  // stage 2 checked them all
+  }
+  EXPECT_THROW(tracker.process(scene.frame(a + 1)), Error);  // time must increase
+  MultiFrame two = scene.frame(a + 2);
+  two.images.pop_back();
+  EXPECT_THROW(tracker.process(two), Error);
+}
+
+TEST(Tracker, AsksForKeyframesButNotOnConsecutiveFrames) {
+  RunSetup s;
+  s.start = s.init_at = moving();
+  s.frames = 14;
+  const TrackerRun run = run_tracker(s);
+  int made = 0;
+  std::size_t last = 0;
+  for (std::size_t i = 1; i < run.results.size(); ++i) {
+    if (!run.results[i].keyframe.make) continue;
+    ++made;
+    if (last > 0) {
+      EXPECT_GE(i - last, 2u);
+    }
+    last = i;
+  }
+  // Nobody inserts keyframes here, so requests repeat: at least the interval rule (0.5 s).
+  EXPECT_GE(made, 1);
+}
+
+}  // namespace
+}  // namespace geoflow
