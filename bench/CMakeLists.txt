@@ -19,3 +19,8 @@ if(TARGET backend_bench)
   target_link_libraries(backend_bench PRIVATE geoflow_backend geoflow_sim)
   target_include_directories(backend_bench PRIVATE "${PROJECT_SOURCE_DIR}/tests")
 endif()
+if(TARGET pipeline_bench)
+  target_link_libraries(pipeline_bench PRIVATE geoflow_system geoflow_sim)
+  target_compile_definitions(pipeline_bench PRIVATE GEOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                    GEOFLOW_BINARY_DIR="${PROJECT_BINARY_DIR}")
+endif()

@@ -6,7 +6,7 @@ endif()
 add_library(geoflow_app_commands STATIC ${_command_sources})
 target_include_directories(geoflow_app_commands PUBLIC "${PROJECT_SOURCE_DIR}/src")
 target_link_libraries(geoflow_app_commands PUBLIC
-  geoflow::common geoflow::io geoflow::eval geoflow::sim CLI11::CLI11 spdlog::spdlog)
+  geoflow::common geoflow::io geoflow::eval geoflow::sim geoflow::system CLI11::CLI11 spdlog::spdlog)
 target_link_libraries(geoflow_app_commands PUBLIC geoflow::features)  # geoflow vocab
 target_compile_options(geoflow_app_commands PRIVATE ${GEOFLOW_WARNINGS})
 

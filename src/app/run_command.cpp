@@ -1,0 +1,197 @@
+// `geoflow run`: the whole pipeline over a recorded dataset (EuRoC ASL folders with 1-N cameras or
+// TUM RGB-D) with a progress bar, a TUM trajectory, a stats JSON and a summary (docs/run.md).
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "common/error.h"
+#include "eval/evaluation.h"
+#include "io/calibration.h"
+#include "io/config.h"
+#include "io/dataset_reader.h"
+#include "io/trajectory.h"
+#include "system/progress_reporter.h"
+#include "system/rig_defaults.h"
+#include "system/system.h"
+
+namespace geoflow::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunArguments {
+  std::string dataset;
+  std::string format;  // "" = the config's when it sets one, else detected from the folder
+  std::string calib;
+  std::string config;
+  std::string out;
+  std::string stats;
+  bool deterministic = false;
+  bool no_imu = false;
+  long long max_frames = 0;
+  bool quiet = false;
+  bool print_config = false;
+};
+
+bool config_sets(const SystemConfig& config, const std::string& key) {
+  for (const std::string& k : config.keys_from_file) {
+    if (k == key) return true;
+  }
+  return false;
+}
+
+// euroc when DIR/mav0 or DIR/cam0 exists, tum when DIR/rgb.txt does.
+std::string detect_format(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InputError(dir, "dataset folder not found");
+  if (fs::is_directory(fs::path(dir) / "mav0", ec) || fs::is_directory(fs::path(dir) / "cam0", ec)) return "euroc";
+  if (fs::is_regular_file(fs::path(dir) / "rgb.txt", ec)) return "tum";
+  throw InputError(dir, "not a dataset folder: expected mav0/ (EuRoC ASL) or rgb.txt (TUM RGB-D); give --format");
+}
+
+// --calib replaces the dataset's calibration; the cameras must be the same ones.
+Rig calibration_override(const std::string& path, const Rig& dataset_rig) {
+  const RigCalibration calib = read_kalibr_rig_calibration(path);
+  if (calib.rig.size() != dataset_rig.size()) {
+    throw InputError(path, "has " + std::to_string(calib.rig.size()) + " cameras but the dataset has " +
+                               std::to_string(dataset_rig.size()));
+  }
+  for (std::size_t k = 0; k < calib.rig.size(); ++k) {
+    const CameraModel& a = calib.rig.model(k);
+    const CameraModel& b = dataset_rig.model(k);
+    if (a.width() != b.width() || a.height() != b.height()) {
+      throw InputError(path, "cam" + std::to_string(k) + " is " + std::to_string(a.width()) + "x" +
+                                 std::to_string(a.height()) + " but the dataset's images are " +
+                                 std::to_string(b.width()) + "x" + std::to_string(b.height()));
+    }
+  }
+  return calib.rig;
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::trunc);
+  if (!out) throw Error("cannot open " + path + " for writing");
+  out << text;
+  out.flush();
+  if (!out) throw Error("write error on " + path);
+}
+
+void run_pipeline(const RunArguments& args) {
+  if (args.out.empty()) throw Error("run: --out is required");
+  if (args.max_frames < 0) throw Error("run: --max-frames must be >= 0");
+
+  SystemConfig config = args.config.empty() ? default_system_config() : load_system_config(args.config);
+  if (!args.format.empty()) {
+    config.dataset.format = args.format;
+  } else if (!config_sets(config, "dataset.format")) {
+    config.dataset.format = detect_format(args.dataset);
+  }
+  // Realtime unless asked otherwise: --deterministic, or run.mode in the config file.
+  if (args.deterministic) {
+    config.run.mode = "deterministic";
+  } else if (!config_sets(config, "run.mode")) {
+    config.run.mode = "realtime";
+  }
+  if (args.no_imu) config.imu.use_imu = false;
+
+  std::unique_ptr<DatasetReader> reader = open_dataset(config.dataset.format, args.dataset, config.reader_options());
+  SystemSensors sensors = sensors_from_reader(*reader);
+  if (!args.calib.empty()) sensors.rig = calibration_override(args.calib, sensors.rig);
+  sensors.rig = first_cameras(sensors.rig, config.dataset.camera_count);
+
+  std::vector<std::string> notes;
+  config = adapt_config_to_rig(config, sensors.rig, &notes);
+  validate_system_config(config);
+
+  const std::size_t available = reader->num_frames();
+  const std::size_t total = args.max_frames > 0 ? std::min<std::size_t>(available, args.max_frames) : available;
+  if (total == 0) throw InputError(args.dataset, "the dataset has no synchronized frames in the selected range");
+
+  System system(sensors, config);
+  std::fprintf(stderr, "run: %s (%s), %zu camera(s), %zu frames, mode %s, %s\n", args.dataset.c_str(),
+               config.dataset.format.c_str(), sensors.rig.size(), total, system.setup().mode_name().c_str(),
+               config.run.mode.c_str());
+  if (!args.config.empty()) std::fprintf(stderr, "run: config %s\n", args.config.c_str());
+  for (const std::string& note : notes) std::fprintf(stderr, "run: derived from the calibration: %s\n", note.c_str());
+  if (args.print_config) std::fprintf(stderr, "%s", config.describe().c_str());
+
+  ProgressReporter progress(total, args.quiet ? ProgressReporter::Style::kSilent : ProgressReporter::style_for(stderr));
+  MultiFrame frame;
+  std::size_t done = 0;
+  while (done < total && reader->next(&frame)) {
+    // Drop the cameras the configuration leaves out (camera_count).
+    if (frame.images.size() > sensors.rig.size()) frame.images.resize(sensors.rig.size());
+    if (frame.depth.size() > sensors.rig.size()) frame.depth.resize(sensors.rig.size());
+    system.process(frame);
+    ++done;
+    progress.update(system.progress());
+  }
+  system.finish();
+  progress.finish(system.progress());
+
+  const Trajectory trajectory = system.trajectory();
+  write_tum_trajectory(args.out, trajectory);
+  const RunStats stats = system.stats();
+  nlohmann::json json = to_json(stats);
+  json["dataset"] = args.dataset;
+  json["format"] = config.dataset.format;
+  json["trajectory_file"] = args.out;
+  json["trajectory_poses"] = trajectory.size();
+  json["config"] = args.config;
+
+  std::printf("%s", format_summary(stats).c_str());
+  // Against the dataset's ground truth (body poses) when there is one.
+  if (reader->has_ground_truth() && config.output.trajectory_frame == "body" && trajectory.size() >= 3) {
+    try {
+      const EvaluationReport report = evaluate_trajectory(trajectory, reader->ground_truth());
+      std::printf("ATE 6-DoF %.4f m, 7-DoF %.4f m (scale %.4f), %zu of %zu poses matched\n", report.ate_se3.translation_m.rmse,
+                  report.ate_sim3.translation_m.rmse, report.ate_sim3.S_gt_est.scale, report.matched_count,
+                  report.est_count);
+      json["ate_se3_rmse_m"] = report.ate_se3.translation_m.rmse;
+      json["ate_sim3_rmse_m"] = report.ate_sim3.translation_m.rmse;
+      json["ate_sim3_scale"] = report.ate_sim3.S_gt_est.scale;
+    } catch (const Error& e) {
+      std::printf("ATE: not computed (%s)\n", e.what());
+    }
+  }
+  std::printf("trajectory: %s (%zu poses, %s frame)\n", args.out.c_str(), trajectory.size(),
+              config.output.trajectory_frame.c_str());
+  if (!args.stats.empty()) {
+    write_text_file(args.stats, json.dump(2) + "\n");
+    std::printf("stats: %s\n", args.stats.c_str());
+  }
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto args = std::make_shared<RunArguments>();
+  CLI::App* cmd = app.add_subcommand(
+      "run", "Run visual-inertial SLAM on a dataset (EuRoC ASL with 1-N cameras, TUM RGB-D) and write the trajectory");
+  cmd->add_option("--dataset", args->dataset, "dataset folder")->required();
+  cmd->add_option("--format", args->format, "euroc | tum (default: the config's, else detected from the folder)")
+      ->check(CLI::IsMember({"euroc", "tum"}));
+  cmd->add_option("--calib", args->calib, "Kalibr camchain.yaml replacing the dataset's calibration");
+  cmd->add_option("--config", args->config,
+                  "YAML configuration (configs/*.yaml); without one, defaults scaled to the calibration");
+  cmd->add_option("--out", args->out, "trajectory output, TUM format (body frame unless output.trajectory_frame)")
+      ->required();
+  cmd->add_option("--stats", args->stats, "write timing and tracking statistics as JSON (docs/run.md)");
+  cmd->add_flag("--deterministic", args->deterministic,
+                "run every stage in turn on this thread: bit-identical results run after run");
+  cmd->add_flag("--no-imu", args->no_imu, "visual-only even when the dataset has an IMU");
+  cmd->add_option("--max-frames", args->max_frames, "stop after this many multi-frames (0 = all)")
+      ->capture_default_str();
+  cmd->add_flag("--quiet", args->quiet, "no progress output");
+  cmd->add_flag("--print-config", args->print_config, "print the effective configuration");
+  cmd->callback([args]() { run_pipeline(*args); });
+}
+
+}  // namespace geoflow::app

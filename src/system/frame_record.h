@@ -1,0 +1,43 @@
+// The pose record of every processed frame, kept relative to its reference keyframe so that
+// later refinement of the keyframes (local BA, IMU initialisation) carries the frame along.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "geometry/se3.h"
+#include "io/trajectory.h"
+#include "map/map.h"
+#include "mapping/local_mapper.h"
+
+namespace geoflow {
+
+struct FrameRecord {
+  std::size_t index = 0;
+  int64_t t_ns = 0;
+  bool has_pose = false;
+  std::size_t map_index = 0;
+  SE3 T_w_b;                               // as tracked, in the map's world frame
+  KeyFrameId reference = kNoKeyFrame;      // the keyframe it was tracked against
+  SE3 T_ref_b;                             // pose relative to that keyframe at tracking time
+  std::size_t imu_generation = 0;          // IMU initialisations of its map before it was tracked
+  bool keyframe = false;                   // made into a keyframe
+};
+
+// Everything refine_frame_poses needs of one map.
+struct MapFrameOfReference {
+  const Map* map = nullptr;
+  std::vector<ImuInitializationEvent> imu_events;  // oldest first
+  SE3 T_out_w;                                     // the map's world frame in the output frame
+};
+
+// Final body poses of `records` (those with a pose). A frame follows its reference keyframe
+// (T_w_kf_now * T_ref_b, the relative translation measured at camera 0 and scaled by every IMU
+// initialisation after the frame) while the keyframe is still good; otherwise it takes the
+// correction of the nearest earlier frame of the same map that had one, applied to its tracked
+// pose carried through the later IMU initialisations. Takes each map's update mutex.
+Trajectory refine_frame_poses(const std::vector<FrameRecord>& records, const std::vector<MapFrameOfReference>& maps,
+                              const SE3& T_b_c0);
+
+}  // namespace geoflow

@@ -1,0 +1,142 @@
+#include "system/mapping_link.h"
+
+#include <spdlog/spdlog.h>
+
+#include <limits>
+
+#include "common/error.h"
+#include "system/first_frame_initializer.h"
+
+namespace geoflow {
+
+LocalMapperOptions local_mapper_options(const MappingLinkOptions& options, const Rig& rig) {
+  const SystemConfig& c = options.config;
+  LocalMapperOptions o;
+  o.realtime = !options.deterministic;
+  o.local_window_size = c.mapping.local_window_size;
+  o.ba.max_iterations = c.mapping.local_ba_iterations;
+  o.ba.scale_factor = c.features.scale_factor;
+  o.ba.use_depth = options.setup.use_depth;
+  o.ba.min_depth = c.depth.min_depth_m;
+  o.ba.max_depth = c.depth.max_depth_m;
+  o.ba.gravity_w = Eigen::Vector3d(0.0, 0.0, -c.imu.gravity_magnitude);
+  // A wall-clock cap would make the result depend on the machine's load.
+  if (options.deterministic) o.ba.max_solver_time_s = std::numeric_limits<double>::max();
+  o.metric = options.setup.metric_from_vision();
+  o.redundant_keyframe_ratio = c.mapping.redundant_keyframe_ratio;
+  o.use_imu = options.setup.use_imu;
+  o.imu_init.gravity_magnitude = c.imu.gravity_magnitude;
+  o.triangulation.min_parallax_deg = c.mapping.min_triangulation_angle_deg;
+  o.triangulation.epipolar_threshold_deg = c.tracking.epipolar_threshold_deg;
+  o.triangulation.min_depth_m = c.depth.min_depth_m;
+  o.triangulation.max_depth_m = c.depth.max_depth_m;
+  o.builder.pyramid_levels = c.features.pyramid_levels;
+  o.builder.scale_factor = static_cast<float>(c.features.scale_factor);
+  (void)rig;
+  return o;
+}
+
+MappingLink::MappingLink(std::shared_ptr<const Rig> rig, const FeatureFrontend* frontend,
+                         const MappingLinkOptions& options, Map* map)
+    : rig_(std::move(rig)), frontend_(frontend), options_(options), map_(map) {
+  if (map_ == nullptr) throw Error("mapping link: null map");
+  make_mapper(map_);
+}
+
+MappingLink::~MappingLink() { stop(); }
+
+void MappingLink::make_mapper(Map* map) {
+  map_ = map;
+  mapper_ = std::make_unique<LocalMapper>(map_, rig_, frontend_, local_mapper_options(options_, *rig_));
+  events_.emplace_back();
+  seen_processed_ = 0;
+  stopped_ = false;
+  // The tracker keeps the initializer for the whole run (new maps reset it).
+  if (initializer_) return;
+  FirstFrameInitializerOptions init;
+  init.use_imu = options_.setup.use_imu;
+  init.builder = mapper_->options().builder;
+  init.triangulation = mapper_->options().triangulation;
+  init.stationary.gravity_magnitude = options_.config.imu.gravity_magnitude;
+  first_frame_ = new FirstFrameInitializer(rig_, frontend_, init);
+  initializer_.reset(first_frame_);
+}
+
+TrackerInitializer* MappingLink::initializer() { return initializer_.get(); }
+
+void MappingLink::on_initialized(const Frame& frame) {
+  (void)frame;
+  if (first_frame_ != nullptr && first_frame_->keyframe() != kNoKeyFrame) {
+    if (first_frame_->imu_aligned()) mapper_->set_imu_initialized(true);
+    mapper_->process_keyframe(first_frame_->keyframe());
+  }
+  poll();
+}
+
+MappingLink::InsertReport MappingLink::insert_keyframe(const Frame& frame) {
+  InsertReport report;
+  try {
+    report.id = mapper_->insert_keyframe(frame);
+    report.inserted = true;
+  } catch (const Error& e) {
+    spdlog::warn("system: keyframe at frame {} not inserted: {}", frame.index, e.what());
+    return report;
+  }
+  if (options_.deterministic) {
+    const LocalMappingStats s = mapper_->stats();
+    report.mapping_ms = s.last_process_ms;
+    report.local_ba_ms = s.last_local_ba_ms;
+  }
+  poll();
+  return report;
+}
+
+void MappingLink::poll() {
+  const LocalMappingStats s = mapper_->stats();
+  if (s.keyframes_processed > seen_processed_) {
+    // Realtime: the thread may have finished several since the last poll; the last one's
+    // times stand for them all.
+    for (int64_t i = seen_processed_; i < s.keyframes_processed; ++i) {
+      mapping_ms_.push_back(s.last_process_ms);
+      local_ba_ms_.push_back(s.last_local_ba_ms);
+    }
+    seen_processed_ = s.keyframes_processed;
+  }
+  const std::optional<ImuInitializationEvent> event = mapper_->last_imu_initialization();
+  std::vector<ImuInitializationEvent>& list = events_.back();
+  if (event && (list.empty() || list.back().generation != event->generation)) list.push_back(*event);
+}
+
+bool MappingLink::imu_initialized() const { return mapper_->imu_initialized(); }
+
+const std::vector<ImuInitializationEvent>& MappingLink::imu_events() {
+  poll();
+  return events_.back();
+}
+
+const std::vector<std::vector<ImuInitializationEvent>>& MappingLink::imu_events_per_map() {
+  if (!stopped_) poll();
+  return events_;
+}
+
+void MappingLink::stop() {
+  if (stopped_ || !mapper_) return;
+  mapper_->wait_until_idle();
+  mapper_->stop();
+  poll();
+  stopped_ = true;
+}
+
+void MappingLink::switch_map(Map* map) {
+  if (map == nullptr) throw Error("mapping link: null map");
+  stop();
+  processed_before_ += static_cast<std::size_t>(seen_processed_);
+  mapper_.reset();
+  make_mapper(map);
+}
+
+std::size_t MappingLink::keyframes_processed() const {
+  return processed_before_ + static_cast<std::size_t>(seen_processed_);
+}
+
+}  // namespace geoflow

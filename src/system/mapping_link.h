@@ -1,0 +1,90 @@
+// The system's side of local mapping: builds the LocalMapper (and the map initializer the
+// tracker calls) from the configuration, feeds it keyframes, and records its timings and the
+// IMU-initialisation events that moved the map.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+#include "camera/rig.h"
+#include "features/frontend.h"
+#include "imu/imu_types.h"
+#include "io/config.h"
+#include "map/frame.h"
+#include "map/map.h"
+#include "mapping/local_mapper.h"
+#include "system/sensor_setup.h"
+#include "tracking/tracker_initializer.h"
+
+namespace geoflow {
+
+class FirstFrameInitializer;
+
+struct MappingLinkOptions {
+  SystemConfig config;
+  SensorSetup setup;
+  ImuNoise noise;
+  bool deterministic = true;
+};
+
+// The mapper options the configuration and sensors mean.
+LocalMapperOptions local_mapper_options(const MappingLinkOptions& options, const Rig& rig);
+
+class MappingLink {
+ public:
+  // rig, frontend and map must outlive the link.
+  MappingLink(std::shared_ptr<const Rig> rig, const FeatureFrontend* frontend, const MappingLinkOptions& options,
+              Map* map);
+  ~MappingLink();
+
+  // What the tracker calls while it is not initialised.
+  TrackerInitializer* initializer();
+  // The tracker initialised on `frame`: the initializer's keyframes go to local mapping.
+  void on_initialized(const Frame& frame);
+
+  struct InsertReport {
+    bool inserted = false;
+    KeyFrameId id = kNoKeyFrame;
+    double mapping_ms = 0.0;   // deterministic: the keyframe's whole processing
+    double local_ba_ms = 0.0;  // deterministic: its local BA
+  };
+  // Hands a keyframe to local mapping; a frame the mapper refuses (Error) is logged and skipped.
+  InsertReport insert_keyframe(const Frame& frame);
+
+  bool imu_initialized() const;
+  // Every IMU initialisation / refinement of the current map so far, oldest first (polled).
+  const std::vector<ImuInitializationEvent>& imu_events();
+
+  // Finishes queued keyframes and stops the mapping thread (idempotent).
+  void stop();
+  // Continues with a new, empty map (after stop()).
+  void switch_map(Map* map);
+  // Events of every map so far (index = map index).
+  const std::vector<std::vector<ImuInitializationEvent>>& imu_events_per_map();
+
+  // Per processed keyframe (realtime: sampled when the system polls), milliseconds.
+  const std::vector<double>& mapping_times_ms() const { return mapping_ms_; }
+  const std::vector<double>& local_ba_times_ms() const { return local_ba_ms_; }
+  std::size_t keyframes_processed() const;
+
+ private:
+  void make_mapper(Map* map);
+  void poll();
+
+  std::shared_ptr<const Rig> rig_;
+  const FeatureFrontend* frontend_;
+  MappingLinkOptions options_;
+  Map* map_;
+  std::unique_ptr<LocalMapper> mapper_;
+  std::unique_ptr<TrackerInitializer> initializer_;
+  FirstFrameInitializer* first_frame_ = nullptr;  // initializer_ when it is one
+  std::vector<std::vector<ImuInitializationEvent>> events_;  // per map
+  int64_t seen_processed_ = 0;
+  std::vector<double> mapping_ms_;
+  std::vector<double> local_ba_ms_;
+  std::size_t processed_before_ = 0;  // keyframes of earlier maps
+  bool stopped_ = false;
+};
+
+}  // namespace geoflow

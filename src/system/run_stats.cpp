@@ -1,0 +1,85 @@
+#include "system/run_stats.h"
+
+#include <cstdio>
+
+namespace geoflow {
+namespace {
+
+nlohmann::json timing_json(const SeriesSummary& s) {
+  return {{"count", s.count}, {"mean_ms", s.mean},   {"median_ms", s.median},
+          {"p95_ms", s.p95},  {"max_ms", s.max},     {"total_ms", s.total}};
+}
+
+nlohmann::json count_json(const std::string& camera, const SeriesSummary& s) {
+  return {{"camera", camera}, {"mean", s.mean}, {"median", s.median},
+          {"p95", s.p95},     {"min", s.min},   {"max", s.max}};
+}
+
+SeriesSummary stage_summary(const RunStats& stats, const std::string& name) {
+  auto it = stats.stage_ms.find(name);
+  return it == stats.stage_ms.end() ? SeriesSummary() : it->second.summary();
+}
+
+}  // namespace
+
+nlohmann::json to_json(const RunStats& stats) {
+  nlohmann::json j;
+  j["mode"] = stats.mode;
+  j["deterministic"] = stats.deterministic;
+  j["cameras"] = stats.camera_names;
+  j["frames"] = stats.frames;
+  j["frames_with_pose"] = stats.frames_with_pose;
+  j["frames_lost"] = stats.frames_lost;
+  j["tracking_losses"] = stats.tracking_losses;
+  j["maps"] = stats.maps;
+  j["keyframes"] = stats.keyframes;
+  j["keyframes_created"] = stats.keyframes_created;
+  j["points"] = stats.points;
+  j["wall_s"] = stats.wall_s;
+  j["frames_per_second"] = stats.frames_per_second();
+  nlohmann::json stages = nlohmann::json::object();
+  for (const std::string& name : stage_names()) stages[name] = timing_json(stage_summary(stats, name));
+  j["stages"] = stages;
+  j["ms_per_frame"] = timing_json(stage_summary(stats, "frame"));
+  nlohmann::json features = nlohmann::json::array();
+  nlohmann::json points = nlohmann::json::array();
+  for (std::size_t k = 0; k < stats.camera_names.size(); ++k) {
+    const SeriesSummary f = k < stats.tracked_features.size() ? stats.tracked_features[k].summary() : SeriesSummary();
+    const SeriesSummary p = k < stats.tracked_points.size() ? stats.tracked_points[k].summary() : SeriesSummary();
+    features.push_back(count_json(stats.camera_names[k], f));
+    points.push_back(count_json(stats.camera_names[k], p));
+  }
+  j["tracked_features"] = features;
+  j["tracked_points"] = points;
+  nlohmann::json status = nlohmann::json::object();
+  for (const auto& [name, count] : stats.status_counts) status[name] = count;
+  j["status_counts"] = status;
+  return j;
+}
+
+std::string format_summary(const RunStats& stats) {
+  const SeriesSummary frame = stage_summary(stats, "frame");
+  const SeriesSummary tracking = stage_summary(stats, "tracking");
+  char buffer[1024];
+  std::snprintf(buffer, sizeof(buffer),
+                "mode %s (%s)\n"
+                "frames %zu (%zu with a pose, %zu lost), keyframes %zu (%zu created), points %zu, maps %zu, "
+                "tracking losses %zu\n"
+                "ms per frame: median %.2f  p95 %.2f  mean %.2f (tracking median %.2f  p95 %.2f); %.1f frames/s "
+                "over %.1f s\n",
+                stats.mode.c_str(), stats.deterministic ? "deterministic" : "realtime", stats.frames,
+                stats.frames_with_pose, stats.frames_lost, stats.keyframes, stats.keyframes_created, stats.points,
+                stats.maps, stats.tracking_losses, frame.median, frame.p95, frame.mean, tracking.median,
+                tracking.p95, stats.frames_per_second(), stats.wall_s);
+  std::string text = buffer;
+  for (std::size_t k = 0; k < stats.camera_names.size() && k < stats.tracked_features.size(); ++k) {
+    const SeriesSummary f = stats.tracked_features[k].summary();
+    const SeriesSummary p = k < stats.tracked_points.size() ? stats.tracked_points[k].summary() : SeriesSummary();
+    std::snprintf(buffer, sizeof(buffer), "  %s: tracked features median %.0f (min %.0f), map points median %.0f\n",
+                  stats.camera_names[k].c_str(), f.median, f.min, p.median);
+    text += buffer;
+  }
+  return text;
+}
+
+}  // namespace geoflow

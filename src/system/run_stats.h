@@ -1,0 +1,60 @@
+// What a run measured: per-stage time per multi-frame (extraction, stage 1, stage 2, motion BA,
+// local BA), tracked features per camera, keyframes, points, tracking losses; as JSON (docs/run.md).
+#pragma once
+
+#include <cstddef>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "system/timing_stats.h"
+
+namespace geoflow {
+
+// Stage names, in pipeline order, as they appear in the JSON.
+inline const std::vector<std::string>& stage_names() {
+  static const std::vector<std::string> names = {"extraction", "flow",     "stage1",        "stage2", "motion_ba",
+                                                 "tracking",   "local_ba", "local_mapping", "frame"};
+  return names;
+}
+
+struct RunStats {
+  std::string mode;                  // sensor mode, e.g. "3-camera-inertial"
+  bool deterministic = true;
+  std::vector<std::string> camera_names;
+  std::size_t frames = 0;            // multi-frames processed
+  std::size_t frames_with_pose = 0;  // frames that got a pose estimate (not initializing)
+  std::size_t frames_lost = 0;       // frames tracked by IMU coasting only, or with no pose
+  std::size_t tracking_losses = 0;   // transitions from tracking to lost
+  std::size_t maps = 0;              // maps started (1 + new maps after losses)
+  std::size_t keyframes = 0;         // good keyframes in all maps at the end
+  std::size_t keyframes_created = 0;  // keyframes ever inserted
+  std::size_t points = 0;            // good map points in all maps at the end
+  double wall_s = 0.0;               // from the first frame in to the end of finish()
+  // Milliseconds for each stage of stage_names(), one value per multi-frame for extraction (ORB
+  // detection of new tracks), flow (pyramids and Lucas-Kanade), stage1, stage2, motion_ba and
+  // tracking (the whole tracker call, the sum of those five); one value per keyframe for local_ba
+  // and local_mapping (the whole keyframe insertion, on the mapping thread in realtime mode);
+  // frame is System::process() end to end (in deterministic mode it includes local mapping).
+  std::map<std::string, Series> stage_ms;
+  // Per camera: tracked features (inlier tracks with and without map points) per frame, and
+  // tracked map points per frame.
+  std::vector<Series> tracked_features;
+  std::vector<Series> tracked_points;
+  std::map<std::string, std::size_t> status_counts;  // frames per tracking status
+
+  double frames_per_second() const { return wall_s > 0.0 ? static_cast<double>(frames) / wall_s : 0.0; }
+};
+
+// Keys: mode, deterministic, cameras[], frames, frames_with_pose, frames_lost, tracking_losses,
+// maps, keyframes, keyframes_created, points, wall_s, frames_per_second,
+// stages.<name>.{count,mean_ms,median_ms,p95_ms,max_ms,total_ms} for every stage_names() entry,
+// ms_per_frame (= stages.frame), tracked_features[] and tracked_points[] of
+// {camera, mean, median, p95, min, max}, status_counts.<status>.
+nlohmann::json to_json(const RunStats& stats);
+
+// The summary printed at the end of `geoflow run`: frames, keyframes, points, losses, ms/frame.
+std::string format_summary(const RunStats& stats);
+
+}  // namespace geoflow

@@ -1,0 +1,83 @@
+// The SLAM system that wires the pipeline: ORB front-end, Tracker (dual-stream tracking), Map,
+// LocalMapper and initializer; one multi-frame in, one body pose out; realtime or deterministic.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "camera/rig.h"
+#include "geometry/se3.h"
+#include "imu/imu_types.h"
+#include "io/config.h"
+#include "io/dataset_reader.h"
+#include "io/trajectory.h"
+#include "system/progress_reporter.h"
+#include "system/run_stats.h"
+#include "system/sensor_setup.h"
+
+namespace geoflow {
+
+// What the system knows about the recording besides the images.
+struct SystemSensors {
+  Rig rig;
+  bool has_imu = false;       // the recording has IMU samples (they arrive with each MultiFrame)
+  ImuNoise imu_noise;         // the dataset's noise model (config overrides are applied on top)
+  bool has_depth = false;     // MultiFrame::depth is filled
+};
+
+// The sensors of an open dataset: its rig, IMU (noise from its yaml, EuRoC ADIS16448 defaults
+// with a warning when it has samples but no yaml) and depth.
+SystemSensors sensors_from_reader(const DatasetReader& reader);
+
+// The rig's first `count` cameras (count 0 or >= size: all); throws Error otherwise.
+Rig first_cameras(const Rig& rig, int count);
+
+// The pose the system gives one frame.
+struct FrameEstimate {
+  std::size_t index = 0;
+  int64_t t_ns = 0;
+  bool has_pose = false;        // false while the map is not initialised yet
+  SE3 T_w_b;                    // body pose in the current map's world frame
+  std::string status;           // tracking state name: not_initialized, tracking, lost, ...
+  bool keyframe = false;        // a keyframe was made from this frame
+  std::size_t map_index = 0;    // 0 for the first map, +1 for each new map after a loss
+};
+
+class System {
+ public:
+  // Throws Error when the configuration is invalid or the rig unusable.
+  System(const SystemSensors& sensors, const SystemConfig& config);
+  ~System();
+  System(const System&) = delete;
+  System& operator=(const System&) = delete;
+
+  // Tracks one multi-frame (one image per rig camera, depth when the sensors have it, the IMU
+  // samples since the previous frame). Timestamps must increase.
+  FrameEstimate process(const MultiFrame& frame);
+  // Waits for local mapping to finish the queued keyframes (realtime mode) and refreshes every
+  // recorded pose from the final keyframe states. process() must not be called afterwards.
+  void finish();
+
+  // One pose per frame that has one, in the frame config.output asks for (body, or camera
+  // trajectory_camera), keyframes only when output.keyframes_only. Poses of frames are expressed
+  // relative to their reference keyframe, so refinement of the keyframes after tracking moves
+  // them too (the values are final after finish()).
+  Trajectory trajectory() const;
+  // The same in the body frame, every frame with a pose.
+  Trajectory body_trajectory() const;
+
+  RunStats stats() const;
+  ProgressSnapshot progress() const;
+  const SensorSetup& setup() const;
+  const SystemConfig& config() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace geoflow

@@ -1,0 +1,168 @@
+// Runs the real `geoflow run` on bad input and on a tiny rendered sequence.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Result geoflow(const std::string& args) {
+  const std::string cmd = std::string("'") + GEOFLOW_BIN + "' " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof(buf), pipe)) > 0) r.output.append(buf, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class RunCommandTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() / ("geoflow_runcmd_" + std::to_string(::getpid())));
+    fs::create_directories(*dir_);
+  }
+  static void TearDownTestSuite() {
+    std::error_code ec;
+    fs::remove_all(*dir_, ec);
+    delete dir_;
+  }
+  static std::string path(const std::string& name) { return (*dir_ / name).string(); }
+  // A 3 s stereo sequence at 0.4 resolution, rendered once into the build folder (beside
+  // bin/geoflow) and reused by later runs; rendered into a private folder, then renamed.
+  static std::string tiny_dataset() {
+    const fs::path cache = fs::path(GEOFLOW_BIN).parent_path().parent_path() / "test_data" / "app";
+    const fs::path d = cache / "room-stereo_3s_x0.4";
+    if (fs::exists(d / "simulation.txt")) return d.string();
+    fs::create_directories(cache);
+    const fs::path tmp = cache / ("tmp" + std::to_string(::getpid()));
+    const Result r = geoflow("simulate --preset room-stereo --seconds 3 --image-scale 0.4 --threads 2 --out '" +
+                             tmp.string() + "'");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    std::error_code ec;
+    fs::rename(tmp, d, ec);  // fails harmlessly when another process got there first
+    fs::remove_all(tmp, ec);
+    return d.string();
+  }
+  static fs::path* dir_;
+};
+
+fs::path* RunCommandTest::dir_ = nullptr;
+
+TEST_F(RunCommandTest, MissingDatasetFailsWithAMessage) {
+  const Result r = geoflow("run --dataset '" + path("nowhere") + "' --out '" + path("t.txt") + "'");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("nowhere"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("not found"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("t.txt")));
+}
+
+TEST_F(RunCommandTest, FolderThatIsNoDatasetFails) {
+  fs::create_directories(path("empty"));
+  const Result r = geoflow("run --dataset '" + path("empty") + "' --out '" + path("t.txt") + "'");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("mav0"), std::string::npos) << r.output;
+}
+
+TEST_F(RunCommandTest, BadConfigFailsNamingTheKey) {
+  std::ofstream(path("bad.yaml")) << "tracking:\n  klt_windw: 21\n";
+  const Result r = geoflow("run --dataset '" + tiny_dataset() + "' --config '" + path("bad.yaml") + "' --out '" +
+                           path("t.txt") + "'");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("klt_windw"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bad.yaml"), std::string::npos) << r.output;
+}
+
+TEST_F(RunCommandTest, MissingOutIsAUsageError) {
+  const Result r = geoflow("run --dataset '" + tiny_dataset() + "'");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
+}
+
+TEST_F(RunCommandTest, TinyRunWritesTrajectoryAndStats) {
+  const std::string traj = path("traj.txt"), stats = path("stats.json");
+  const Result r = geoflow("run --dataset '" + tiny_dataset() + "' --out '" + traj + "' --stats '" + stats +
+                           "' --deterministic --max-frames 40");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Summary lines.
+  EXPECT_NE(r.output.find("frames 40"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("keyframes"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("ms per frame"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("stereo-inertial"), std::string::npos) << r.output;
+  // Not a terminal: plain progress lines, no carriage returns.
+  EXPECT_NE(r.output.find("run: ["), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find('\r'), std::string::npos);
+
+  // TUM trajectory: 8 numbers per line, increasing times.
+  std::ifstream in(traj);
+  std::string line;
+  int poses = 0;
+  double last_t = -1.0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream s(line);
+    double v[8];
+    for (double& x : v) ASSERT_TRUE(static_cast<bool>(s >> x)) << line;
+    EXPECT_GT(v[0], last_t);
+    last_t = v[0];
+    ++poses;
+  }
+  EXPECT_GE(poses, 30);
+  EXPECT_LE(poses, 40);
+
+  const nlohmann::json j = nlohmann::json::parse(read_file(stats));
+  for (const char* key : {"mode", "deterministic", "cameras", "frames", "frames_with_pose", "frames_lost",
+                          "tracking_losses", "maps", "keyframes", "keyframes_created", "points", "wall_s",
+                          "frames_per_second", "stages", "ms_per_frame", "tracked_features", "tracked_points",
+                          "status_counts", "dataset", "format", "trajectory_file", "trajectory_poses"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["frames"].get<int>(), 40);
+  EXPECT_EQ(j["mode"], "stereo-inertial");
+  EXPECT_TRUE(j["deterministic"].get<bool>());
+  EXPECT_EQ(j["trajectory_poses"].get<int>(), poses);
+  for (const char* stage : {"extraction", "flow", "stage1", "stage2", "motion_ba", "tracking", "local_ba",
+                            "local_mapping", "frame"}) {
+    ASSERT_TRUE(j["stages"].contains(stage)) << stage;
+    EXPECT_TRUE(j["stages"][stage].contains("median_ms")) << stage;
+    EXPECT_TRUE(j["stages"][stage].contains("p95_ms")) << stage;
+  }
+  EXPECT_EQ(j["stages"]["tracking"]["count"].get<int>(), 40);
+  EXPECT_GT(j["keyframes"].get<int>(), 0);
+  EXPECT_GT(j["points"].get<int>(), 0);
+  ASSERT_EQ(j["tracked_features"].size(), 2u);
+  EXPECT_GT(j["tracked_features"][0]["median"].get<double>(), 0.0);
+}
+
+TEST_F(RunCommandTest, CameraCountAndNoImuSelectTheMode) {
+  std::ofstream(path("mono.yaml")) << "dataset:\n  camera_count: 1\n";
+  const Result r = geoflow("run --dataset '" + tiny_dataset() + "' --config '" + path("mono.yaml") +
+                           "' --no-imu --deterministic --max-frames 10 --out '" + path("mono.txt") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("mode monocular "), std::string::npos) << r.output;
+}
+
+}  // namespace

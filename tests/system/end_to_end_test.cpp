@@ -1,0 +1,171 @@
+// End to end on rendered simulator sequences (half resolution, 15-20 s, fixed seeds): every
+// sensor mode against the ground truth with the ATE thresholds, a camera blackout, and
+// bit-identical deterministic runs. Sequences are cached in the build folder.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "io/trajectory.h"
+#include "system/pipeline_runner.h"
+#include "system/sim_sequences.h"
+
+namespace geoflow {
+namespace {
+
+using test::PipelineRun;
+using test::PipelineRunOptions;
+using test::SimSequenceRequest;
+
+std::string sequence(const std::string& preset, double seconds) {
+  SimSequenceRequest r;
+  r.preset = preset;
+  r.seconds = seconds;
+  r.seed = 1;
+  r.image_scale = 0.5;
+  return test::sim_sequence(r);
+}
+
+PipelineRun run(const std::string& dataset, const std::string& config, bool deterministic = true) {
+  PipelineRunOptions o;
+  o.config_file = config;
+  o.deterministic = deterministic;
+  PipelineRun r = test::run_pipeline(dataset, o);
+  std::printf("%s\n", test::describe_run(r).c_str());
+  return r;
+}
+
+// Every frame after initialisation has a pose and the trajectory covers the sequence.
+void expect_full_coverage(const PipelineRun& r, double min_fraction) {
+  ASSERT_TRUE(r.report.has_value());
+  EXPECT_GE(static_cast<double>(r.trajectory.size()), min_fraction * static_cast<double>(r.stats.frames));
+  EXPECT_GE(r.report->matched_fraction, 0.99);  // every pose has a ground-truth partner
+}
+
+TEST(EndToEnd, Rig3FisheyeNoLossAndCentimetreAte) {
+  const PipelineRun r = run(sequence("room-rig3-fisheye", 15), "sim_room_rig3_fisheye.yaml");
+  EXPECT_EQ(r.mode, "3-camera-inertial");
+  expect_full_coverage(r, 0.9);
+  EXPECT_EQ(r.stats.tracking_losses, 0u);
+  EXPECT_EQ(r.stats.maps, 1u);
+  ASSERT_TRUE(r.report);
+  EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.03);
+  EXPECT_GT(r.stats.keyframes, 5u);
+}
+
+TEST(EndToEnd, MonocularInertialScaleFromTheImu) {
+  const PipelineRun r = run(sequence("room-mono", 20), "sim_room_mono.yaml");
+  EXPECT_EQ(r.mode, "monocular-inertial");
+  expect_full_coverage(r, 0.8);
+  ASSERT_TRUE(r.report);
+  EXPECT_LT(r.report->ate_sim3.translation_m.rmse, 0.05);
+  EXPECT_LT(std::abs(r.report->ate_sim3.S_gt_est.scale - 1.0), 0.02);
+}
+
+TEST(EndToEnd, StereoInertial) {
+  const PipelineRun r = run(sequence("room-stereo", 15), "sim_room_stereo.yaml");
+  EXPECT_EQ(r.mode, "stereo-inertial");
+  expect_full_coverage(r, 0.9);
+  ASSERT_TRUE(r.report);
+  EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.03);
+}
+
+TEST(EndToEnd, FiveCameraInertial) {
+  const PipelineRun r = run(sequence("rig5-pinhole", 15), "sim_rig5_pinhole.yaml");
+  EXPECT_EQ(r.mode, "5-camera-inertial");
+  expect_full_coverage(r, 0.9);
+  ASSERT_TRUE(r.report);
+  EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.03);
+}
+
+TEST(EndToEnd, BlackoutOfOneCameraKeepsTracking) {
+  const PipelineRun r = run(sequence("room-rig3-blackout", 15), "sim_room_rig3_blackout.yaml");
+  expect_full_coverage(r, 0.9);
+  EXPECT_EQ(r.stats.tracking_losses, 0u);
+  EXPECT_EQ(r.stats.maps, 1u);
+  ASSERT_TRUE(r.report);
+  EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.04);
+  // cam1 really went black: its tracked features hit zero while the others kept theirs.
+  ASSERT_EQ(r.stats.tracked_features.size(), 3u);
+  EXPECT_EQ(r.stats.tracked_features[1].summary().min, 0.0);
+  EXPECT_GT(r.stats.tracked_features[0].summary().min, 0.0);
+}
+
+TEST(EndToEnd, RgbdInertial) {
+  const PipelineRun r = run(sequence("room-rgbd", 15), "sim_room_rgbd.yaml");
+  EXPECT_EQ(r.mode, "rgbd-inertial");
+  expect_full_coverage(r, 0.9);
+  ASSERT_TRUE(r.report);
+  EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.03);
+}
+
+TEST(EndToEnd, RgbdFromTheTumLayoutWithoutImu) {
+  PipelineRunOptions o;
+  o.format = "tum";
+  o.max_frames = 150;
+  PipelineRun r = test::run_pipeline(sequence("room-rgbd", 15), o);
+  std::printf("%s\n", test::describe_run(r).c_str());
+  EXPECT_EQ(r.mode, "rgbd");
+  ASSERT_TRUE(r.report);
+  EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.05);
+}
+
+TEST(EndToEnd, StereoVisualOnly) {
+  PipelineRunOptions o;
+  o.config_file = "sim_room_stereo.yaml";
+  o.use_imu = false;
+  o.max_frames = 150;
+  PipelineRun r = test::run_pipeline(sequence("room-stereo", 15), o);
+  std::printf("%s\n", test::describe_run(r).c_str());
+  EXPECT_EQ(r.mode, "stereo");
+  ASSERT_TRUE(r.report);
+  EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.05);
+}
+
+TEST(EndToEnd, RealtimeModeTracksToo) {
+  PipelineRunOptions o;
+  o.config_file = "sim_room_stereo.yaml";
+  o.deterministic = false;
+  PipelineRun r = test::run_pipeline(sequence("room-stereo", 15), o);
+  std::printf("%s\n", test::describe_run(r).c_str());
+  EXPECT_FALSE(r.stats.deterministic);
+  ASSERT_TRUE(r.report);
+  EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.05);
+  EXPECT_GT(r.stats.stage_ms.at("local_mapping").size(), 0u);
+}
+
+std::string file_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(EndToEnd, DeterministicRunsAreBitIdentical) {
+  const std::string dataset = sequence("room-rig3-fisheye", 15);
+  PipelineRunOptions o;
+  o.config_file = "sim_room_rig3_fisheye.yaml";
+  o.max_frames = 120;
+  const std::filesystem::path dir = std::filesystem::temp_directory_path();
+  const std::string a = (dir / ("geoflow_det_a_" + std::to_string(::getpid()) + ".txt")).string();
+  const std::string b = (dir / ("geoflow_det_b_" + std::to_string(::getpid()) + ".txt")).string();
+  const PipelineRun first = test::run_pipeline(dataset, o);
+  write_tum_trajectory(a, first.trajectory);
+  const PipelineRun second = test::run_pipeline(dataset, o);
+  write_tum_trajectory(b, second.trajectory);
+  EXPECT_GT(first.trajectory.size(), 60u);
+  EXPECT_EQ(first.stats.keyframes, second.stats.keyframes);
+  EXPECT_EQ(first.stats.points, second.stats.points);
+  const std::string ta = file_text(a), tb = file_text(b);
+  EXPECT_FALSE(ta.empty());
+  EXPECT_TRUE(ta == tb) << "deterministic runs differ";
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
+}  // namespace
+}  // namespace geoflow
