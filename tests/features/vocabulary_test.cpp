@@ -404,6 +404,60 @@ TEST(Vocabulary, TransformKnownAnswer) {
   EXPECT_THROW(Vocabulary().transform(near3), Error);
 }
 
+// The same tree stored breadth-first (each parent's children consecutive) and in depth-first
+// preorder (a node's subtree right after it: children of one parent are not consecutive) must
+// give the same words, direct-index nodes and children.
+TEST(Vocabulary, DescentIsTheSameForAnyNodeOrder) {
+  std::mt19937_64 rng(51);
+  const int k = 3, levels = 3;
+  // Breadth-first complete tree.
+  std::vector<VocabularyNode> bfs(1);
+  std::size_t begin = 0, end = 1;
+  for (int level = 1; level <= levels; ++level) {
+    for (std::size_t parent = begin; parent < end; ++parent) {
+      for (int c = 0; c < k; ++c) {
+        VocabularyNode node;
+        node.parent = static_cast<uint32_t>(parent);
+        node.is_leaf = level == levels;
+        node.descriptor = random_descriptor(rng);
+        node.weight = node.is_leaf ? 1.0 + static_cast<double>(bfs.size()) : 0.0;
+        bfs.push_back(node);
+      }
+    }
+    begin = end;
+    end = bfs.size();
+  }
+  const Vocabulary a(k, levels, BowWeighting::kTfIdf, BowScoring::kL1, bfs);
+  // Preorder renumbering.
+  std::vector<uint32_t> new_id(bfs.size(), 0);
+  std::vector<VocabularyNode> pre(1);
+  std::vector<uint32_t> stack;
+  for (int c = k; c >= 1; --c) stack.push_back(static_cast<uint32_t>(c));
+  while (!stack.empty()) {
+    const uint32_t old = stack.back();
+    stack.pop_back();
+    new_id[old] = static_cast<uint32_t>(pre.size());
+    VocabularyNode node = bfs[old];
+    node.parent = new_id[bfs[old].parent];
+    pre.push_back(node);
+    const std::vector<uint32_t> kids = a.children(old);
+    for (auto it = kids.rbegin(); it != kids.rend(); ++it) stack.push_back(*it);
+  }
+  const Vocabulary b(k, levels, BowWeighting::kTfIdf, BowScoring::kL1, pre);
+  ASSERT_EQ(b.num_words(), a.num_words());
+  EXPECT_EQ(b.children(new_id[1]).size(), 3u);
+  EXPECT_EQ(b.children(0), (std::vector<uint32_t>{new_id[1], new_id[2], new_id[3]}));
+  for (int i = 0; i < 300; ++i) {
+    const BinaryDescriptor d = random_descriptor(rng);
+    uint32_t na = 0, nb = 0;
+    const uint32_t wa = a.transform(d, 1, &na);
+    const uint32_t wb = b.transform(d, 1, &nb);
+    EXPECT_EQ(a.node(a.word_node(wa)).descriptor, b.node(b.word_node(wb)).descriptor);
+    EXPECT_EQ(a.word_weight(wa), b.word_weight(wb));
+    EXPECT_EQ(new_id[na], nb);
+  }
+}
+
 TEST(Vocabulary, RejectsInvalidTrees) {
   std::vector<VocabularyNode> good(3);
   good[1].is_leaf = true;

@@ -34,7 +34,11 @@ void Vocabulary::build_index() {
   node_levels_.assign(n, 0);
   node_words_.assign(n, kNoWord);
   word_nodes_.clear();
-  std::vector<uint32_t> child_count(n, 0);
+  child_count_.assign(n, 0);
+  child_first_.assign(n, 0);
+  // Children stored as one run of consecutive ids per parent (DBoW2's and our training's
+  // layout, breadth- or depth-first) need no index of their own.
+  bool contiguous = true;
   for (std::size_t i = 1; i < n; ++i) {
     const VocabularyNode& node = nodes_[i];
     if (node.parent >= i) {
@@ -46,12 +50,18 @@ void Vocabulary::build_index() {
                   " as its parent");
     }
     if (!std::isfinite(node.weight)) throw Error("vocabulary: node " + std::to_string(i) + " has a non-finite weight");
-    node_levels_[i] = node_levels_[node.parent] + 1;
+    node_levels_[i] = static_cast<uint8_t>(node_levels_[node.parent] + 1);
     if (node_levels_[i] > levels_) {
       throw Error("vocabulary: node " + std::to_string(i) + " is at level " + std::to_string(node_levels_[i]) +
                   ", deeper than L = " + std::to_string(levels_));
     }
-    if (++child_count[node.parent] > static_cast<uint32_t>(branching_)) {
+    uint16_t& count = child_count_[node.parent];
+    if (count == 0) {
+      child_first_[node.parent] = static_cast<uint32_t>(i);
+    } else if (nodes_[i - 1].parent != node.parent) {
+      contiguous = false;  // a second run of children of the same parent
+    }
+    if (++count > branching_) {
       throw Error("vocabulary: node " + std::to_string(node.parent) + " has more than k = " +
                   std::to_string(branching_) + " children");
     }
@@ -61,25 +71,37 @@ void Vocabulary::build_index() {
     }
   }
   for (std::size_t i = 0; i < n; ++i) {
-    if (!nodes_[i].is_leaf && child_count[i] == 0) {
+    if (!nodes_[i].is_leaf && child_count_[i] == 0) {
       throw Error("vocabulary: inner node " + std::to_string(i) + " has no children");
     }
   }
-  child_begin_.assign(n + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) child_begin_[i + 1] = child_begin_[i] + child_count[i];
-  child_ids_.assign(n - 1, 0);
-  child_descriptors_.assign(n - 1, BinaryDescriptor());
-  std::vector<uint32_t> fill(child_begin_.begin(), child_begin_.end() - 1);
-  for (std::size_t i = 1; i < n; ++i) {
-    const uint32_t slot = fill[nodes_[i].parent]++;
-    child_ids_[slot] = static_cast<uint32_t>(i);
-    child_descriptors_[slot] = nodes_[i].descriptor;
+  child_ids_.clear();
+  child_descriptors_.clear();
+  if (!contiguous) {
+    // Compressed rows: child_first_ indexes child_ids_ / child_descriptors_.
+    uint32_t slot = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      child_first_[i] = slot;
+      slot += child_count_[i];
+    }
+    child_ids_.assign(n - 1, 0);
+    child_descriptors_.assign(n - 1, BinaryDescriptor());
+    std::vector<uint32_t> fill(child_first_);
+    for (std::size_t i = 1; i < n; ++i) {
+      const uint32_t at = fill[nodes_[i].parent]++;
+      child_ids_[at] = static_cast<uint32_t>(i);
+      child_descriptors_[at] = nodes_[i].descriptor;
+    }
   }
 }
 
 std::vector<uint32_t> Vocabulary::children(uint32_t id) const {
   if (id >= nodes_.size()) throw Error("vocabulary: node id " + std::to_string(id) + " out of range");
-  return std::vector<uint32_t>(child_ids_.begin() + child_begin_[id], child_ids_.begin() + child_begin_[id + 1]);
+  std::vector<uint32_t> out;
+  for (uint32_t c = child_first_[id]; c < child_first_[id] + child_count_[id]; ++c) {
+    out.push_back(child_ids_.empty() ? c : child_ids_[c]);
+  }
+  return out;
 }
 
 uint32_t Vocabulary::ancestor(uint32_t node_id, int levels_up) const {
@@ -108,24 +130,37 @@ void Vocabulary::set_word_weights(const std::vector<double>& weights) {
   for (std::size_t w = 0; w < weights.size(); ++w) nodes_[word_nodes_[w]].weight = weights[w];
 }
 
+GEOFLOW_VOCABULARY_POPCNT
 uint32_t Vocabulary::transform(const BinaryDescriptor& descriptor, int direct_level, uint32_t* direct_node) const {
   if (empty()) throw Error("vocabulary: transform on an empty vocabulary");
   uint32_t id = 0;
   int level = 0;
   if (direct_node) *direct_node = 0;
+  const bool by_id = child_ids_.empty();
   while (!nodes_[id].is_leaf) {
-    const uint32_t begin = child_begin_[id];
-    const uint32_t end = child_begin_[id + 1];
+    const uint32_t begin = child_first_[id];
+    const uint32_t end = begin + child_count_[id];
     uint32_t best = begin;
-    int best_distance = hamming_distance(descriptor, child_descriptors_[begin]);
-    for (uint32_t c = begin + 1; c < end; ++c) {
-      const int d = hamming_distance(descriptor, child_descriptors_[c]);
-      if (d < best_distance) {
-        best_distance = d;
-        best = c;
+    int best_distance = std::numeric_limits<int>::max();
+    if (by_id) {
+      for (uint32_t c = begin; c < end; ++c) {
+        const int d = hamming_distance(descriptor, nodes_[c].descriptor);
+        if (d < best_distance) {
+          best_distance = d;
+          best = c;
+        }
       }
+      id = best;
+    } else {
+      for (uint32_t c = begin; c < end; ++c) {
+        const int d = hamming_distance(descriptor, child_descriptors_[c]);
+        if (d < best_distance) {
+          best_distance = d;
+          best = c;
+        }
+      }
+      id = child_ids_[best];
     }
-    id = child_ids_[best];
     ++level;
     if (direct_node && level <= direct_level) *direct_node = id;
   }

@@ -101,12 +101,15 @@ class Vocabulary {
   BowWeighting weighting_ = BowWeighting::kTfIdf;
   BowScoring scoring_ = BowScoring::kL1;
   std::vector<VocabularyNode> nodes_;
-  std::vector<int> node_levels_;
+  std::vector<uint8_t> node_levels_;
   std::vector<uint32_t> node_words_;
   std::vector<uint32_t> word_nodes_;
-  // Children in compressed-row form, with a copy of their descriptors laid out contiguously so
-  // that the descent reads one cache-friendly run per level.
-  std::vector<uint32_t> child_begin_;  // size num_nodes + 1
+  // Children of node i: child_count_[i] of them from child_first_[i]. When every parent's
+  // children are consecutive ids (the usual layout) these are node ids and the descent reads
+  // the nodes directly; otherwise they index child_ids_ and child_descriptors_ (a contiguous
+  // copy of the children's descriptors).
+  std::vector<uint32_t> child_first_;
+  std::vector<uint16_t> child_count_;
   std::vector<uint32_t> child_ids_;
   std::vector<BinaryDescriptor> child_descriptors_;
 };

@@ -1,5 +1,6 @@
 #include "features/orb/vocabulary_io.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -41,16 +42,6 @@ std::string read_file_bytes(const std::string& path) {
   return bytes;
 }
 
-void write_file_bytes(const std::string& path, const std::string& bytes) {
-  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "wb"), &std::fclose);
-  if (!f) throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
-  if (std::fwrite(bytes.data(), 1, bytes.size(), f.get()) != bytes.size()) {
-    throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
-  }
-  FILE* raw = f.release();
-  if (std::fclose(raw) != 0) throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
-}
-
 // ---- little-endian fields ----
 
 void put_u32(std::string* out, uint32_t v) {
@@ -83,6 +74,46 @@ double bits_double(uint64_t v) {
   std::memcpy(&d, &v, 8);
   return d;
 }
+
+// FNV-style multiply-xor over 8-byte little-endian words, with an xorshift after each step;
+// every step is a bijection of the state, so any single changed word changes the result.
+// Streaming: update() may be called with pieces of any size.
+class Checksum64 {
+ public:
+  explicit Checksum64(uint64_t total_size) : h_(0xcbf29ce484222325ULL ^ total_size) {}
+  void update(const char* data, std::size_t size) {
+    std::size_t i = 0;
+    if (pending_size_ > 0) {
+      const std::size_t take = std::min<std::size_t>(8 - pending_size_, size);
+      std::memcpy(pending_ + pending_size_, data, take);
+      pending_size_ += take;
+      i = take;
+      if (pending_size_ < 8) return;
+      mix(get_u64(pending_));
+      pending_size_ = 0;
+    }
+    for (; i + 8 <= size; i += 8) mix(get_u64(data + i));
+    pending_size_ = size - i;  // < 8
+    std::memcpy(pending_, data + i, pending_size_);
+  }
+  uint64_t finish() const {
+    uint64_t tail = 0;
+    for (std::size_t j = 0; j < pending_size_; ++j) {
+      tail |= static_cast<uint64_t>(static_cast<unsigned char>(pending_[j])) << (8 * j);
+    }
+    uint64_t h = (h_ ^ tail) * 0x100000001b3ULL;
+    return h ^ (h >> 32);
+  }
+
+ private:
+  void mix(uint64_t word) {
+    h_ = (h_ ^ word) * 0x100000001b3ULL;
+    h_ ^= h_ >> 29;
+  }
+  uint64_t h_;
+  char pending_[8] = {};
+  std::size_t pending_size_ = 0;
+};
 
 // ---- text tokens ----
 
@@ -138,19 +169,9 @@ VocabularyFormat parse_vocabulary_format(const std::string& name) {
 }
 
 uint64_t vocabulary_checksum(const char* data, std::size_t size) {
-  // FNV-style multiply-xor over 8-byte words, with an xorshift after each step; every step is
-  // a bijection of the state, so any single changed word changes the result.
-  uint64_t h = 0xcbf29ce484222325ULL ^ size;
-  std::size_t i = 0;
-  for (; i + 8 <= size; i += 8) {
-    h = (h ^ get_u64(data + i)) * 0x100000001b3ULL;
-    h ^= h >> 29;
-  }
-  uint64_t tail = 0;
-  for (std::size_t j = 0; i + j < size; ++j) tail |= static_cast<uint64_t>(static_cast<unsigned char>(data[i + j])) << (8 * j);
-  h = (h ^ tail) * 0x100000001b3ULL;
-  h ^= h >> 32;
-  return h;
+  Checksum64 checksum(size);
+  checksum.update(data, size);
+  return checksum.finish();
 }
 
 // ---- text ----
@@ -237,22 +258,25 @@ Vocabulary parse_vocabulary_text(const std::string& text, const std::string& sou
   return build(source, k, levels, scoring, weighting, std::move(nodes));
 }
 
-std::string vocabulary_to_text(const Vocabulary& vocabulary) {
+namespace {
+
+// Formats in pieces of about 1 MB handed to sink(data, size).
+template <typename Sink>
+void write_text(const Vocabulary& vocabulary, Sink&& sink) {
   if (vocabulary.empty()) throw Error("cannot write an empty vocabulary");
-  std::string out;
-  out.reserve(vocabulary.num_nodes() * 120);
-  out += std::to_string(vocabulary.branching()) + " " + std::to_string(vocabulary.levels()) + " " +
-         std::to_string(static_cast<int>(vocabulary.scoring())) + " " +
-         std::to_string(static_cast<int>(vocabulary.weighting())) + "\n";
+  std::string out = std::to_string(vocabulary.branching()) + " " + std::to_string(vocabulary.levels()) + " " +
+                    std::to_string(static_cast<int>(vocabulary.scoring())) + " " +
+                    std::to_string(static_cast<int>(vocabulary.weighting())) + "\n";
+  out.reserve(1 << 20);
   char buffer[32];
+  auto put_int = [&](long long v) {
+    const auto [e, ec] = std::to_chars(buffer, buffer + sizeof(buffer), v);
+    (void)ec;
+    out.append(buffer, e);
+    out += ' ';
+  };
   for (std::size_t i = 1; i < vocabulary.num_nodes(); ++i) {
     const VocabularyNode& node = vocabulary.node(static_cast<uint32_t>(i));
-    auto put_int = [&](long long v) {
-      const auto [e, ec] = std::to_chars(buffer, buffer + sizeof(buffer), v);
-      (void)ec;
-      out.append(buffer, e);
-      out += ' ';
-    };
     put_int(node.parent);
     put_int(node.is_leaf ? 1 : 0);
     uint8_t bytes[32];
@@ -260,86 +284,174 @@ std::string vocabulary_to_text(const Vocabulary& vocabulary) {
     for (uint8_t b : bytes) put_int(b);
     out += format_double(node.weight);
     out += '\n';
+    if (out.size() > (1 << 20) - 256) {
+      sink(out.data(), out.size());
+      out.clear();
+    }
   }
-  return out;
+  sink(out.data(), out.size());
+}
+
+}  // namespace
+
+std::string vocabulary_to_text(const Vocabulary& vocabulary) {
+  std::string text;
+  write_text(vocabulary, [&text](const char* data, std::size_t size) { text.append(data, size); });
+  return text;
 }
 
 // ---- binary ----
 
-std::string vocabulary_to_binary(const Vocabulary& vocabulary) {
-  if (vocabulary.empty()) throw Error("cannot write an empty vocabulary");
-  const std::size_t n = vocabulary.num_nodes() - 1;
-  std::string out;
-  out.reserve(kHeaderBytes + n * kNodeBytes + kChecksumBytes);
-  out.append(kMagic, 8);
+namespace {
+
+constexpr std::size_t kChunkNodes = 1 << 14;  // nodes per read/write chunk (~740 kB)
+
+std::string binary_header(const Vocabulary& vocabulary) {
+  std::string out(kMagic, 8);
   put_u32(&out, kVocabularyBinaryVersion);
   put_u32(&out, static_cast<uint32_t>(vocabulary.branching()));
   put_u32(&out, static_cast<uint32_t>(vocabulary.levels()));
   put_u32(&out, static_cast<uint32_t>(vocabulary.scoring()));
   put_u32(&out, static_cast<uint32_t>(vocabulary.weighting()));
   put_u32(&out, 0);
-  put_u64(&out, n);
-  for (std::size_t i = 1; i <= n; ++i) {
-    const VocabularyNode& node = vocabulary.node(static_cast<uint32_t>(i));
-    put_u32(&out, node.parent);
-    out += static_cast<char>(node.is_leaf ? 1 : 0);
-    uint8_t bytes[32];
-    node.descriptor.to_bytes(bytes);
-    out.append(reinterpret_cast<const char*>(bytes), 32);
-    put_u64(&out, double_bits(node.weight));
-  }
-  put_u64(&out, vocabulary_checksum(out.data(), out.size()));
+  put_u64(&out, vocabulary.num_nodes() - 1);
   return out;
 }
 
-Vocabulary parse_vocabulary_binary(const std::string& bytes, const std::string& source) {
-  if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic, 8) != 0) {
+// Serialises in chunks, so a 50 MB file never sits in memory twice: sink(data, size).
+template <typename Sink>
+void write_binary(const Vocabulary& vocabulary, Sink&& sink) {
+  if (vocabulary.empty()) throw Error("cannot write an empty vocabulary");
+  const std::size_t n = vocabulary.num_nodes() - 1;
+  Checksum64 checksum(kHeaderBytes + n * kNodeBytes);
+  const std::string header = binary_header(vocabulary);
+  checksum.update(header.data(), header.size());
+  sink(header.data(), header.size());
+  std::vector<char> chunk(kChunkNodes * kNodeBytes);
+  for (std::size_t first = 1; first <= n; first += kChunkNodes) {
+    const std::size_t count = std::min(kChunkNodes, n + 1 - first);
+    char* p = chunk.data();
+    for (std::size_t i = first; i < first + count; ++i, p += kNodeBytes) {
+      const VocabularyNode& node = vocabulary.node(static_cast<uint32_t>(i));
+      for (int b = 0; b < 4; ++b) p[b] = static_cast<char>((node.parent >> (8 * b)) & 0xff);
+      p[4] = static_cast<char>(node.is_leaf ? 1 : 0);
+      node.descriptor.to_bytes(reinterpret_cast<uint8_t*>(p + 5));
+      const uint64_t w = double_bits(node.weight);
+      for (int b = 0; b < 8; ++b) p[37 + b] = static_cast<char>((w >> (8 * b)) & 0xff);
+    }
+    checksum.update(chunk.data(), count * kNodeBytes);
+    sink(chunk.data(), count * kNodeBytes);
+  }
+  std::string trailer;
+  put_u64(&trailer, checksum.finish());
+  sink(trailer.data(), trailer.size());
+}
+
+// Parses `size` bytes delivered by read(dst, n) (which returns how many bytes it gave), chunk
+// by chunk: the checksum is verified before any content error is reported, so a damaged file
+// reads as corrupt rather than as a confusing tree error.
+template <typename Read>
+Vocabulary read_binary(uint64_t size, Read&& read, const std::string& source) {
+  char header[kHeaderBytes];
+  const std::size_t got = read(header, static_cast<std::size_t>(std::min<uint64_t>(size, kHeaderBytes)));
+  if (got < 8 || std::memcmp(header, kMagic, 8) != 0) {
     throw InputError(source, "not a geoflow binary vocabulary (wrong magic; expected \"GFVOCAB\")");
   }
-  if (bytes.size() < kHeaderBytes + kChecksumBytes) {
-    throw InputError(source, "truncated: " + std::to_string(bytes.size()) + " bytes, shorter than the " +
+  if (size < kHeaderBytes + kChecksumBytes || got < kHeaderBytes) {
+    throw InputError(source, "truncated: " + std::to_string(size) + " bytes, shorter than the " +
                                  std::to_string(kHeaderBytes + kChecksumBytes) + "-byte header and checksum");
   }
-  const char* d = bytes.data();
-  const uint32_t version = get_u32(d + 8);
+  const uint32_t version = get_u32(header + 8);
   if (version == 0) throw InputError(source, "invalid format version 0");
   if (version > static_cast<uint32_t>(kVocabularyBinaryVersion)) {
     throw InputError(source, "format version " + std::to_string(version) + " is newer than this geoflow reads (" +
                                  std::to_string(kVocabularyBinaryVersion) + ")");
   }
-  const uint64_t n = get_u64(d + 32);
-  const uint64_t max_nodes = (bytes.size() - kHeaderBytes - kChecksumBytes) / kNodeBytes;
-  if (n > max_nodes || bytes.size() != kHeaderBytes + n * kNodeBytes + kChecksumBytes) {
-    if (n <= max_nodes) {
-      throw InputError(source, std::to_string(bytes.size() - (kHeaderBytes + n * kNodeBytes + kChecksumBytes)) +
-                                   " unexpected bytes after the checksum");
-    }
+  const uint64_t n = get_u64(header + 32);
+  const uint64_t max_nodes = (size - kHeaderBytes - kChecksumBytes) / kNodeBytes;
+  if (n > max_nodes) {
     throw InputError(source, "truncated: the header announces " + std::to_string(n) + " nodes (" +
-                                 std::to_string(kHeaderBytes + n * kNodeBytes + kChecksumBytes) + " bytes) but the file has " +
-                                 std::to_string(bytes.size()) + " bytes");
+                                 std::to_string(kHeaderBytes + n * kNodeBytes + kChecksumBytes) +
+                                 " bytes) but the file has " + std::to_string(size) + " bytes");
   }
-  const std::size_t payload = bytes.size() - kChecksumBytes;
-  if (vocabulary_checksum(d, payload) != get_u64(d + payload)) {
-    throw InputError(source, "checksum mismatch: the file is corrupt");
+  const uint64_t expected = kHeaderBytes + n * kNodeBytes + kChecksumBytes;
+  if (size != expected) throw InputError(source, std::to_string(size - expected) + " unexpected bytes after the checksum");
+
+  Checksum64 checksum(expected - kChecksumBytes);
+  checksum.update(header, kHeaderBytes);
+  std::vector<VocabularyNode> nodes(static_cast<std::size_t>(n) + 1);
+  std::vector<char> chunk(kChunkNodes * kNodeBytes);
+  uint64_t bad_leaf_node = 0;
+  for (std::size_t first = 1; first <= n; first += kChunkNodes) {
+    const std::size_t count = static_cast<std::size_t>(std::min<uint64_t>(kChunkNodes, n + 1 - first));
+    if (read(chunk.data(), count * kNodeBytes) != count * kNodeBytes) {
+      throw InputError(source, "read error or file shrank while reading");
+    }
+    checksum.update(chunk.data(), count * kNodeBytes);
+    const char* p = chunk.data();
+    for (std::size_t i = first; i < first + count; ++i, p += kNodeBytes) {
+      VocabularyNode& node = nodes[i];
+      node.parent = get_u32(p);
+      const unsigned char leaf = static_cast<unsigned char>(p[4]);
+      if (leaf > 1 && bad_leaf_node == 0) bad_leaf_node = i;
+      node.is_leaf = leaf == 1;
+      node.descriptor = BinaryDescriptor::from_bytes(reinterpret_cast<const uint8_t*>(p + 5));
+      node.weight = bits_double(get_u64(p + 37));
+    }
   }
-  const uint32_t k = get_u32(d + 12), levels = get_u32(d + 16), scoring = get_u32(d + 20), weighting = get_u32(d + 24);
+  char trailer[kChecksumBytes];
+  if (read(trailer, kChecksumBytes) != kChecksumBytes) throw InputError(source, "read error at the checksum");
+  if (checksum.finish() != get_u64(trailer)) throw InputError(source, "checksum mismatch: the file is corrupt");
+  if (bad_leaf_node != 0) throw InputError(source, "node " + std::to_string(bad_leaf_node) + ": is_leaf byte is not 0 or 1");
+  const uint32_t k = get_u32(header + 12), levels = get_u32(header + 16), scoring = get_u32(header + 20),
+                 weighting = get_u32(header + 24);
   if (k > 1000 || levels > 32 || scoring > 5 || weighting > 3) {
     throw InputError(source, "header values out of range (k " + std::to_string(k) + ", L " + std::to_string(levels) +
                                  ", scoring " + std::to_string(scoring) + ", weighting " + std::to_string(weighting) + ")");
   }
-  std::vector<VocabularyNode> nodes(static_cast<std::size_t>(n) + 1);
-  const char* p = d + kHeaderBytes;
-  for (std::size_t i = 1; i <= n; ++i, p += kNodeBytes) {
-    VocabularyNode& node = nodes[i];
-    node.parent = get_u32(p);
-    const unsigned char leaf = static_cast<unsigned char>(p[4]);
-    if (leaf > 1) throw InputError(source, "node " + std::to_string(i) + ": is_leaf byte " + std::to_string(leaf) + " is not 0 or 1");
-    node.is_leaf = leaf == 1;
-    node.descriptor = BinaryDescriptor::from_bytes(reinterpret_cast<const uint8_t*>(p + 5));
-    node.weight = bits_double(get_u64(p + 37));
-  }
   return build(source, static_cast<int>(k), static_cast<int>(levels), static_cast<int>(scoring),
                static_cast<int>(weighting), std::move(nodes));
+}
+
+using FilePtr = std::unique_ptr<FILE, int (*)(FILE*)>;
+
+FilePtr open_for_reading(const std::string& path) {
+  FilePtr f(std::fopen(path.c_str(), "rb"), &std::fclose);
+  if (!f) throw InputError(path, std::string("cannot open vocabulary file: ") + std::strerror(errno));
+  return f;
+}
+
+uint64_t file_size(FILE* f, const std::string& path) {
+  if (std::fseek(f, 0, SEEK_END) != 0) throw InputError(path, "cannot seek (not a regular file?)");
+  const long size = std::ftell(f);
+  if (size < 0 || std::fseek(f, 0, SEEK_SET) != 0) throw InputError(path, "cannot seek (not a regular file?)");
+  return static_cast<uint64_t>(size);
+}
+
+Vocabulary read_binary_file(FILE* f, uint64_t size, const std::string& path) {
+  return read_binary(size, [f](char* dst, std::size_t n) { return std::fread(dst, 1, n, f); }, path);
+}
+
+}  // namespace
+
+std::string vocabulary_to_binary(const Vocabulary& vocabulary) {
+  std::string out;
+  out.reserve(kHeaderBytes + (vocabulary.num_nodes() > 0 ? vocabulary.num_nodes() - 1 : 0) * kNodeBytes + kChecksumBytes);
+  write_binary(vocabulary, [&out](const char* data, std::size_t size) { out.append(data, size); });
+  return out;
+}
+
+Vocabulary parse_vocabulary_binary(const std::string& bytes, const std::string& source) {
+  std::size_t offset = 0;
+  return read_binary(
+      bytes.size(),
+      [&](char* dst, std::size_t n) {
+        const std::size_t give = std::min(n, bytes.size() - offset);
+        std::memcpy(dst, bytes.data() + offset, give);
+        offset += give;
+        return give;
+      },
+      source);
 }
 
 // ---- files ----
@@ -347,29 +459,45 @@ Vocabulary parse_vocabulary_binary(const std::string& bytes, const std::string& 
 Vocabulary load_vocabulary_text(const std::string& path) { return parse_vocabulary_text(read_file_bytes(path), path); }
 
 Vocabulary load_vocabulary_binary(const std::string& path) {
-  return parse_vocabulary_binary(read_file_bytes(path), path);
+  FilePtr f = open_for_reading(path);
+  const uint64_t size = file_size(f.get(), path);
+  return read_binary_file(f.get(), size, path);
 }
 
 VocabularyFormat detect_vocabulary_format(const std::string& path) {
-  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!f) throw InputError(path, std::string("cannot open vocabulary file: ") + std::strerror(errno));
+  FilePtr f = open_for_reading(path);
   char head[8] = {};
   const std::size_t n = std::fread(head, 1, 8, f.get());
   return n == 8 && std::memcmp(head, kMagic, 8) == 0 ? VocabularyFormat::kBinary : VocabularyFormat::kText;
 }
 
 Vocabulary load_vocabulary(const std::string& path) {
-  const std::string bytes = read_file_bytes(path);
-  if (bytes.size() >= 8 && std::memcmp(bytes.data(), kMagic, 8) == 0) return parse_vocabulary_binary(bytes, path);
-  return parse_vocabulary_text(bytes, path);
+  if (detect_vocabulary_format(path) == VocabularyFormat::kBinary) return load_vocabulary_binary(path);
+  return load_vocabulary_text(path);
 }
 
 void save_vocabulary_text(const std::string& path, const Vocabulary& vocabulary) {
-  write_file_bytes(path, vocabulary_to_text(vocabulary));
+  if (vocabulary.empty()) throw Error("cannot write an empty vocabulary");
+  FilePtr f(std::fopen(path.c_str(), "wb"), &std::fclose);
+  if (!f) throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
+  write_text(vocabulary, [&](const char* data, std::size_t size) {
+    if (std::fwrite(data, 1, size, f.get()) != size) {
+      throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
+    }
+  });
+  if (std::fclose(f.release()) != 0) throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
 }
 
 void save_vocabulary_binary(const std::string& path, const Vocabulary& vocabulary) {
-  write_file_bytes(path, vocabulary_to_binary(vocabulary));
+  if (vocabulary.empty()) throw Error("cannot write an empty vocabulary");
+  FilePtr f(std::fopen(path.c_str(), "wb"), &std::fclose);
+  if (!f) throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
+  write_binary(vocabulary, [&](const char* data, std::size_t size) {
+    if (std::fwrite(data, 1, size, f.get()) != size) {
+      throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
+    }
+  });
+  if (std::fclose(f.release()) != 0) throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
 }
 
 void save_vocabulary(const std::string& path, const Vocabulary& vocabulary, VocabularyFormat format) {
