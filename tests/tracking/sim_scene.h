@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "imu/preintegration.h"
 #include "io/dataset_reader.h"
 #include "sim/imu_simulator.h"
 #include "sim/render.h"
@@ -30,6 +31,7 @@ class SimScene {
     renderer_ = std::make_unique<RigRenderer>(spec_.world, textures_, spec_.rig, ro);
     ImuSimOptions io = ImuSimOptions::noise_free(spec_.imu.rate_hz);
     imu_ = simulate_imu(*spec_.trajectory, spec_.imu_noise, io);
+    noisy_imu_ = simulate_imu(*spec_.trajectory, spec_.imu_noise, spec_.imu);  // noise and biases
     times_ = spec_.frame_times_ns();
   }
 
@@ -47,6 +49,15 @@ class SimScene {
   int64_t time(std::size_t i) const { return times_.at(i); }
   SE3 pose(std::size_t i) const { return spec_.trajectory->at(times_.at(i)).T_w_b; }
   Eigen::Vector3d velocity(std::size_t i) const { return spec_.trajectory->at(times_.at(i)).v_w; }
+  // True biases of the noisy IMU at (or just before) frame i.
+  ImuBias noisy_bias(std::size_t i) const {
+    std::size_t j = 0;
+    while (j + 1 < noisy_imu_.samples.size() && noisy_imu_.samples[j + 1].t_ns <= time(i)) ++j;
+    ImuBias b;
+    b.b_g = noisy_imu_.b_g.at(j);
+    b.b_a = noisy_imu_.b_a.at(j);
+    return b;
+  }
 
   // Camera k of frame i (cached), optionally black.
   const cv::Mat& image(std::size_t i, std::size_t k) const {
@@ -57,8 +68,9 @@ class SimScene {
     return cache_.emplace(key, v.image).first->second;
   }
 
-  // Frame i with the IMU samples in (t_{i-1}, t_i] (all up to t_0 for the first).
-  MultiFrame frame(std::size_t i, const std::vector<std::size_t>& black_cameras = {}) const {
+  // Frame i with the IMU samples in (t_{i-1}, t_i] (all up to t_0 for the first): exact ones,
+  // or with white noise and bias random walk from random initial biases.
+  MultiFrame frame(std::size_t i, const std::vector<std::size_t>& black_cameras = {}, bool noisy_imu = false) const {
     MultiFrame f;
     f.index = i;
     f.t_ns = time(i);
@@ -70,7 +82,7 @@ class SimScene {
       f.images.push_back(black ? cv::Mat(cv::Mat::zeros(m.height(), m.width(), CV_8UC1)) : image(i, k).clone());
     }
     const int64_t t_prev = i == 0 ? std::numeric_limits<int64_t>::min() : time(i - 1);
-    for (const ImuSample& s : imu_.samples) {
+    for (const ImuSample& s : (noisy_imu ? noisy_imu_ : imu_).samples) {
       if (s.t_ns > t_prev && s.t_ns <= f.t_ns) f.imu.push_back(s);
     }
     return f;
@@ -113,7 +125,7 @@ class SimScene {
   SequenceSpec spec_;
   SceneTextures textures_;
   std::unique_ptr<RigRenderer> renderer_;
-  SimulatedImu imu_;
+  SimulatedImu imu_, noisy_imu_;
   std::vector<int64_t> times_;
   mutable std::map<std::pair<std::size_t, std::size_t>, cv::Mat> cache_;
 };

@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <opencv2/core/utility.hpp>
 
 #include "common/error.h"
 #include "features/orb/orb_frontend.h"
+#include "geometry/so3.h"
 #include "tracking/sim_scene.h"
 
 namespace geoflow {
@@ -25,6 +27,9 @@ class GroundTruthInitializer : public TrackerInitializer {
                          const Eigen::Vector3d& velocity_error = Eigen::Vector3d::Zero())
       : scene_(scene), at_frame_(at_frame), imu_initialized_(imu_initialized), velocity_error_(velocity_error) {}
 
+  int link_every = 1;  // keypoint j gets its map point when j % link_every == 0 (others stay 2D)
+  ImuBias bias;        // the bias estimate handed to the tracker
+
   bool initialize(const MultiFrame& input, Frame* frame, Map* map, bool* imu_initialized) override {
     ++calls;
     if (input.index < at_frame_) return false;
@@ -33,6 +38,7 @@ class GroundTruthInitializer : public TrackerInitializer {
     kf->t_ns = frame->t_ns;
     kf->T_w_b = scene_.pose(i);
     kf->v_w = scene_.velocity(i) + velocity_error_;
+    kf->bias = bias;
     for (std::size_t k = 0; k < frame->cameras.size(); ++k) {
       FrameCamera& c = frame->cameras[k];
       KeyFrameCamera kc;
@@ -45,6 +51,7 @@ class GroundTruthInitializer : public TrackerInitializer {
       kc.track_ids = c.track_ids;
       kc.point_ids.assign(c.size(), kNoMapPoint);
       for (std::size_t j = 0; j < c.size(); ++j) {
+        if (j % link_every != 0) continue;
         auto p = std::make_unique<MapPoint>();
         if (!scene_.surface_point(i, k, c.keypoints[j].uv.cast<double>(), &p->P_w)) continue;
         kc.point_ids[j] = map->add_point(std::move(p));
@@ -54,7 +61,7 @@ class GroundTruthInitializer : public TrackerInitializer {
     }
     frame->T_w_b = kf->T_w_b;
     frame->v_w = kf->v_w;
-    frame->bias = ImuBias();
+    frame->bias = bias;
     frame->reference_keyframe = map->add_keyframe(std::move(kf));
     *imu_initialized = imu_initialized_;
     return true;
@@ -88,6 +95,13 @@ struct RunSetup {
   std::size_t black_until = 1u << 30;
   Eigen::Vector3d velocity_error = Eigen::Vector3d::Zero();
   int threads = 1;
+  bool noisy_imu = false;
+  int link_every = 1;
+  // Called after frame i was tracked (the test's stand-in for the mapper); may edit the map,
+  // and returns the body pose the truth becomes in the (possibly moved) world.
+  std::function<void(std::size_t, Tracker*, Map*)> after_frame;
+  SE3 world_correction;  // truth poses are compared as world_correction * T_w_b from correct_from on
+  std::size_t correct_from = 1u << 30;
 };
 
 TrackerRun run_tracker(const RunSetup& s) {
@@ -100,15 +114,19 @@ TrackerRun run_tracker(const RunSetup& s) {
   options.use_imu = s.use_imu;
   options.threads = s.threads;
   GroundTruthInitializer init(scene, s.init_at, s.imu_initialized, s.velocity_error);
+  init.link_every = s.link_every;
+  if (s.noisy_imu) init.bias = scene.noisy_bias(s.init_at);
   Tracker tracker(*rig, orb, options, scene.imu_noise(), &map, &init);
   TrackerRun run;
   for (std::size_t i = s.start; i < s.start + s.frames; ++i) {
     const bool black = i >= s.black_from && i < s.black_until;
-    TrackingResult r = tracker.process(scene.frame(i, black ? s.black_cameras : std::vector<std::size_t>{}));
-    const SE3 d = scene.pose(i).inverse() * r.frame.T_w_b;
+    TrackingResult r = tracker.process(scene.frame(i, black ? s.black_cameras : std::vector<std::size_t>{}, s.noisy_imu));
+    const SE3 truth = i >= s.correct_from ? s.world_correction * scene.pose(i) : scene.pose(i);
+    const SE3 d = truth.inverse() * r.frame.T_w_b;
     run.position_error.push_back(d.translation().norm());
     run.rotation_error.push_back(Eigen::AngleAxisd(d.quaternion()).angle() / kDeg);
     run.results.push_back(std::move(r));
+    if (s.after_frame) s.after_frame(i, &tracker, &map);
   }
   return run;
 }
@@ -341,6 +359,100 @@ TEST(Tracker, AsksForKeyframesButNotOnConsecutiveFrames) {
   }
   // Nobody inserts keyframes here, so requests repeat: at least the interval rule (0.5 s).
   EXPECT_GE(made, 1);
+}
+
+TEST(Tracker, NoisyImuWithBiasesStaysAccurate) {
+  RunSetup s;
+  s.start = s.init_at = moving();
+  s.frames = 8;
+  s.noisy_imu = true;
+  const TrackerRun run = run_tracker(s);
+  for (std::size_t i = 1; i < run.results.size(); ++i) {
+    EXPECT_EQ(run.results[i].state, TrackingState::kTracking) << i;
+    EXPECT_LT(run.position_error[i], 0.01) << i;
+    EXPECT_LT(run.rotation_error[i], 0.2) << i;
+  }
+  // The frame-to-frame bias estimate stays near the truth (it starts there).
+  const ImuBias truth = test::shared_fisheye_scene().noisy_bias(s.start + s.frames - 1);
+  EXPECT_LT((run.results.back().frame.bias.b_g - truth.b_g).norm(), 5e-3);
+}
+
+TEST(Tracker, FollowsTheMapWhenTheMapperMovesIt) {
+  // After frame 2 the "mapper" applies a yaw and a shift to the whole map (as a pose-graph
+  // correction would): the tracker re-anchors on the keyframe and continues in the new world.
+  RunSetup s;
+  s.start = s.init_at = moving();
+  s.frames = 6;
+  const SE3 correction(so3_exp(Eigen::Vector3d(0.0, 0.0, 0.05)), Eigen::Vector3d(0.1, -0.2, 0.03));
+  s.world_correction = correction;
+  s.correct_from = s.start + 2;
+  s.after_frame = [&](std::size_t i, Tracker*, Map* map) {
+    if (i == s.start + 1) map->apply_similarity(1.0, correction.rotation(), correction.translation());
+  };
+  for (bool imu : {true, false}) {
+    s.use_imu = imu;
+    s.imu_initialized = imu;
+    const TrackerRun run = run_tracker(s);
+    for (std::size_t i = 1; i < run.results.size(); ++i) {
+      // Re-anchored predictions: no track falls out of the search window, no link is lost.
+      for (const CameraTrackingStats& c : run.results[i].cameras) EXPECT_EQ(c.stage1_rejected, 0) << i;
+      EXPECT_GT(run.results[i].map_inliers, 0.9 * run.results[1].map_inliers) << i;
+      EXPECT_EQ(run.results[i].state, TrackingState::kTracking) << i << " imu " << imu;
+      EXPECT_LT(run.position_error[i], 0.01) << i << " imu " << imu;
+      EXPECT_LT(run.rotation_error[i], 0.2) << i << " imu " << imu;
+    }
+  }
+}
+
+TEST(Tracker, TracksAdoptPointsTheMapperTriangulatesLater) {
+  // The initializer links every second keypoint; after frame 1 the "mapper" adds points for
+  // the rest of the keyframe's keypoints. The tracks with those ids pick them up.
+  const test::SimScene& scene = test::shared_fisheye_scene();
+  RunSetup s;
+  s.start = s.init_at = moving();
+  s.frames = 4;
+  s.link_every = 2;
+  int added = 0;
+  s.after_frame = [&](std::size_t i, Tracker*, Map* map) {
+    if (i != s.start + 1) return;
+    const KeyFrameId kf_id = map->newest_keyframe();
+    const KeyFrame& kf = *map->keyframe(kf_id);
+    for (std::size_t k = 0; k < kf.cameras.size(); ++k) {
+      for (std::size_t j = 0; j < kf.cameras[k].size(); ++j) {
+        if (kf.cameras[k].point_ids[j] != kNoMapPoint) continue;
+        auto p = std::make_unique<MapPoint>();
+        if (!scene.surface_point(s.start, k, kf.cameras[k].features.keypoints[j].uv.cast<double>(), &p->P_w)) continue;
+        const MapPointId id = map->add_point(std::move(p));
+        map->add_observation(id, kf_id, static_cast<int>(k), static_cast<int>(j));
+        ++added;
+      }
+    }
+  };
+  const TrackerRun run = run_tracker(s);
+  ASSERT_GT(added, 200);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const int before = run.results[1].cameras[k].map_points;
+    const int after = run.results[2].cameras[k].map_points;
+    EXPECT_LT(before, 0.6 * run.results[1].cameras[k].tracks) << k;
+    EXPECT_GT(after, 0.9 * run.results[2].cameras[k].tracks) << k;
+  }
+  EXPECT_LT(run.position_error.back(), 0.01);
+}
+
+TEST(Tracker, SwitchesToTheImuWhenTheMapperInitialisesIt) {
+  RunSetup s;
+  s.start = s.init_at = moving();
+  s.frames = 6;
+  s.imu_initialized = false;
+  s.after_frame = [&](std::size_t i, Tracker* tracker, Map*) {
+    if (i == s.start + 2) tracker->set_imu_initialized(true);
+  };
+  const TrackerRun run = run_tracker(s);
+  for (std::size_t i = 1; i < run.results.size(); ++i) {
+    EXPECT_EQ(run.results[i].used_imu, i >= 3) << i;
+    EXPECT_LT(run.position_error[i], 0.01) << i;
+    EXPECT_LT(run.rotation_error[i], 0.2) << i;
+  }
 }
 
 }  // namespace
