@@ -207,7 +207,10 @@ TrackingResult Tracker::process(const MultiFrame& input) {
   t0 = StageTimer();
   if (!first) {
     for_each_camera([&](std::size_t k) {
-      trackers_[k].track(work[k].prev_uv, work[k].seeds, &work[k].flowed_uv, &work[k].ok, work[k].guided);
+      // Map-point projections, and bearings turned by the gyroscope (a few pixels of unknown
+      // translation left), start close enough for the flow on few pyramid levels.
+      const std::vector<uint8_t> close = imu_available ? std::vector<uint8_t>(work[k].seeds.size(), 1) : work[k].guided;
+      trackers_[k].track(work[k].prev_uv, work[k].seeds, &work[k].flowed_uv, &work[k].ok, close);
     });
   }
   t0.add_to(&result.timings.flow_ms, &result.timings.cpu.flow_ms);

@@ -9,6 +9,7 @@
 #include "common/error.h"
 #include "features/orb/orb_frontend.h"
 #include "tracking/sim_scene.h"
+#include "tracking/stage1_tracker.h"
 
 namespace geoflow {
 namespace {
@@ -65,6 +66,60 @@ TEST(FeatureTracker, FollowsGroundTruthProjectionsOnRenderedFisheyeImages) {
               errors.size(), motion[motion.size() / 2]);
   EXPECT_GT(motion[motion.size() / 2], 3.0);
   EXPECT_LT(median, 0.5);
+}
+
+TEST(FeatureTracker, RotationSeededFlowOnFewLevelsFollowsGroundTruth) {
+  // The IMU's rotation turns each bearing; the unknown translation leaves a few pixels for
+  // the flow on klt_predicted_levels (with the full pyramid as the fallback).
+  const test::SimScene& scene = fisheye_scene();
+  const Rig& rig = scene.rig();
+  TrackingOptions options;
+  OrbFrontend orb;
+  std::vector<double> errors, residual_motion;
+  const std::size_t a = scene.first_moving_frame() + 6, b = a + 1;
+  int total = 0, followed = 0;
+  for (std::size_t k = 0; k < rig.size(); ++k) {
+    FeatureTracker tracker(rig.model(k), options);
+    tracker.add_image(scene.image(a, k));
+    FeatureSet detected;
+    tracker.detect(orb, {}, &detected);
+    std::vector<Eigen::Vector2f> from;
+    std::vector<Eigen::Vector3d> points;
+    for (int i : select_spread_keypoints(detected.keypoints, {}, 15.0, 180, rig.model(k).width(), rig.model(k).height())) {
+      Eigen::Vector3d P;
+      if (!scene.surface_point(a, k, detected.keypoints[i].uv.cast<double>(), &P)) continue;
+      from.push_back(detected.keypoints[i].uv);
+      points.push_back(P);
+    }
+    const Eigen::Matrix3d R_cur_prev =
+        ((scene.pose(b) * rig.T_b_c(k)).inverse() * (scene.pose(a) * rig.T_b_c(k))).rotation();
+    const std::vector<Eigen::Vector2f> seeds = rotation_compensated_seeds(rig.model(k), R_cur_prev, from);
+    tracker.add_image(scene.image(b, k));
+    std::vector<Eigen::Vector2f> to;
+    std::vector<uint8_t> ok;
+    tracker.track(from, seeds, &to, &ok, std::vector<uint8_t>(from.size(), 1));
+    for (std::size_t i = 0; i < from.size(); ++i) {
+      Eigen::Vector2d truth;
+      if (!rig.project(k, scene.pose(b), points[i], &truth) || !rig.model(k).in_image(truth, 10) ||
+          !scene.visible(b, k, points[i])) {
+        continue;
+      }
+      ++total;
+      if (!ok[i]) continue;
+      ++followed;
+      errors.push_back((truth - to[i].cast<double>()).norm());
+      residual_motion.push_back((truth - seeds[i].cast<double>()).norm());
+    }
+  }
+  ASSERT_GT(total, 300);
+  std::sort(errors.begin(), errors.end());
+  std::sort(residual_motion.begin(), residual_motion.end());
+  std::printf("rotation-seeded: %d of %d followed, median error %.3f px, 95%% %.3f px; seed off by median %.1f px, max %.1f px\n",
+              followed, total, errors[errors.size() / 2], errors[errors.size() * 95 / 100],
+              residual_motion[residual_motion.size() / 2], residual_motion.back());
+  EXPECT_GT(followed, 0.95 * total);
+  EXPECT_LT(errors[errors.size() / 2], 0.5);
+  EXPECT_LT(errors[errors.size() * 95 / 100], 1.0);
 }
 
 TEST(FeatureTracker, BlackImageLosesEveryTrackWithoutCrashing) {
