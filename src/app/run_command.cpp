@@ -37,6 +37,7 @@ struct RunArguments {
   long long max_frames = 0;
   bool quiet = false;
   bool print_config = false;
+  bool verbose = false;
 };
 
 bool config_sets(const SystemConfig& config, const std::string& key) {
@@ -84,6 +85,7 @@ void write_text_file(const std::string& path, const std::string& text) {
 
 void run_pipeline(const RunArguments& args) {
   if (args.out.empty()) throw Error("run: --out is required");
+  if (args.verbose) spdlog::set_level(spdlog::level::debug);
   if (args.max_frames < 0) throw Error("run: --max-frames must be >= 0");
 
   SystemConfig config = args.config.empty() ? default_system_config() : load_system_config(args.config);
@@ -191,6 +193,7 @@ void add_run_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "no progress output");
   cmd->add_flag("--print-config", args->print_config, "print the effective configuration");
+  cmd->add_flag("--verbose", args->verbose, "debug messages of the pipeline stages");
   cmd->callback([args]() { run_pipeline(*args); });
 }
 

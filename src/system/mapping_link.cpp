@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "common/error.h"
-#include "system/first_frame_initializer.h"
+#include "system/motion_initializer_adapter.h"
 
 namespace geoflow {
 
@@ -22,7 +22,6 @@ LocalMapperOptions local_mapper_options(const MappingLinkOptions& options, const
   o.ba.gravity_w = Eigen::Vector3d(0.0, 0.0, -c.imu.gravity_magnitude);
   // A wall-clock cap would make the result depend on the machine's load.
   if (options.deterministic) o.ba.max_solver_time_s = std::numeric_limits<double>::max();
-  o.metric = options.setup.metric_from_vision();
   o.redundant_keyframe_ratio = c.mapping.redundant_keyframe_ratio;
   o.use_imu = options.setup.use_imu;
   o.imu_init.gravity_magnitude = c.imu.gravity_magnitude;
@@ -40,41 +39,42 @@ MappingLink::MappingLink(std::shared_ptr<const Rig> rig, const FeatureFrontend* 
                          const MappingLinkOptions& options, Map* map)
     : rig_(std::move(rig)), frontend_(frontend), options_(options), map_(map) {
   if (map_ == nullptr) throw Error("mapping link: null map");
-  make_mapper(map_);
+  const LocalMapperOptions mapper = local_mapper_options(options_, *rig_);
+  InitializerOptions init;
+  init.use_imu = options_.setup.use_imu;
+  init.imu_noise = options_.noise;
+  init.builder = mapper.builder;
+  init.triangulation = mapper.triangulation;
+  init.relative_pose.seed = static_cast<uint64_t>(options_.config.run.seed);
+  initializer_adapter_ = new MotionInitializerAdapter(rig_, frontend_, init);
+  initializer_.reset(initializer_adapter_);  // the tracker keeps it for the whole run
+  events_.emplace_back();
 }
 
 MappingLink::~MappingLink() { stop(); }
 
-void MappingLink::make_mapper(Map* map) {
-  map_ = map;
-  mapper_ = std::make_unique<LocalMapper>(map_, rig_, frontend_, local_mapper_options(options_, *rig_));
-  events_.emplace_back();
+void MappingLink::make_mapper(bool metric) {
+  LocalMapperOptions o = local_mapper_options(options_, *rig_);
+  o.metric = metric;
+  mapper_ = std::make_unique<LocalMapper>(map_, rig_, frontend_, o);
   seen_processed_ = 0;
   stopped_ = false;
-  // The tracker keeps the initializer for the whole run (new maps reset it).
-  if (initializer_) return;
-  FirstFrameInitializerOptions init;
-  init.use_imu = options_.setup.use_imu;
-  init.builder = mapper_->options().builder;
-  init.triangulation = mapper_->options().triangulation;
-  init.stationary.gravity_magnitude = options_.config.imu.gravity_magnitude;
-  first_frame_ = new FirstFrameInitializer(rig_, frontend_, init);
-  initializer_.reset(first_frame_);
 }
 
 TrackerInitializer* MappingLink::initializer() { return initializer_.get(); }
 
 void MappingLink::on_initialized(const Frame& frame) {
   (void)frame;
-  if (first_frame_ != nullptr && first_frame_->keyframe() != kNoKeyFrame) {
-    if (first_frame_->imu_aligned()) mapper_->set_imu_initialized(true);
-    mapper_->process_keyframe(first_frame_->keyframe());
-  }
+  if (initializer_adapter_->keyframes().empty()) return;
+  if (mapper_) stop();  // cannot happen within one map; keep the old mapper's work consistent
+  make_mapper(initializer_adapter_->metric());
+  mapper_->process_keyframe(initializer_adapter_->keyframes().back());
   poll();
 }
 
 MappingLink::InsertReport MappingLink::insert_keyframe(const Frame& frame) {
   InsertReport report;
+  if (!mapper_) return report;  // not initialised
   try {
     report.id = mapper_->insert_keyframe(frame);
     report.inserted = true;
@@ -92,6 +92,7 @@ MappingLink::InsertReport MappingLink::insert_keyframe(const Frame& frame) {
 }
 
 void MappingLink::poll() {
+  if (!mapper_) return;
   const LocalMappingStats s = mapper_->stats();
   if (s.keyframes_processed > seen_processed_) {
     // Realtime: the thread may have finished several since the last poll; the last one's
@@ -107,7 +108,7 @@ void MappingLink::poll() {
   if (event && (list.empty() || list.back().generation != event->generation)) list.push_back(*event);
 }
 
-bool MappingLink::imu_initialized() const { return mapper_->imu_initialized(); }
+bool MappingLink::imu_initialized() const { return mapper_ && mapper_->imu_initialized(); }
 
 const std::vector<ImuInitializationEvent>& MappingLink::imu_events() {
   poll();
@@ -131,8 +132,10 @@ void MappingLink::switch_map(Map* map) {
   if (map == nullptr) throw Error("mapping link: null map");
   stop();
   processed_before_ += static_cast<std::size_t>(seen_processed_);
+  seen_processed_ = 0;
   mapper_.reset();
-  make_mapper(map);
+  map_ = map;
+  events_.emplace_back();
 }
 
 std::size_t MappingLink::keyframes_processed() const {

@@ -19,7 +19,7 @@
 
 namespace geoflow {
 
-class FirstFrameInitializer;
+class MotionInitializerAdapter;
 
 struct MappingLinkOptions {
   SystemConfig config;
@@ -38,9 +38,11 @@ class MappingLink {
               Map* map);
   ~MappingLink();
 
-  // What the tracker calls while it is not initialised.
+  // What the tracker calls while it is not initialised: the mapping module's Initializer
+  // (metric from one frame with overlapping cameras or depth, else two-view from motion).
   TrackerInitializer* initializer();
-  // The tracker initialised on `frame`: the initializer's keyframes go to local mapping.
+  // The tracker initialised on `frame`: the local mapper is made (metric or not, as the
+  // initialisation was) and the initializer's newest keyframe goes to it.
   void on_initialized(const Frame& frame);
 
   struct InsertReport {
@@ -69,16 +71,17 @@ class MappingLink {
   std::size_t keyframes_processed() const;
 
  private:
-  void make_mapper(Map* map);
+  // The mapper is made when the map is initialised: whether the map is metric is known then.
+  void make_mapper(bool metric);
   void poll();
 
   std::shared_ptr<const Rig> rig_;
   const FeatureFrontend* frontend_;
   MappingLinkOptions options_;
   Map* map_;
-  std::unique_ptr<LocalMapper> mapper_;
+  std::unique_ptr<LocalMapper> mapper_;  // null until the current map is initialised
   std::unique_ptr<TrackerInitializer> initializer_;
-  FirstFrameInitializer* first_frame_ = nullptr;  // initializer_ when it is one
+  MotionInitializerAdapter* initializer_adapter_ = nullptr;  // initializer_ itself
   std::vector<std::vector<ImuInitializationEvent>> events_;  // per map
   int64_t seen_processed_ = 0;
   std::vector<double> mapping_ms_;
