@@ -96,6 +96,33 @@ TEST(ReprojectionFactor, JacobiansMatchNumericForEveryCamera) {
   }
 }
 
+TEST(ReprojectionFactor, JacobiansMatchNumericBeyondNinetyDegreesOfAFisheye) {
+  // Camera 1 is a Kannala-Brandt fisheye: points up to ~95 deg off its axis (behind its image
+  // plane, z_c < 0) still project.
+  const Rig rig = test::make_mixed_test_rig();
+  SE3Manifold se3;
+  std::mt19937_64 rng(18);
+  int checked = 0;
+  for (int trial = 0; trial < 200 && checked < 20; ++trial) {
+    const SE3 T_w_b = SE3::exp(test::random_tangent(rng, 2.0, 1.0));
+    const double theta = (80.0 + 15.0 * std::uniform_real_distribution<double>(0, 1)(rng)) * M_PI / 180.0;
+    const double az = std::uniform_real_distribution<double>(-M_PI, M_PI)(rng);
+    const Eigen::Vector3d p_c = 2.5 * Eigen::Vector3d(std::sin(theta) * std::cos(az),
+                                                      std::sin(theta) * std::sin(az), std::cos(theta));
+    const Eigen::Vector3d P_w = T_w_b * (rig.T_b_c(1) * p_c);
+    if (!inside_field_of_view(rig, 1, T_w_b, P_w, 1e-3)) continue;
+    ReprojectionMeasurement m;
+    m.camera = 1;
+    m.uv = Eigen::Vector2d(320.0, 240.0);
+    ReprojectionFactor f(rig, m);
+    const auto e = test::check_jacobians(f, {as_vector(pose_to_params(T_w_b)), as_vector(P_w)},
+                                         {&se3, nullptr}, 1e-7);
+    EXPECT_LT(e.tangent, 1e-5 * (1.0 + e.scale)) << "theta " << theta * 180.0 / M_PI;
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);
+}
+
 TEST(ReprojectionFactor, ResidualIsWhitenedPixelAndDepthError) {
   const Rig rig = test::make_mixed_test_rig();
   std::mt19937_64 rng(4);
@@ -202,6 +229,23 @@ TEST(PriorFactors, JacobiansMatchNumeric) {
     e = test::check_jacobians(vb, {{0.1, 0.2, 0.3}, {0.01, 0.0, -0.01}, {0.1, -0.1, 0.05}},
                               {nullptr, nullptr, nullptr});
     EXPECT_LT(e.tangent, 1e-7 * (1.0 + e.scale));
+  }
+}
+
+TEST(PriorFactors, InertialStatePriorJacobiansMatchNumeric) {
+  SE3Manifold se3;
+  std::mt19937_64 rng(17);
+  for (int trial = 0; trial < 10; ++trial) {
+    const SE3 T_prior = SE3::exp(test::random_tangent(rng, 2.0, 1.0));
+    const SE3 T = T_prior.boxplus(test::random_tangent(rng, 0.3, 0.3));
+    Eigen::Matrix<double, 15, 15> A = Eigen::Matrix<double, 15, 15>::Random();
+    const Eigen::Matrix<double, 15, 15> info = A * A.transpose() + Eigen::Matrix<double, 15, 15>::Identity();
+    InertialStatePriorFactor f(T_prior, Vector9d::Random(), info);
+    const auto e = test::check_jacobians(
+        f, {as_vector(pose_to_params(T)), {0.1, 0.2, 0.3}, {0.01, 0.0, -0.01}, {0.1, -0.1, 0.05}},
+        {&se3, nullptr, nullptr, nullptr});
+    EXPECT_LT(e.tangent, 1e-6 * (1.0 + e.scale));
+    EXPECT_LT(e.ambient, 1e-6 * (1.0 + e.scale));
   }
 }
 

@@ -78,5 +78,33 @@ TEST(LocalBundleAdjustment, FlagsTenPercentOutliers) {
   EXPECT_GT(recall, 0.9);
 }
 
+TEST(LocalBundleAdjustment, ImuEdgeToTheKeyframeBeforeTheWindowPullsItInFixed) {
+  // ORB-SLAM3's local inertial BA: the keyframe before the window enters, fixed, through its
+  // IMU edge (here with its ground-truth state, as an earlier BA would have left it).
+  test::BaScenarioOptions so;
+  so.seed = 9;
+  so.imu_edges_to_fixed = true;
+  test::BaScenario sc = test::make_ba_scenario(so);
+  // Keep only the observations of the window (keyframes 3..12) so that the fixed keyframes
+  // 0..2 are not covisible; keyframe 2 must still come in through the IMU edge 2 -> 3.
+  std::vector<BaObservation> kept;
+  for (const BaObservation& ob : sc.problem.observations) {
+    if (ob.keyframe >= 3) kept.push_back(ob);
+  }
+  sc.problem.observations = kept;
+  const BaReport r = local_bundle_adjustment(&sc.problem, 10, test_options());
+  EXPECT_EQ(r.num_free_keyframes, 10);
+  EXPECT_EQ(r.num_fixed_keyframes, 1);
+  EXPECT_EQ(r.gauge_keyframe, -1);
+  const test::PoseErrors e = test::pose_errors(sc.problem.keyframes, sc.truth, 3);
+  std::printf("window tied by IMU only: pos %.4f m rot %.4f deg\n", e.position_rmse_m,
+              e.rotation_rmse_deg);
+  EXPECT_LT(e.rotation_rmse_deg, 0.2);
+  EXPECT_LT(e.position_rmse_m, 0.03);
+  // The fixed keyframe did not move.
+  EXPECT_LT((sc.problem.keyframes[2].T_w_b.translation() - sc.truth[2].T_w_b.translation()).norm(),
+            1e-12);
+}
+
 }  // namespace
 }  // namespace geoflow
