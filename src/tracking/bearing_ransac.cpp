@@ -62,8 +62,9 @@ Eigen::Matrix3d project_to_essential(const Eigen::Matrix3d& M) {
 }
 
 // Least-squares E from pairs (rows kron(f1, f2)), smallest right singular vector.
-bool linear_essential(const std::vector<Eigen::Vector3d>& f1, const std::vector<Eigen::Vector3d>& f2,
-                      const std::vector<int>& idx, Eigen::Matrix3d* E) {
+bool linear_essential(const std::vector<Eigen::Vector3d>& f1,
+                      const std::vector<Eigen::Vector3d>& f2, const std::vector<int>& idx,
+                      Eigen::Matrix3d* E) {
   Eigen::Matrix<double, 9, 9> AtA = Eigen::Matrix<double, 9, 9>::Zero();
   for (int i : idx) {
     const Eigen::Vector3d a = f1[i].normalized(), b = f2[i].normalized();
@@ -85,8 +86,8 @@ bool linear_essential(const std::vector<Eigen::Vector3d>& f1, const std::vector<
 }
 
 // Translation direction t minimising sum (t . n_i / |n_i|)^2 over the given pairs.
-bool least_squares_translation(const std::vector<Eigen::Vector3d>& normals, const std::vector<int>& idx,
-                               Eigen::Vector3d* t) {
+bool least_squares_translation(const std::vector<Eigen::Vector3d>& normals,
+                               const std::vector<int>& idx, Eigen::Vector3d* t) {
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
   int used = 0;
   for (int i : idx) {
@@ -104,8 +105,9 @@ bool least_squares_translation(const std::vector<Eigen::Vector3d>& normals, cons
 }
 
 // Pairs whose bearings agree after the rotation alone: angle(f1, R f2) <= threshold.
-int rotation_only_inliers(const std::vector<Eigen::Vector3d>& f1, const std::vector<Eigen::Vector3d>& f2,
-                          const Eigen::Matrix3d& R_1_2, double threshold, std::vector<bool>* inlier) {
+int rotation_only_inliers(const std::vector<Eigen::Vector3d>& f1,
+                          const std::vector<Eigen::Vector3d>& f2, const Eigen::Matrix3d& R_1_2,
+                          double threshold, std::vector<bool>* inlier) {
   int count = 0;
   inlier->assign(f1.size(), false);
   for (std::size_t i = 0; i < f1.size(); ++i) {
@@ -163,7 +165,8 @@ BearingRansacResult ransac_translation_known_rotation(const std::vector<Eigen::V
   if (best < 0) {
     // Every sample was degenerate (no translation is visible): judge by the rotation alone.
     result.estimated = true;
-    result.num_inliers = rotation_only_inliers(f1, f2, R_1_2, options.threshold_rad, &result.inlier);
+    result.num_inliers =
+        rotation_only_inliers(f1, f2, R_1_2, options.threshold_rad, &result.inlier);
     return result;
   }
   // Refine over the inliers and re-classify (twice: the inlier set may grow).

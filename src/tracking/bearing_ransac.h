@@ -16,8 +16,8 @@ struct BearingRansacOptions {
 };
 
 struct BearingRansacResult {
-  bool estimated = false;        // a model was found (enough pairs, non-degenerate sample)
-  std::vector<bool> inlier;      // one per pair; all true when !estimated
+  bool estimated = false;    // a model was found (enough pairs, non-degenerate sample)
+  std::vector<bool> inlier;  // one per pair; all true when !estimated
   int num_inliers = 0;
   int iterations = 0;
   Eigen::Matrix3d E = Eigen::Matrix3d::Zero();  // essential matrix, f1^T E f2 = 0

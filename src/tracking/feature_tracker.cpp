@@ -36,9 +36,10 @@ FeatureTracker::FeatureTracker(const CameraModel& model, const TrackingOptions& 
 void FeatureTracker::add_image(const cv::Mat& gray) {
   if (gray.empty() || gray.type() != CV_8UC1 || gray.cols != model_.width() ||
       gray.rows != model_.height()) {
-    throw Error("feature tracker: expected an 8-bit gray image of " + std::to_string(model_.width()) +
-                "x" + std::to_string(model_.height()) + ", got " + std::to_string(gray.cols) + "x" +
-                std::to_string(gray.rows) + " with " + std::to_string(gray.channels()) + " channel(s)");
+    throw Error("feature tracker: expected an 8-bit gray image of " +
+                std::to_string(model_.width()) + "x" + std::to_string(model_.height()) + ", got " +
+                std::to_string(gray.cols) + "x" + std::to_string(gray.rows) + " with " +
+                std::to_string(gray.channels()) + " channel(s)");
   }
   previous_ = std::move(current_);
   current_ = ImagePyramid();
@@ -50,8 +51,9 @@ void FeatureTracker::add_image(const cv::Mat& gray) {
 
 bool FeatureTracker::is_valid(const Eigen::Vector2f& uv) const { return mask_at(valid_mask_, uv); }
 
-void FeatureTracker::flow(const ImagePyramid& a, const ImagePyramid& b, const std::vector<cv::Point2f>& p0,
-                          std::vector<cv::Point2f>* p1, std::vector<uint8_t>* status, int levels) const {
+void FeatureTracker::flow(const ImagePyramid& a, const ImagePyramid& b,
+                          const std::vector<cv::Point2f>& p0, std::vector<cv::Point2f>* p1,
+                          std::vector<uint8_t>* status, int levels) const {
   status->clear();
   if (p0.empty()) return;
   const cv::Size window(options_.klt_window, options_.klt_window);
@@ -117,7 +119,8 @@ void FeatureTracker::track(const std::vector<Eigen::Vector2f>& from,
   }
   std::vector<uint8_t> back_status;
   flow(current_, previous_, q1, &q0, &back_status, std::min(options_.klt_backward_levels, full));
-  const float fb2 = static_cast<float>(options_.klt_forward_backward_px * options_.klt_forward_backward_px);
+  const float fb2 =
+      static_cast<float>(options_.klt_forward_backward_px * options_.klt_forward_backward_px);
   for (std::size_t a = 0; a < alive.size(); ++a) {
     const int i = alive[a];
     const cv::Point2f d = q0[a] - to_cv(from[i]);
@@ -152,9 +155,8 @@ std::vector<int> select_spread_keypoints(const std::vector<Keypoint>& candidates
   if (max_count <= 0 || candidates.empty() || width <= 0 || height <= 0) return chosen;
   std::vector<int> order(candidates.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return candidates[a].response > candidates[b].response;
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return candidates[a].response > candidates[b].response; });
   // Occupancy image: a disc around every taken position; a candidate on a free pixel is at
   // least (about) min_distance_px from all of them.
   cv::Mat taken(height, width, CV_8UC1, cv::Scalar(0));

@@ -17,8 +17,8 @@ namespace geoflow {
 // The pyramid of one image as cv::buildOpticalFlowPyramid makes it (with derivatives), reused
 // as the "next" image of one flow call and the "previous" image of the following one.
 struct ImagePyramid {
-  cv::Mat image;                 // the 8-bit level 0 (shared, not copied)
-  std::vector<cv::Mat> levels;   // OpenCV's interleaved image / derivative levels
+  cv::Mat image;                // the 8-bit level 0 (shared, not copied)
+  std::vector<cv::Mat> levels;  // OpenCV's interleaved image / derivative levels
   bool empty() const { return image.empty(); }
 };
 

@@ -8,11 +8,16 @@ namespace geoflow {
 
 const char* keyframe_reason_name(KeyframeReason reason) {
   switch (reason) {
-    case KeyframeReason::kNone: return "none";
-    case KeyframeReason::kParallax: return "parallax";
-    case KeyframeReason::kTrackedRatio: return "tracked-ratio";
-    case KeyframeReason::kInterval: return "interval";
-    case KeyframeReason::kCameraLost: return "camera-lost";
+    case KeyframeReason::kNone:
+      return "none";
+    case KeyframeReason::kParallax:
+      return "parallax";
+    case KeyframeReason::kTrackedRatio:
+      return "tracked-ratio";
+    case KeyframeReason::kInterval:
+      return "interval";
+    case KeyframeReason::kCameraLost:
+      return "camera-lost";
   }
   return "unknown";
 }
@@ -31,7 +36,8 @@ KeyframeDecision decide_keyframe(const KeyframePolicyInput& in, const KeyframePo
       in.tracked_map_points < o.min_tracked_ratio * in.reference_map_points) {
     return fire(KeyframeReason::kTrackedRatio);
   }
-  const std::size_t n = std::min(in.camera_tracks_at_keyframe.size(), in.camera_tracks_surviving.size());
+  const std::size_t n =
+      std::min(in.camera_tracks_at_keyframe.size(), in.camera_tracks_surviving.size());
   for (std::size_t k = 0; k < n; ++k) {
     const int had = in.camera_tracks_at_keyframe[k];
     if (had >= o.min_camera_tracks && in.camera_tracks_surviving[k] < o.camera_lost_ratio * had) {
@@ -51,7 +57,8 @@ double mean_rotation_compensated_parallax(const CameraModel& model, const Eigen:
   for (std::size_t i = 0; i < uv_kf.size(); ++i) {
     Eigen::Vector3d f;
     Eigen::Vector2d uv;
-    if (!model.unproject(uv_kf[i].cast<double>(), &f) || !model.project(R_cur_kf * f, &uv)) continue;
+    if (!model.unproject(uv_kf[i].cast<double>(), &f) || !model.project(R_cur_kf * f, &uv))
+      continue;
     sum += (uv - uv_cur[i].cast<double>()).norm();
     ++used;
   }

@@ -16,9 +16,9 @@ const char* keyframe_reason_name(KeyframeReason reason);
 struct KeyframePolicyInput {
   int frames_since_keyframe = 0;
   double seconds_since_keyframe = 0.0;
-  double mean_parallax_px = 0.0;   // over tracks shared with the keyframe (rotation-compensated)
-  int tracked_map_points = 0;      // map-point inliers of this frame
-  int reference_map_points = 0;    // map points of the reference keyframe
+  double mean_parallax_px = 0.0;  // over tracks shared with the keyframe (rotation-compensated)
+  int tracked_map_points = 0;     // map-point inliers of this frame
+  int reference_map_points = 0;   // map points of the reference keyframe
   // Per camera: tracks it had at the keyframe and how many of those are still tracked.
   std::vector<int> camera_tracks_at_keyframe;
   std::vector<int> camera_tracks_surviving;
@@ -32,7 +32,8 @@ struct KeyframeDecision {
 // Rules in order: interval, tracked ratio, camera lost, parallax; none fires within
 // min_frames_between frames of the keyframe unless tracking is weak
 // (tracked_map_points < weak_tracking_inliers).
-KeyframeDecision decide_keyframe(const KeyframePolicyInput& input, const KeyframePolicyOptions& options);
+KeyframeDecision decide_keyframe(const KeyframePolicyInput& input,
+                                 const KeyframePolicyOptions& options);
 
 // Mean distance between uv_cur[i] and the keyframe pixel uv_kf[i] turned into the current view
 // by the camera rotation R_cur_kf (p_cur = R p_kf + t), so that pure rotation gives no

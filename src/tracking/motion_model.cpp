@@ -5,10 +5,11 @@
 
 namespace geoflow {
 
-SE3 constant_velocity_prediction(const SE3& T_w_b_before, int64_t t_before_ns, const SE3& T_w_b_last,
-                                 int64_t t_last_ns, int64_t t_now_ns) {
+SE3 constant_velocity_prediction(const SE3& T_w_b_before, int64_t t_before_ns,
+                                 const SE3& T_w_b_last, int64_t t_last_ns, int64_t t_now_ns) {
   if (t_last_ns <= t_before_ns) return T_w_b_last;
-  const double ratio = static_cast<double>(t_now_ns - t_last_ns) / static_cast<double>(t_last_ns - t_before_ns);
+  const double ratio =
+      static_cast<double>(t_now_ns - t_last_ns) / static_cast<double>(t_last_ns - t_before_ns);
   const Vector6d xi = (T_w_b_before.inverse() * T_w_b_last).log();
   return T_w_b_last * SE3::exp(xi * ratio);
 }

@@ -14,8 +14,8 @@ namespace geoflow {
 // T_w_b at t_now when the body keeps the motion it had from t_before to t_last:
 // T_last * exp(log(T_before^-1 T_last) * (t_now - t_last) / (t_last - t_before)).
 // Returns T_last when t_last <= t_before.
-SE3 constant_velocity_prediction(const SE3& T_w_b_before, int64_t t_before_ns, const SE3& T_w_b_last,
-                                 int64_t t_last_ns, int64_t t_now_ns);
+SE3 constant_velocity_prediction(const SE3& T_w_b_before, int64_t t_before_ns,
+                                 const SE3& T_w_b_last, int64_t t_last_ns, int64_t t_now_ns);
 
 // World velocity of that motion, (p_last - p_before) / dt; zero when t_last <= t_before.
 Eigen::Vector3d constant_velocity_estimate(const SE3& T_w_b_before, int64_t t_before_ns,

@@ -23,7 +23,8 @@ void guided_flow_seeds(const Rig& rig, std::size_t camera, const SE3& T_w_b_pred
                        const std::vector<Eigen::Vector2f>& fallback,
                        std::vector<Eigen::Vector2f>* seeds, std::vector<uint8_t>* guided,
                        std::vector<Eigen::Vector2f>* predicted) {
-  if (point_ids.size() != fallback.size()) throw Error("stage 1: point ids and seeds differ in length");
+  if (point_ids.size() != fallback.size())
+    throw Error("stage 1: point ids and seeds differ in length");
   const std::size_t n = fallback.size();
   *seeds = fallback;
   guided->assign(n, 0);
@@ -41,9 +42,9 @@ void guided_flow_seeds(const Rig& rig, std::size_t camera, const SE3& T_w_b_pred
   }
 }
 
-std::vector<Eigen::Vector2f> rotation_compensated_seeds(const CameraModel& model,
-                                                        const Eigen::Matrix3d& R_cur_prev,
-                                                        const std::vector<Eigen::Vector2f>& uv_prev) {
+std::vector<Eigen::Vector2f> rotation_compensated_seeds(
+    const CameraModel& model, const Eigen::Matrix3d& R_cur_prev,
+    const std::vector<Eigen::Vector2f>& uv_prev) {
   std::vector<Eigen::Vector2f> seeds = uv_prev;
   for (std::size_t i = 0; i < uv_prev.size(); ++i) {
     Eigen::Vector3d f;
@@ -75,8 +76,10 @@ std::vector<ProjectedPoint> project_local_points(const Rig& rig, std::size_t cam
     const Eigen::Vector3d ray = p.P_w - centre;
     const double dist = ray.norm();
     if (!(dist > 1e-9)) continue;
-    if (p.max_distance > 0.0 && (dist < 0.8 * p.min_distance || dist > 1.2 * p.max_distance)) continue;
-    if (p.normal_w.squaredNorm() > 0.5 && ray.dot(p.normal_w) < 0.5 * dist * p.normal_w.norm()) continue;
+    if (p.max_distance > 0.0 && (dist < 0.8 * p.min_distance || dist > 1.2 * p.max_distance))
+      continue;
+    if (p.normal_w.squaredNorm() > 0.5 && ray.dot(p.normal_w) < 0.5 * dist * p.normal_w.norm())
+      continue;
     Eigen::Vector2d uv;
     if (!rig.project(camera, T_w_b_pred, p.P_w, &uv) || !in_mask(valid_mask, uv)) continue;
     out.push_back({static_cast<int>(i), uv.cast<float>()});
@@ -84,12 +87,10 @@ std::vector<ProjectedPoint> project_local_points(const Rig& rig, std::size_t cam
   return out;
 }
 
-std::vector<std::pair<int, int>> reattach_by_descriptor(const FeatureFrontend& frontend,
-                                                        const LocalMap& local,
-                                                        const std::vector<ProjectedPoint>& projected,
-                                                        const FeatureSet& detections,
-                                                        double radius_px, double max_distance,
-                                                        double ratio) {
+std::vector<std::pair<int, int>> reattach_by_descriptor(
+    const FeatureFrontend& frontend, const LocalMap& local,
+    const std::vector<ProjectedPoint>& projected, const FeatureSet& detections, double radius_px,
+    double max_distance, double ratio) {
   std::vector<std::pair<int, int>> out;
   if (projected.empty() || detections.empty()) return out;
   std::vector<int> rows;  // index into projected for each query row
@@ -165,9 +166,9 @@ std::vector<int> cross_view_epipolar_check(const Rig& rig,
         const CrossViewObservation& oa = observations[obs[a]];
         const CrossViewObservation& ow = observations[obs[worst]];
         if (bad[a] > bad[worst] ||
-            (bad[a] == bad[worst] && (oa.prediction_error_px > ow.prediction_error_px ||
-                                      (oa.prediction_error_px == ow.prediction_error_px &&
-                                       oa.camera > ow.camera)))) {
+            (bad[a] == bad[worst] &&
+             (oa.prediction_error_px > ow.prediction_error_px ||
+              (oa.prediction_error_px == ow.prediction_error_px && oa.camera > ow.camera)))) {
           worst = a;
         }
       }

@@ -29,9 +29,9 @@ void guided_flow_seeds(const Rig& rig, std::size_t camera, const SE3& T_w_b_pred
 // Seeds for tracks without a map point: the previous pixel's bearing turned by the camera's
 // rotation R_cur_prev (p_cur = R p_prev + t; translation unknown) and projected again; the
 // previous pixel itself where that fails or leaves the image.
-std::vector<Eigen::Vector2f> rotation_compensated_seeds(const CameraModel& model,
-                                                        const Eigen::Matrix3d& R_cur_prev,
-                                                        const std::vector<Eigen::Vector2f>& uv_prev);
+std::vector<Eigen::Vector2f> rotation_compensated_seeds(
+    const CameraModel& model, const Eigen::Matrix3d& R_cur_prev,
+    const std::vector<Eigen::Vector2f>& uv_prev);
 
 // The bounded search: a guided flow result is kept only within `radius_px` of its prediction.
 bool within_search_radius(const Eigen::Vector2f& result, const Eigen::Vector2f& predicted,
@@ -55,18 +55,16 @@ std::vector<ProjectedPoint> project_local_points(const Rig& rig, std::size_t cam
 // Descriptor search of the projected points against this frame's detections, in windows of
 // radius_px around the projections. Returns (index into `projected`, detection index) pairs,
 // each detection used at most once. Points without a descriptor are skipped.
-std::vector<std::pair<int, int>> reattach_by_descriptor(const FeatureFrontend& frontend,
-                                                        const LocalMap& local,
-                                                        const std::vector<ProjectedPoint>& projected,
-                                                        const FeatureSet& detections,
-                                                        double radius_px, double max_distance,
-                                                        double ratio);
+std::vector<std::pair<int, int>> reattach_by_descriptor(
+    const FeatureFrontend& frontend, const LocalMap& local,
+    const std::vector<ProjectedPoint>& projected, const FeatureSet& detections, double radius_px,
+    double max_distance, double ratio);
 
 // One map-point observation of the current frame for the cross-view check.
 struct CrossViewObservation {
   MapPointId point = kNoMapPoint;
   int camera = 0;
-  int index = 0;                    // keypoint index in that camera
+  int index = 0;  // keypoint index in that camera
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();
   double prediction_error_px = 0.0;  // distance to h_k(T_w_b_pred, P_w), breaks ties
 };

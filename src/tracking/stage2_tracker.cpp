@@ -38,7 +38,8 @@ Stage2Result check_tracks_2d(const CameraModel& model, const std::vector<Eigen::
   index.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
     Eigen::Vector3d a, b;
-    if (!model.unproject(uv_prev[i].cast<double>(), &a) || !model.unproject(uv_cur[i].cast<double>(), &b)) {
+    if (!model.unproject(uv_prev[i].cast<double>(), &a) ||
+        !model.unproject(uv_cur[i].cast<double>(), &b)) {
       result.inlier[i] = false;
       ++result.num_outliers;
       continue;
@@ -55,7 +56,8 @@ Stage2Result check_tracks_2d(const CameraModel& model, const std::vector<Eigen::
   ro.confidence = options.stage2_confidence;
   std::mt19937_64 rng(seed);
   const BearingRansacResult r =
-      R_prev_cur ? ransac_translation_known_rotation(f1, f2, *R_prev_cur, ro, &rng, options.stage2_min_tracks)
+      R_prev_cur ? ransac_translation_known_rotation(f1, f2, *R_prev_cur, ro, &rng,
+                                                     options.stage2_min_tracks)
                  : ransac_essential_eight_point(f1, f2, ro, &rng, options.stage2_min_tracks);
   if (!r.estimated) return result;
   result.checked = true;

@@ -14,8 +14,8 @@
 namespace geoflow {
 
 struct Stage2Result {
-  std::vector<bool> inlier;  // per track; a track whose pixel does not back-project is out
-  bool checked = false;      // false: too few tracks for a model, all kept (inlier = true)
+  std::vector<bool> inlier;    // per track; a track whose pixel does not back-project is out
+  bool checked = false;        // false: too few tracks for a model, all kept (inlier = true)
   bool used_rotation = false;  // the known-rotation (2-point) check ran, not the 8-point one
   int num_outliers = 0;
 };

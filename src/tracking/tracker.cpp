@@ -8,12 +8,10 @@
 #include <opencv2/imgproc.hpp>
 #include <string>
 
-#include "backend/motion_only_ba.h"
 #include "common/error.h"
-#include "imu/imu_propagation.h"
-#include "tracking/motion_model.h"
 #include "tracking/stage1_tracker.h"
 #include "tracking/stage2_tracker.h"
+#include "tracking/tracker_work.h"
 
 namespace geoflow {
 namespace {
@@ -46,50 +44,7 @@ constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 constexpr int64_t kNotInitializedImuKeepNs = 10'000'000'000;  // initializer keyframes may be older
 constexpr std::size_t kPoseHistory = 64;
 
-// Rotation of camera k from frame b to frame a: p_ca = R p_cb (+ t).
-Eigen::Matrix3d camera_rotation(const Rig& rig, std::size_t k, const SE3& T_w_a, const SE3& T_w_b) {
-  return ((T_w_a * rig.T_b_c(k)).inverse() * (T_w_b * rig.T_b_c(k))).rotation();
-}
-
-float depth_at(const cv::Mat& depth, const Eigen::Vector2f& uv) {
-  if (depth.empty() || depth.type() != CV_32FC1) return 0.0f;
-  const long u = std::lround(uv.x()), v = std::lround(uv.y());
-  if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) return 0.0f;
-  const float d = depth.at<float>(static_cast<int>(v), static_cast<int>(u));
-  return std::isfinite(d) && d > 0.0f ? d : 0.0f;
-}
-
 }  // namespace
-
-// One camera's tracks of this frame while they are being built.
-struct Tracker::CameraWork {
-  std::vector<Eigen::Vector2f> prev_uv, seeds, predicted, flowed_uv;
-  std::vector<uint8_t> guided, ok;
-  std::vector<Keypoint> keypoints;
-  std::vector<int64_t> track_ids;  // -1: a new track, id assigned after all cameras
-  std::vector<MapPointId> point_ids;
-  std::vector<int> prev_index;     // index in the previous frame's camera, -1 when new
-  std::vector<float> prediction_error;
-  std::vector<bool> inlier;
-  FeatureSet detections;
-  std::vector<MapPointId> visible;  // local-map points predicted inside this image
-
-  void add(const Keypoint& kp, int64_t track, MapPointId point, int prev, float err) {
-    keypoints.push_back(kp);
-    track_ids.push_back(track);
-    point_ids.push_back(point);
-    prev_index.push_back(prev);
-    prediction_error.push_back(err);
-    inlier.push_back(true);
-  }
-  std::size_t size() const { return keypoints.size(); }
-  std::vector<Eigen::Vector2f> positions() const {
-    std::vector<Eigen::Vector2f> out;
-    out.reserve(keypoints.size());
-    for (const Keypoint& kp : keypoints) out.push_back(kp.uv);
-    return out;
-  }
-};
 
 std::vector<cv::Mat> Tracker::gray_images(const MultiFrame& input) const {
   if (input.images.size() != rig_.size()) {
@@ -126,8 +81,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
 
   TrackingResult result;
   result.cameras.assign(nc, CameraTrackingStats());
-  std::vector<CameraWork> work(nc);
-  const Eigen::Vector3d g_w(0.0, 0.0, -options_.gravity_magnitude);
+  std::vector<TrackerCameraWork> work(nc);
 
   StageTimer t0;
   for_each_camera([&](std::size_t k) { trackers_[k].add_image(images[k]); });
@@ -135,65 +89,30 @@ TrackingResult Tracker::process(const MultiFrame& input) {
 
   // ---- Prediction and the map snapshot (stage 1).
   t0 = StageTimer();
-  const bool first = !has_last_;
-  const bool mapped = !first && (state_ == TrackingState::kTracking || state_ == TrackingState::kLost);
-  const bool lost = state_ == TrackingState::kLost;
-  LocalMap local;
-  bool map_changed = false;
-  if (mapped) map_changed = sync_with_map(&local);
-  const bool imu_available = options_.use_imu && !first && imu_covers(last_.t_ns, input.t_ns);
-  NavState pred{last_.T_w_b, last_.v_w};
-  ImuBias bias = last_.bias;
-  bool imu_prediction = false, against_keyframe = false;
-  if (!first && mapped && imu_initialized_ && imu_available) {
-    try {
-      if ((map_changed || imu_just_initialized_ || !last_information_) && reference_.id != kNoKeyFrame &&
-          imu_from_keyframe_ && imu_covers(reference_.t_ns, input.t_ns)) {
-        bias = reference_.bias;
-        pred = propagate_imu(NavState{reference_.T_w_b, reference_.v_w}, reference_.t_ns, bias,
-                             imu_buffer_, input.t_ns, g_w);
-        against_keyframe = true;
-      } else {
-        pred = propagate_imu(NavState{last_.T_w_b, last_.v_w}, last_.t_ns, bias, imu_buffer_,
-                             input.t_ns, g_w);
-      }
-      imu_prediction = true;
-    } catch (const Error&) {
-      imu_prediction = against_keyframe = false;
-      pred = NavState{last_.T_w_b, last_.v_w};
-    }
-  }
-  if (!first && !imu_prediction) {
-    SE3 T = before_last_ ? constant_velocity_prediction(before_last_->second, before_last_->first,
-                                                        last_.T_w_b, last_.t_ns, input.t_ns)
-                         : last_.T_w_b;
-    if (imu_available) {
-      try {
-        T = SE3(last_.T_w_b.rotation() * gyro_rotation(imu_buffer_, last_.t_ns, input.t_ns, bias.b_g),
-                T.translation());
-      } catch (const Error&) {
-      }
-    }
-    pred.T_w_b = T;
-    if (before_last_) {
-      pred.v_w = constant_velocity_estimate(before_last_->second, before_last_->first, last_.T_w_b, last_.t_ns);
-    }
-  }
-  if (mapped) extend_imu_from_keyframe(input.t_ns);
-  const bool rotation_known = !first && (imu_available || mapped);
+  TrackerFrameContext ctx;
+  ctx.first = !has_last_;
+  ctx.mapped = !ctx.first && (state_ == TrackingState::kTracking || state_ == TrackingState::kLost);
+  ctx.lost = state_ == TrackingState::kLost;
+  predict(input, &ctx);
+  const bool first = ctx.first, mapped = ctx.mapped, lost = ctx.lost;
+  const LocalMap& local = ctx.local;
+  const NavState& pred = ctx.pred;
 
   // Flow seeds: map points at their projections, the rest turned by the predicted rotation.
   if (!first) {
     for (std::size_t k = 0; k < nc; ++k) {
-      CameraWork& w = work[k];
+      TrackerCameraWork& w = work[k];
       const FrameCamera& pc = last_.cameras[k];
       w.prev_uv.resize(pc.size());
       for (std::size_t i = 0; i < pc.size(); ++i) w.prev_uv[i] = pc.keypoints[i].uv;
       const std::vector<Eigen::Vector2f> fallback =
-          rotation_known ? rotation_compensated_seeds(rig_.model(k), camera_rotation(rig_, k, pred.T_w_b, last_.T_w_b), w.prev_uv)
-                         : w.prev_uv;
+          ctx.rotation_known
+              ? rotation_compensated_seeds(rig_.model(k),
+                                           camera_rotation(k, pred.T_w_b, last_.T_w_b), w.prev_uv)
+              : w.prev_uv;
       if (mapped) {
-        guided_flow_seeds(rig_, k, pred.T_w_b, local, pc.point_ids, fallback, &w.seeds, &w.guided, &w.predicted);
+        guided_flow_seeds(rig_, k, pred.T_w_b, local, pc.point_ids, fallback, &w.seeds, &w.guided,
+                          &w.predicted);
       } else {
         w.seeds = fallback;
         w.guided.assign(fallback.size(), 0);
@@ -209,7 +128,8 @@ TrackingResult Tracker::process(const MultiFrame& input) {
     for_each_camera([&](std::size_t k) {
       // Map-point projections, and bearings turned by the gyroscope (a few pixels of unknown
       // translation left), start close enough for the flow on few pyramid levels.
-      const std::vector<uint8_t> close = imu_available ? std::vector<uint8_t>(work[k].seeds.size(), 1) : work[k].guided;
+      const std::vector<uint8_t> close =
+          ctx.imu_available ? std::vector<uint8_t>(work[k].seeds.size(), 1) : work[k].guided;
       trackers_[k].track(work[k].prev_uv, work[k].seeds, &work[k].flowed_uv, &work[k].ok, close);
     });
   }
@@ -218,7 +138,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
   // ---- Stage 1: bounded search of the guided tracks.
   t0 = StageTimer();
   for (std::size_t k = 0; k < nc && !first; ++k) {
-    CameraWork& w = work[k];
+    TrackerCameraWork& w = work[k];
     const FrameCamera& pc = last_.cameras[k];
     for (std::size_t i = 0; i < pc.size(); ++i) {
       if (!w.ok[i]) continue;
@@ -229,8 +149,9 @@ TrackingResult Tracker::process(const MultiFrame& input) {
       if (pid != kNoMapPoint) {
         if (!w.guided[i]) {
           pid = kNoMapPoint;  // the point left the local map or its projection left the image
-        } else if (!within_search_radius(kp.uv, w.predicted[i], lost ? options_.lost_search_radius_px
-                                                                        : options_.search_radius_px)) {
+        } else if (!within_search_radius(
+                       kp.uv, w.predicted[i],
+                       lost ? options_.lost_search_radius_px : options_.search_radius_px)) {
           pid = kNoMapPoint;
           ++result.cameras[k].stage1_rejected;
           dropped_links_.insert(pc.track_ids[i]);
@@ -247,7 +168,8 @@ TrackingResult Tracker::process(const MultiFrame& input) {
 
   // ---- Detection where a camera runs short of tracks (always while lost, to find the map).
   t0 = StageTimer();
-  const int detect_below = static_cast<int>(std::ceil(options_.detect_below_ratio * options_.max_tracks_per_camera));
+  const int detect_below =
+      static_cast<int>(std::ceil(options_.detect_below_ratio * options_.max_tracks_per_camera));
   std::vector<uint8_t> detect(nc, 0);
   for (std::size_t k = 0; k < nc; ++k) {
     detect[k] = first || lost || static_cast<int>(work[k].size()) < detect_below ? 1 : 0;
@@ -257,7 +179,8 @@ TrackingResult Tracker::process(const MultiFrame& input) {
     if (detect[k]) trackers_[k].detect(frontend_, work[k].positions(), &work[k].detections);
   });
   for (std::size_t k = 0; k < nc; ++k) {
-    if (detect[k] && work[k].detections.scale_factor > 0.0f) scale_factor_ = work[k].detections.scale_factor;
+    if (detect[k] && work[k].detections.scale_factor > 0.0f)
+      scale_factor_ = work[k].detections.scale_factor;
   }
   t0.add_to(&result.timings.extraction_ms, &result.timings.cpu.extraction_ms);
 
@@ -267,7 +190,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
                                              ? static_cast<double>(options_.descriptor_max_distance)
                                              : frontend_.distance_thresholds().loose;
   for (std::size_t k = 0; k < nc; ++k) {
-    CameraWork& w = work[k];
+    TrackerCameraWork& w = work[k];
     if (!detect[k]) continue;
     const FeatureSet& det = w.detections;
     std::vector<uint8_t> used(det.size(), 0);
@@ -279,12 +202,16 @@ TrackingResult Tracker::process(const MultiFrame& input) {
       std::sort(tracked.begin(), tracked.end());
       const std::vector<ProjectedPoint> projected =
           project_local_points(rig_, k, pred.T_w_b, local, tracked, trackers_[k].valid_mask());
-      for (const ProjectedPoint& p : projected) w.visible.push_back(local.points()[p.local_index].id);
-      const double radius = lost ? options_.lost_search_radius_px : options_.descriptor_search_radius_px;
-      for (const auto& [q, d] : reattach_by_descriptor(frontend_, local, projected, det, radius,
-                                                       max_descriptor_distance, options_.descriptor_ratio)) {
+      for (const ProjectedPoint& p : projected)
+        w.visible.push_back(local.points()[p.local_index].id);
+      const double radius =
+          lost ? options_.lost_search_radius_px : options_.descriptor_search_radius_px;
+      for (const auto& [q, d] :
+           reattach_by_descriptor(frontend_, local, projected, det, radius, max_descriptor_distance,
+                                  options_.descriptor_ratio)) {
         const ProjectedPoint& p = projected[q];
-        w.add(det.keypoints[d], -1, local.points()[p.local_index].id, -1, (det.keypoints[d].uv - p.uv).norm());
+        w.add(det.keypoints[d], -1, local.points()[p.local_index].id, -1,
+              (det.keypoints[d].uv - p.uv).norm());
         used[d] = 1;
         ++result.cameras[k].reattached;
       }
@@ -298,8 +225,8 @@ TrackingResult Tracker::process(const MultiFrame& input) {
     }
     const int room = options_.max_tracks_per_camera - static_cast<int>(w.size());
     const CameraModel& model = rig_.model(k);
-    for (int c : select_spread_keypoints(candidates, w.positions(), options_.min_track_distance_px, room,
-                                         model.width(), model.height())) {
+    for (int c : select_spread_keypoints(candidates, w.positions(), options_.min_track_distance_px,
+                                         room, model.width(), model.height())) {
       w.add(det.keypoints[candidate_index[c]], -1, kNoMapPoint, -1, 0.0f);
       ++result.cameras[k].detected;
     }
@@ -309,15 +236,16 @@ TrackingResult Tracker::process(const MultiFrame& input) {
   if (mapped && nc > 1) {
     std::vector<CrossViewObservation> obs;
     for (std::size_t k = 0; k < nc; ++k) {
-      const CameraWork& w = work[k];
+      const TrackerCameraWork& w = work[k];
       for (std::size_t i = 0; i < w.size(); ++i) {
         if (w.point_ids[i] == kNoMapPoint) continue;
         obs.push_back({w.point_ids[i], static_cast<int>(k), static_cast<int>(i),
                        w.keypoints[i].uv.cast<double>(), w.prediction_error[i]});
       }
     }
-    for (int r : cross_view_epipolar_check(rig_, obs, options_.epipolar_threshold_deg * kDegToRad)) {
-      CameraWork& w = work[obs[r].camera];
+    for (int r :
+         cross_view_epipolar_check(rig_, obs, options_.epipolar_threshold_deg * kDegToRad)) {
+      TrackerCameraWork& w = work[obs[r].camera];
       w.point_ids[obs[r].index] = kNoMapPoint;
       if (w.track_ids[obs[r].index] >= 0) dropped_links_.insert(w.track_ids[obs[r].index]);
       ++result.cameras[obs[r].camera].epipolar_rejected;
@@ -325,143 +253,15 @@ TrackingResult Tracker::process(const MultiFrame& input) {
   }
   t0.add_to(&result.timings.stage1_ms, &result.timings.cpu.stage1_ms);
 
-  // ---- Motion-only BA on the body state, all cameras pooled.
+  // ---- Motion-only BA on the body state, all cameras pooled; Stage 2 per camera.
   t0 = StageTimer();
-  NavState estimate = pred;
-  ImuBias estimate_bias = bias;
-  bool good = false;
-  if (mapped) {
-    MotionOnlyBaProblem problem;
-    problem.rig = &rig_;
-    problem.frame.t_ns = input.t_ns;
-    problem.frame.T_w_b = pred.T_w_b;
-    problem.frame.v_w = pred.v_w;
-    problem.frame.bias = bias;
-    std::vector<std::pair<int, int>> where;  // (camera, index) of each observation
-    for (std::size_t k = 0; k < nc; ++k) {
-      const CameraWork& w = work[k];
-      for (std::size_t i = 0; i < w.size(); ++i) {
-        if (w.point_ids[i] == kNoMapPoint) continue;
-        const LocalMapPoint* p = local.find(w.point_ids[i]);
-        if (p == nullptr) continue;
-        MotionOnlyObservation o;
-        o.camera = static_cast<int>(k);
-        o.P_w = p->P_w;
-        o.uv = w.keypoints[i].uv.cast<double>();
-        o.octave = std::max(0, w.keypoints[i].octave);
-        o.depth = input.depth.size() == nc ? depth_at(input.depth[k], w.keypoints[i].uv) : 0.0;
-        problem.observations.push_back(o);
-        where.emplace_back(static_cast<int>(k), static_cast<int>(i));
-      }
-    }
-    const bool with_imu = imu_prediction;
-    if (with_imu) {
-      BaKeyframe previous;
-      if (against_keyframe) {
-        previous.t_ns = reference_.t_ns;
-        previous.T_w_b = reference_.T_w_b;
-        previous.v_w = reference_.v_w;
-        previous.bias = reference_.bias;
-        problem.imu = *imu_from_keyframe_;
-      } else {
-        previous.t_ns = last_.t_ns;
-        previous.T_w_b = last_.T_w_b;
-        previous.v_w = last_.v_w;
-        previous.bias = last_.bias;
-        PreintegratedImu imu(last_.bias, noise_);
-        imu.add_samples(imu_buffer_, last_.t_ns, input.t_ns);
-        problem.imu = imu;
-        if (last_information_ && last_information_->rows() == 15) {
-          problem.previous_prior_information = Eigen::Matrix<double, 15, 15>(*last_information_);
-        }
-      }
-      problem.previous = previous;
-    }
-    if (with_imu || problem.observations.size() >= 3) {
-      MotionOnlyBaReport report;
-      bool solved = true;
-      try {
-        report = motion_only_bundle_adjustment(&problem, motion_ba_options(options_, scale_factor_));
-      } catch (const Error&) {
-        solved = false;
-      }
-      if (solved) {
-        for (std::size_t j = 0; j < where.size(); ++j) {
-          if (!report.outlier[j]) continue;
-          CameraWork& w = work[where[j].first];
-          w.point_ids[where[j].second] = kNoMapPoint;
-          if (w.track_ids[where[j].second] >= 0) dropped_links_.insert(w.track_ids[where[j].second]);
-          ++result.cameras[where[j].first].ba_outliers;
-        }
-        result.map_inliers = report.num_inliers;
-        result.motion_ba_iterations = report.iterations;
-        good = report.num_inliers >= options_.min_tracked_total;
-        if (good || with_imu) {
-          estimate.T_w_b = problem.frame.T_w_b;
-          estimate.v_w = problem.frame.v_w;
-          estimate_bias = problem.frame.bias;
-        }
-        last_information_.reset();
-        if (with_imu && report.information.rows() == 15) last_information_ = report.information;
-      }
-    }
-    if (!good) {
-      // Not enough map support for a visual pose: without the IMU the links found at the
-      // predicted pose are not trusted either.
-      if (!with_imu) {
-        for (CameraWork& w : work) std::fill(w.point_ids.begin(), w.point_ids.end(), kNoMapPoint);
-        result.map_inliers = 0;
-      }
-    }
-    if (!with_imu && !good) {
-      estimate = pred;
-    } else if (!with_imu) {
-      estimate.v_w = (estimate.T_w_b.translation() - last_.T_w_b.translation()) /
-                     (1e-9 * static_cast<double>(input.t_ns - last_.t_ns));
-    }
-    result.used_imu = with_imu;
-  }
+  run_motion_ba(input, &ctx, &work, &result);
   t0.add_to(&result.timings.motion_ba_ms, &result.timings.cpu.motion_ba_ms);
-
-  // ---- Stage 2: 2D-2D check of the tracks without map points, per camera.
-  t0 = StageTimer();
-  for (std::size_t k = 0; k < nc && !first; ++k) {
-    CameraWork& w = work[k];
-    std::vector<int> idx;
-    std::vector<Eigen::Vector2f> a, b;
-    for (std::size_t i = 0; i < w.size(); ++i) {
-      if (w.prev_index[i] < 0 || w.point_ids[i] != kNoMapPoint) continue;
-      idx.push_back(static_cast<int>(i));
-      a.push_back(last_.cameras[k].keypoints[w.prev_index[i]].uv);
-      b.push_back(w.keypoints[i].uv);
-    }
-    std::optional<Eigen::Matrix3d> R_prev_cur;
-    if (rotation_known) R_prev_cur = camera_rotation(rig_, k, last_.T_w_b, estimate.T_w_b);
-    const Stage2Result s2 = check_tracks_2d(rig_.model(k), a, b, R_prev_cur, options_,
-                                            mix_seed(options_.seed, input.index, k));
-    std::vector<uint8_t> keep(w.size(), 1);
-    for (std::size_t j = 0; j < idx.size(); ++j) {
-      if (!s2.inlier[j]) {
-        keep[idx[j]] = 0;
-        ++result.cameras[k].stage2_outliers;
-      } else if (!s2.checked) {
-        w.inlier[idx[j]] = false;  // kept, but nothing verified it
-      }
-    }
-    CameraWork kept;
-    kept.visible = std::move(w.visible);
-    for (std::size_t i = 0; i < w.size(); ++i) {
-      if (!keep[i]) continue;
-      kept.add(w.keypoints[i], w.track_ids[i], w.point_ids[i], w.prev_index[i], w.prediction_error[i]);
-      kept.inlier.back() = w.inlier[i];
-    }
-    kept.detections = std::move(w.detections);
-    w = std::move(kept);
-  }
+  run_stage2(input, ctx, &work, &result);
   t0.add_to(&result.timings.stage2_ms, &result.timings.cpu.stage2_ms);
 
   // ---- Track ids of new tracks, in camera order.
-  for (CameraWork& w : work) {
+  for (TrackerCameraWork& w : work) {
     for (int64_t& id : w.track_ids) {
       if (id < 0) id = next_track_id_++;
     }
@@ -470,7 +270,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
   // ---- Map statistics (ORB-SLAM's visible / found counts for point culling).
   if (mapped) {
     std::vector<MapPointId> visible, found;
-    for (const CameraWork& w : work) {
+    for (const TrackerCameraWork& w : work) {
       visible.insert(visible.end(), w.visible.begin(), w.visible.end());
       for (MapPointId pid : w.point_ids) {
         if (pid != kNoMapPoint) found.push_back(pid);
@@ -491,7 +291,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
 
   // ---- State machine.
   if (mapped) {
-    if (good) {
+    if (ctx.good) {
       state_ = TrackingState::kTracking;
     } else if (state_ == TrackingState::kTracking) {
       state_ = TrackingState::kLost;
@@ -505,14 +305,15 @@ TrackingResult Tracker::process(const MultiFrame& input) {
   Frame& frame = result.frame;
   frame.index = input.index;
   frame.t_ns = input.t_ns;
-  frame.T_w_b = first ? SE3() : estimate.T_w_b;
-  frame.v_w = first ? Eigen::Vector3d::Zero() : estimate.v_w;
-  frame.bias = first ? ImuBias() : estimate_bias;
+  frame.T_w_b = first ? SE3() : ctx.estimate.T_w_b;
+  frame.v_w = first ? Eigen::Vector3d::Zero() : ctx.estimate.v_w;
+  frame.bias = first ? ImuBias() : ctx.estimate_bias;
   frame.reference_keyframe = mapped ? reference_.id : kNoKeyFrame;
-  if (mapped && imu_from_keyframe_ && imu_from_keyframe_->dt() > 0.0) frame.imu_from_keyframe = imu_from_keyframe_;
+  if (mapped && imu_from_keyframe_ && imu_from_keyframe_->dt() > 0.0)
+    frame.imu_from_keyframe = imu_from_keyframe_;
   frame.cameras.resize(nc);
   for (std::size_t k = 0; k < nc; ++k) {
-    CameraWork& w = work[k];
+    TrackerCameraWork& w = work[k];
     FrameCamera& c = frame.cameras[k];
     c.keypoints = std::move(w.keypoints);
     c.track_ids = std::move(w.track_ids);
@@ -522,7 +323,8 @@ TrackingResult Tracker::process(const MultiFrame& input) {
     c.depth.assign(c.keypoints.size(), 0.0f);
     if (input.depth.size() == nc) {
       c.depth_image = input.depth[k];
-      for (std::size_t i = 0; i < c.size(); ++i) c.depth[i] = depth_at(input.depth[k], c.keypoints[i].uv);
+      for (std::size_t i = 0; i < c.size(); ++i)
+        c.depth[i] = depth_at(input.depth[k], c.keypoints[i].uv);
     }
     CameraTrackingStats& s = result.cameras[k];
     s.tracks = static_cast<int>(c.size());
@@ -534,33 +336,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
   // ---- Keyframe decision.
   ++frames_since_keyframe_;
   if (mapped && state_ == TrackingState::kTracking && reference_.id != kNoKeyFrame) {
-    KeyframePolicyInput in;
-    in.frames_since_keyframe = frames_since_keyframe_;
-    in.seconds_since_keyframe = 1e-9 * static_cast<double>(input.t_ns - std::max(reference_.t_ns, last_keyframe_request_ns_));
-    in.tracked_map_points = result.map_inliers;
-    in.reference_map_points = reference_.map_points;
-    in.camera_tracks_at_keyframe = reference_.camera_tracks;
-    in.camera_tracks_surviving.assign(nc, 0);
-    double parallax_sum = 0.0;
-    int parallax_count = 0;
-    for (std::size_t k = 0; k < nc && k < reference_.track_uv.size(); ++k) {
-      std::vector<Eigen::Vector2f> uv_kf, uv_cur;
-      const FrameCamera& c = frame.cameras[k];
-      for (std::size_t i = 0; i < c.size(); ++i) {
-        const auto it = reference_.track_uv[k].find(c.track_ids[i]);
-        if (it == reference_.track_uv[k].end()) continue;
-        uv_kf.push_back(it->second);
-        uv_cur.push_back(c.keypoints[i].uv);
-      }
-      in.camera_tracks_surviving[k] = static_cast<int>(uv_kf.size());
-      int used = 0;
-      const double m = mean_rotation_compensated_parallax(
-          rig_.model(k), camera_rotation(rig_, k, frame.T_w_b, reference_.T_w_b), uv_kf, uv_cur, &used);
-      parallax_sum += m * used;
-      parallax_count += used;
-    }
-    in.mean_parallax_px = parallax_count > 0 ? parallax_sum / parallax_count : 0.0;
-    result.keyframe = decide_keyframe(in, options_.keyframe);
+    result.keyframe = keyframe_decision(frame, result.map_inliers);
     if (result.keyframe.make) {
       last_keyframe_request_ns_ = input.t_ns;
       frames_since_keyframe_ = 0;
@@ -573,7 +349,8 @@ TrackingResult Tracker::process(const MultiFrame& input) {
     bool imu_init = false;
     if (initializer_->initialize(input, &attempt, map_, &imu_init)) {
       for (std::size_t k = 0; k < nc; ++k) {
-        if (attempt.cameras.size() != nc || attempt.cameras[k].track_ids != frame.cameras[k].track_ids ||
+        if (attempt.cameras.size() != nc ||
+            attempt.cameras[k].track_ids != frame.cameras[k].track_ids ||
             attempt.cameras[k].point_ids.size() != frame.cameras[k].size()) {
           throw Error("tracker: the initializer changed the frame's tracks");
         }

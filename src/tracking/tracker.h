@@ -26,6 +26,9 @@
 
 namespace geoflow {
 
+struct TrackerCameraWork;  // tracker_work.h (internal)
+struct TrackerFrameContext;
+
 // kNotInitialized: features are tracked and frames go to the initializer.
 // kTracking: the pose comes from map points (motion-only BA).
 // kLost: too few map-point inliers; the pose coasts on the IMU (or constant velocity) for up to
@@ -40,8 +43,9 @@ const char* tracking_state_name(TrackingState state);
 struct StageTimes {
   double flow_ms = 0.0;        // pyramids and Lucas-Kanade (all cameras)
   double extraction_ms = 0.0;  // feature detection for new tracks
-  double stage1_ms = 0.0;      // prediction, map snapshot, guided seeds and checks, re-attachment, cross-view
-  double stage2_ms = 0.0;      // 2D-2D RANSAC per camera
+  double stage1_ms =
+      0.0;  // prediction, map snapshot, guided seeds and checks, re-attachment, cross-view
+  double stage2_ms = 0.0;  // 2D-2D RANSAC per camera
   double motion_ba_ms = 0.0;
   double total_ms = 0.0;
 };
@@ -59,20 +63,20 @@ struct CameraTrackingStats {
   int stage1_rejected = 0;    // guided flow ended outside the search radius
   int epipolar_rejected = 0;  // cross-view check
   int ba_outliers = 0;
-  int stage2_outliers = 0;    // tracks cut by the 2D-2D check
+  int stage2_outliers = 0;  // tracks cut by the 2D-2D check
   bool ran_detection = false;
-  bool lost = false;          // fewer than min_tracked_per_camera tracks
+  bool lost = false;  // fewer than min_tracked_per_camera tracks
 };
 
 struct TrackingResult {
   TrackingState state = TrackingState::kNotInitialized;
-  Frame frame;                 // this frame: state, tracks, map links, imu_from_keyframe
-  KeyframeDecision keyframe;   // make a keyframe from `frame`
+  Frame frame;                // this frame: state, tracks, map links, imu_from_keyframe
+  KeyframeDecision keyframe;  // make a keyframe from `frame`
   TrackingTimings timings;
   std::vector<CameraTrackingStats> cameras;
-  int map_inliers = 0;         // map-point observations kept by motion-only BA
+  int map_inliers = 0;           // map-point observations kept by motion-only BA
   int motion_ba_iterations = 0;  // solver iterations over all rounds
-  bool used_imu = false;       // IMU propagation and the IMU factor were used
+  bool used_imu = false;         // IMU propagation and the IMU factor were used
   bool initialized_now = false;  // the initializer succeeded on this frame
 };
 
@@ -107,7 +111,6 @@ class Tracker {
   const TrackingOptions& options() const { return options_; }
 
  private:
-  struct CameraWork;  // per-camera scratch of one process() call
   struct ReferenceInfo {
     KeyFrameId id = kNoKeyFrame;
     int64_t t_ns = 0;
@@ -132,6 +135,16 @@ class Tracker {
   void rebuild_imu_from_keyframe();
   void extend_imu_from_keyframe(int64_t t_now_ns);
   void adopt_state(const Frame& frame, bool imu_initialized);
+  // The steps of process() (tracker_stages.cpp).
+  void predict(const MultiFrame& input, TrackerFrameContext* ctx);
+  void run_motion_ba(const MultiFrame& input, TrackerFrameContext* ctx,
+                     std::vector<TrackerCameraWork>* work, TrackingResult* result);
+  void run_stage2(const MultiFrame& input, const TrackerFrameContext& ctx,
+                  std::vector<TrackerCameraWork>* work, TrackingResult* result) const;
+  KeyframeDecision keyframe_decision(const Frame& frame, int map_inliers) const;
+  // Rotation of camera k from body pose b to body pose a: p_ca = R p_cb (+ t).
+  Eigen::Matrix3d camera_rotation(std::size_t k, const SE3& T_w_a, const SE3& T_w_b) const;
+  static float depth_at(const cv::Mat& depth, const Eigen::Vector2f& uv);
 
   Rig rig_;
   const FeatureFrontend& frontend_;
@@ -147,8 +160,8 @@ class Tracker {
   bool has_last_ = false;
   Frame last_;
   std::optional<std::pair<int64_t, SE3>> before_last_;  // for the constant-velocity model
-  std::vector<std::pair<int64_t, SE3>> pose_history_;   // recent frames, to re-anchor on map changes
-  std::optional<Eigen::MatrixXd> last_information_;     // 15x15 of the last IMU motion BA
+  std::vector<std::pair<int64_t, SE3>> pose_history_;  // recent frames, to re-anchor on map changes
+  std::optional<Eigen::MatrixXd> last_information_;    // 15x15 of the last IMU motion BA
   ImuSamples imu_buffer_;
   ReferenceInfo reference_;
   std::optional<PreintegratedImu> imu_from_keyframe_;  // reference keyframe -> last frame

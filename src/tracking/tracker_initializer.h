@@ -22,7 +22,8 @@ class TrackerInitializer {
   // point each of this frame's keypoints sees, kNoMapPoint when none); it returns true.
   // *imu_initialized says whether the state is metric and gravity-aligned with velocity and
   // bias estimates, so the tracker may use the IMU factor and IMU propagation.
-  virtual bool initialize(const MultiFrame& input, Frame* frame, Map* map, bool* imu_initialized) = 0;
+  virtual bool initialize(const MultiFrame& input, Frame* frame, Map* map,
+                          bool* imu_initialized) = 0;
 
   // The tracker dropped the current attempt (new map, reset): forget buffered frames.
   virtual void reset() {}

@@ -25,17 +25,25 @@ bool same_state(const KeyFrame& kf, const SE3& T, const Eigen::Vector3d& v, cons
 
 const char* tracking_state_name(TrackingState state) {
   switch (state) {
-    case TrackingState::kNotInitialized: return "not-initialized";
-    case TrackingState::kTracking: return "tracking";
-    case TrackingState::kLost: return "lost";
-    case TrackingState::kNeedsNewMap: return "needs-new-map";
+    case TrackingState::kNotInitialized:
+      return "not-initialized";
+    case TrackingState::kTracking:
+      return "tracking";
+    case TrackingState::kLost:
+      return "lost";
+    case TrackingState::kNeedsNewMap:
+      return "needs-new-map";
   }
   return "unknown";
 }
 
 Tracker::Tracker(const Rig& rig, const FeatureFrontend& frontend, const TrackingOptions& options,
                  const ImuNoise& noise, Map* map, TrackerInitializer* initializer)
-    : rig_(rig), frontend_(frontend), options_(options), noise_(noise), map_(map),
+    : rig_(rig),
+      frontend_(frontend),
+      options_(options),
+      noise_(noise),
+      map_(map),
       initializer_(initializer) {
   validate_tracking_options(options_);
   if (map_ == nullptr) throw Error("tracker: null map");
@@ -71,7 +79,8 @@ void Tracker::start_new_map(Map* map) {
   state_ = TrackingState::kNotInitialized;
   imu_initialized_ = false;
   imu_just_initialized_ = false;
-  for (FrameCamera& c : last_.cameras) std::fill(c.point_ids.begin(), c.point_ids.end(), kNoMapPoint);
+  for (FrameCamera& c : last_.cameras)
+    std::fill(c.point_ids.begin(), c.point_ids.end(), kNoMapPoint);
   last_.reference_keyframe = kNoKeyFrame;
   last_.imu_from_keyframe.reset();
   reference_ = ReferenceInfo();
@@ -162,7 +171,9 @@ void Tracker::trim_imu_buffer(int64_t keep_from_ns) {
   // Keep one sample at or before keep_from_ns so interpolation there still works.
   std::size_t first = 0;
   while (first + 1 < imu_buffer_.size() && imu_buffer_[first + 1].t_ns <= keep_from_ns) ++first;
-  if (first > 0) imu_buffer_.erase(imu_buffer_.begin(), imu_buffer_.begin() + static_cast<std::ptrdiff_t>(first));
+  if (first > 0)
+    imu_buffer_.erase(imu_buffer_.begin(),
+                      imu_buffer_.begin() + static_cast<std::ptrdiff_t>(first));
 }
 
 bool Tracker::imu_covers(int64_t t0, int64_t t1) const {
@@ -242,8 +253,9 @@ bool Tracker::sync_with_map(LocalMap* local) {
   if (changed && has_last_) {
     // Re-anchor: the mapper moved the keyframe (or made it from one of our frames and then
     // optimised it); apply the same world correction to our recent states.
-    const auto it = std::find_if(pose_history_.begin(), pose_history_.end(),
-                                 [&](const std::pair<int64_t, SE3>& p) { return p.first == kf.t_ns; });
+    const auto it =
+        std::find_if(pose_history_.begin(), pose_history_.end(),
+                     [&](const std::pair<int64_t, SE3>& p) { return p.first == kf.t_ns; });
     if (it != pose_history_.end()) {
       const SE3 C = kf.T_w_b * it->second.inverse();
       last_.T_w_b = C * last_.T_w_b;
@@ -265,7 +277,8 @@ bool Tracker::sync_with_map(LocalMap* local) {
   for (int n = 0; n < 3 && id != kNoKeyFrame; ++n) {
     const KeyFrame* f = map_->keyframe(id);
     if (f == nullptr) break;
-    for (std::size_t k = 0; k < rig_.size() && k < f->cameras.size() && k < last_.cameras.size(); ++k) {
+    for (std::size_t k = 0; k < rig_.size() && k < f->cameras.size() && k < last_.cameras.size();
+         ++k) {
       const KeyFrameCamera& c = f->cameras[k];
       for (std::size_t i = 0; i < c.point_ids.size() && i < c.track_ids.size(); ++i) {
         if (c.point_ids[i] == kNoMapPoint || c.track_ids[i] < 0) continue;

@@ -26,7 +26,8 @@ void validate_tracking_options(const TrackingOptions& o) {
   require(o.klt_max_iterations >= 1, "klt_max_iterations", "must be >= 1");
   require(finite_positive(o.klt_epsilon), "klt_epsilon", "must be > 0");
   require(finite_positive(o.klt_forward_backward_px), "klt_forward_backward_px", "must be > 0");
-  require(std::isfinite(o.klt_min_eigen) && o.klt_min_eigen >= 0.0, "klt_min_eigen", "must be >= 0");
+  require(std::isfinite(o.klt_min_eigen) && o.klt_min_eigen >= 0.0, "klt_min_eigen",
+          "must be >= 0");
   require(o.max_tracks_per_camera >= 1, "max_tracks_per_camera", "must be >= 1");
   require(o.detect_below_ratio > 0.0 && o.detect_below_ratio <= 1.0, "detect_below_ratio",
           "must be in (0, 1]");
@@ -34,12 +35,14 @@ void validate_tracking_options(const TrackingOptions& o) {
           "min_track_distance_px", "must be >= 0");
   require(o.border_px >= 0, "border_px", "must be >= 0");
   require(finite_positive(o.search_radius_px), "search_radius_px", "must be > 0");
-  require(finite_positive(o.descriptor_search_radius_px), "descriptor_search_radius_px", "must be > 0");
+  require(finite_positive(o.descriptor_search_radius_px), "descriptor_search_radius_px",
+          "must be > 0");
   require(finite_positive(o.lost_search_radius_px), "lost_search_radius_px", "must be > 0");
   require(o.descriptor_max_distance >= 0, "descriptor_max_distance", "must be >= 0");
-  require(o.descriptor_ratio > 0.0 && o.descriptor_ratio <= 1.0, "descriptor_ratio", "must be in (0, 1]");
-  require(o.epipolar_threshold_deg > 0.0 && o.epipolar_threshold_deg < 45.0, "epipolar_threshold_deg",
-          "must be in (0, 45)");
+  require(o.descriptor_ratio > 0.0 && o.descriptor_ratio <= 1.0, "descriptor_ratio",
+          "must be in (0, 1]");
+  require(o.epipolar_threshold_deg > 0.0 && o.epipolar_threshold_deg < 45.0,
+          "epipolar_threshold_deg", "must be in (0, 45)");
   require(finite_positive(o.reprojection_threshold_px), "reprojection_threshold_px", "must be > 0");
   require(o.local_map_keyframes >= 1, "local_map_keyframes", "must be >= 1");
   require(o.motion_ba_rounds >= 1, "motion_ba_rounds", "must be >= 1");
@@ -48,7 +51,8 @@ void validate_tracking_options(const TrackingOptions& o) {
           "must be in (0, 45)");
   require(o.stage2_max_iterations >= 1, "stage2_max_iterations", "must be >= 1");
   require(o.stage2_min_tracks >= 8, "stage2_min_tracks", "must be >= 8 (the 8-point fallback)");
-  require(o.stage2_confidence > 0.0 && o.stage2_confidence < 1.0, "stage2_confidence", "must be in (0, 1)");
+  require(o.stage2_confidence > 0.0 && o.stage2_confidence < 1.0, "stage2_confidence",
+          "must be in (0, 1)");
   require(o.min_tracked_per_camera >= 0, "min_tracked_per_camera", "must be >= 0");
   require(o.min_tracked_total >= 1, "min_tracked_total", "must be >= 1");
   require(std::isfinite(o.max_coast_s) && o.max_coast_s >= 0.0, "max_coast_s", "must be >= 0");

@@ -10,10 +10,10 @@ namespace geoflow {
 
 // When a new keyframe is made (see keyframe_policy.h).
 struct KeyframePolicyOptions {
-  double parallax_px = 10.0;          // mean rotation-compensated parallax to the keyframe
-  double min_tracked_ratio = 0.5;     // tracked map points < this share of the keyframe's
-  double max_interval_s = 0.5;        // at least this often
-  int min_frames_between = 2;         // never more often, unless tracking is weak
+  double parallax_px = 10.0;       // mean rotation-compensated parallax to the keyframe
+  double min_tracked_ratio = 0.5;  // tracked map points < this share of the keyframe's
+  double max_interval_s = 0.5;     // at least this often
+  int min_frames_between = 2;      // never more often, unless tracking is weak
   // A camera "lost most tracks" when fewer than this share of the tracks it had at the
   // keyframe survive (and it had at least min_camera_tracks then).
   double camera_lost_ratio = 0.3;
@@ -24,52 +24,52 @@ struct KeyframePolicyOptions {
 
 struct TrackingOptions {
   // Pyramidal Lucas-Kanade (cv::calcOpticalFlowPyrLK).
-  int klt_window = 21;                 // odd, pixels
-  int klt_levels = 3;                  // pyramid levels above the image
+  int klt_window = 21;  // odd, pixels
+  int klt_levels = 3;   // pyramid levels above the image
   // Levels for flow that starts at a good prediction (a map point's projection; VINS-Fusion's
   // choice of 1 roughly halves the cost; a predicted track that fails there is retried with
   // klt_levels) and for the backward check, which starts where the track came from.
   int klt_predicted_levels = 1;
   int klt_backward_levels = 0;
   int klt_max_iterations = 30;
-  double klt_epsilon = 0.01;           // stop when the update is below this (pixels)
+  double klt_epsilon = 0.01;             // stop when the update is below this (pixels)
   double klt_forward_backward_px = 1.0;  // the backward flow must come back within this
-  double klt_min_eigen = 1e-4;         // OpenCV's minEigThreshold (flat patches fail)
+  double klt_min_eigen = 1e-4;           // OpenCV's minEigThreshold (flat patches fail)
 
   // Track budget per camera: new features are detected when fewer than
   // detect_below_ratio * max_tracks_per_camera tracks survive, up to max_tracks_per_camera.
   int max_tracks_per_camera = 180;
   double detect_below_ratio = 0.7;
   double min_track_distance_px = 15.0;  // mask radius around tracks, and spacing of new ones
-  int border_px = 8;                   // keep-out margin from the image edge / fisheye circle
+  int border_px = 8;                    // keep-out margin from the image edge / fisheye circle
 
   // Stage 1 (3D -> 2D).
-  double search_radius_px = 15.0;      // pose-guided flow may end at most this far from h_k
+  double search_radius_px = 15.0;             // pose-guided flow may end at most this far from h_k
   double descriptor_search_radius_px = 15.0;  // window of the descriptor re-attachment
-  double lost_search_radius_px = 40.0;  // ... while lost (prediction less certain)
+  double lost_search_radius_px = 40.0;        // ... while lost (prediction less certain)
   int descriptor_max_distance = 50;
   double descriptor_ratio = 0.8;
-  double epipolar_threshold_deg = 0.5;  // cross-view check
+  double epipolar_threshold_deg = 0.5;     // cross-view check
   double reprojection_threshold_px = 3.0;  // motion-only BA inlier threshold (octave 0)
-  int local_map_keyframes = 10;        // reference keyframe + its best covisible ones
-  int motion_ba_rounds = 2;           // robust solve, reject, solve again (converges in ~2 iterations each)
+  int local_map_keyframes = 10;            // reference keyframe + its best covisible ones
+  int motion_ba_rounds = 2;  // robust solve, reject, solve again (converges in ~2 iterations each)
   int motion_ba_iterations = 10;
 
   // Stage 2 (2D -> 2D) geometric check per camera.
-  double stage2_threshold_deg = 0.5;   // bearing-to-epipolar-plane angle of an inlier
-  int stage2_max_iterations = 200;     // RANSAC hypotheses at most
-  int stage2_min_tracks = 12;          // fewer tracks in a camera are left unchecked
+  double stage2_threshold_deg = 0.5;  // bearing-to-epipolar-plane angle of an inlier
+  int stage2_max_iterations = 200;    // RANSAC hypotheses at most
+  int stage2_min_tracks = 12;         // fewer tracks in a camera are left unchecked
   double stage2_confidence = 0.999;
 
   // Tracking quality and loss.
-  int min_tracked_per_camera = 15;     // below this a camera is reported lost
-  int min_tracked_total = 30;          // map-point inliers below this: tracking is lost
-  double max_coast_s = 1.0;            // IMU-only coasting while lost, then a new map
+  int min_tracked_per_camera = 15;  // below this a camera is reported lost
+  int min_tracked_total = 30;       // map-point inliers below this: tracking is lost
+  double max_coast_s = 1.0;         // IMU-only coasting while lost, then a new map
 
   bool use_imu = true;
   double gravity_magnitude = kGravityMagnitude;
-  uint64_t seed = 0;                   // RANSAC draws (mixed with frame index and camera)
-  int threads = 0;                     // per-camera work: 0 = one thread per camera, 1 = inline
+  uint64_t seed = 0;  // RANSAC draws (mixed with frame index and camera)
+  int threads = 0;    // per-camera work: 0 = one thread per camera, 1 = inline
 
   KeyframePolicyOptions keyframe;
 };

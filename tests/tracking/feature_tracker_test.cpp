@@ -30,8 +30,8 @@ TEST(FeatureTracker, FollowsGroundTruthProjectionsOnRenderedFisheyeImages) {
     FeatureSet detected;
     tracker.detect(orb, {}, &detected);
     ASSERT_GT(detected.size(), 100u) << "camera " << k;
-    const std::vector<int> chosen = select_spread_keypoints(detected.keypoints, {}, 15.0, 180,
-                                                            rig.model(k).width(), rig.model(k).height());
+    const std::vector<int> chosen = select_spread_keypoints(
+        detected.keypoints, {}, 15.0, 180, rig.model(k).width(), rig.model(k).height());
     std::vector<Eigen::Vector2f> from;
     std::vector<Eigen::Vector3d> points;
     for (int i : chosen) {
@@ -46,17 +46,21 @@ TEST(FeatureTracker, FollowsGroundTruthProjectionsOnRenderedFisheyeImages) {
     std::vector<Eigen::Vector2f> to;
     std::vector<uint8_t> ok;
     tracker.track(from, {}, &to, &ok);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     int tracked = 0;
     for (std::size_t i = 0; i < from.size(); ++i) {
       Eigen::Vector2d truth;
-      if (!ok[i] || !rig.project(k, scene.pose(b), points[i], &truth) || !scene.visible(b, k, points[i])) continue;
+      if (!ok[i] || !rig.project(k, scene.pose(b), points[i], &truth) ||
+          !scene.visible(b, k, points[i]))
+        continue;
       errors.push_back((truth - to[i].cast<double>()).norm());
       motion.push_back((truth - from[i].cast<double>()).norm());
       ++tracked;
     }
     EXPECT_GT(tracked, 0.6 * from.size()) << "camera " << k;
-    std::printf("camera %zu: %zu tracks, %d followed, %.1f ms (2 pyramids, detect, flow)\n", k, from.size(), tracked, ms);
+    std::printf("camera %zu: %zu tracks, %d followed, %.1f ms (2 pyramids, detect, flow)\n", k,
+                from.size(), tracked, ms);
   }
   ASSERT_FALSE(errors.empty());
   std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
@@ -85,7 +89,8 @@ TEST(FeatureTracker, RotationSeededFlowOnFewLevelsFollowsGroundTruth) {
     tracker.detect(orb, {}, &detected);
     std::vector<Eigen::Vector2f> from;
     std::vector<Eigen::Vector3d> points;
-    for (int i : select_spread_keypoints(detected.keypoints, {}, 15.0, 180, rig.model(k).width(), rig.model(k).height())) {
+    for (int i : select_spread_keypoints(detected.keypoints, {}, 15.0, 180, rig.model(k).width(),
+                                         rig.model(k).height())) {
       Eigen::Vector3d P;
       if (!scene.surface_point(a, k, detected.keypoints[i].uv.cast<double>(), &P)) continue;
       from.push_back(detected.keypoints[i].uv);
@@ -93,7 +98,8 @@ TEST(FeatureTracker, RotationSeededFlowOnFewLevelsFollowsGroundTruth) {
     }
     const Eigen::Matrix3d R_cur_prev =
         ((scene.pose(b) * rig.T_b_c(k)).inverse() * (scene.pose(a) * rig.T_b_c(k))).rotation();
-    const std::vector<Eigen::Vector2f> seeds = rotation_compensated_seeds(rig.model(k), R_cur_prev, from);
+    const std::vector<Eigen::Vector2f> seeds =
+        rotation_compensated_seeds(rig.model(k), R_cur_prev, from);
     tracker.add_image(scene.image(b, k));
     std::vector<Eigen::Vector2f> to;
     std::vector<uint8_t> ok;
@@ -114,9 +120,11 @@ TEST(FeatureTracker, RotationSeededFlowOnFewLevelsFollowsGroundTruth) {
   ASSERT_GT(total, 300);
   std::sort(errors.begin(), errors.end());
   std::sort(residual_motion.begin(), residual_motion.end());
-  std::printf("rotation-seeded: %d of %d followed, median error %.3f px, 95%% %.3f px; seed off by median %.1f px, max %.1f px\n",
-              followed, total, errors[errors.size() / 2], errors[errors.size() * 95 / 100],
-              residual_motion[residual_motion.size() / 2], residual_motion.back());
+  std::printf(
+      "rotation-seeded: %d of %d followed, median error %.3f px, 95%% %.3f px; seed off by median "
+      "%.1f px, max %.1f px\n",
+      followed, total, errors[errors.size() / 2], errors[errors.size() * 95 / 100],
+      residual_motion[residual_motion.size() / 2], residual_motion.back());
   EXPECT_GT(followed, 0.95 * total);
   EXPECT_LT(errors[errors.size() / 2], 0.5);
   EXPECT_LT(errors[errors.size() * 95 / 100], 1.0);
@@ -149,7 +157,8 @@ TEST(FeatureTracker, DetectionMaskBlocksTracksAndTheFisheyeBorder) {
   options.min_track_distance_px = 20.0;
   FeatureTracker tracker(model, options);
   tracker.add_image(scene.image(0, 1));
-  const std::vector<Eigen::Vector2f> occupied = {Eigen::Vector2f(320.0f, 240.0f), Eigen::Vector2f(200.5f, 300.0f)};
+  const std::vector<Eigen::Vector2f> occupied = {Eigen::Vector2f(320.0f, 240.0f),
+                                                 Eigen::Vector2f(200.5f, 300.0f)};
   OrbFrontend orb;
   FeatureSet detected;
   tracker.detect(orb, occupied, &detected);
@@ -173,7 +182,8 @@ TEST(FeatureTracker, SpreadSelectionKeepsDistanceAndStrongestFirst) {
   c[2].response = 2.0f;
   c[3].uv = {90, 90};  // next to an occupied position
   c[3].response = 3.0f;
-  const std::vector<int> chosen = select_spread_keypoints(c, {Eigen::Vector2f(92, 90)}, 10.0, 10, 100, 100);
+  const std::vector<int> chosen =
+      select_spread_keypoints(c, {Eigen::Vector2f(92, 90)}, 10.0, 10, 100, 100);
   EXPECT_EQ(chosen, (std::vector<int>{1, 2}));
   EXPECT_EQ(select_spread_keypoints(c, {}, 10.0, 1, 100, 100), (std::vector<int>{1}));
 }

@@ -81,7 +81,8 @@ TEST(KeyframePolicy, RotationDoesNotCountAsParallax) {
   EXPECT_NEAR(mean_rotation_compensated_parallax(m, R, kf, cur, &used), 5.0, 1e-3);
   EXPECT_EQ(used, static_cast<int>(kf.size()));
   // Without compensation the rotation would look like tens of pixels of parallax.
-  EXPECT_GT(mean_rotation_compensated_parallax(m, Eigen::Matrix3d::Identity(), kf, cur, &used), 15.0);
+  EXPECT_GT(mean_rotation_compensated_parallax(m, Eigen::Matrix3d::Identity(), kf, cur, &used),
+            15.0);
   EXPECT_EQ(mean_rotation_compensated_parallax(m, R, {}, {}, &used), 0.0);
   EXPECT_EQ(used, 0);
 }

@@ -70,7 +70,8 @@ class SimScene {
 
   // Frame i with the IMU samples in (t_{i-1}, t_i] (all up to t_0 for the first): exact ones,
   // or with white noise and bias random walk from random initial biases.
-  MultiFrame frame(std::size_t i, const std::vector<std::size_t>& black_cameras = {}, bool noisy_imu = false) const {
+  MultiFrame frame(std::size_t i, const std::vector<std::size_t>& black_cameras = {},
+                   bool noisy_imu = false) const {
     MultiFrame f;
     f.index = i;
     f.t_ns = time(i);
@@ -79,7 +80,8 @@ class SimScene {
       bool black = false;
       for (std::size_t b : black_cameras) black = black || b == k;
       const CameraModel& m = rig().model(k);
-      f.images.push_back(black ? cv::Mat(cv::Mat::zeros(m.height(), m.width(), CV_8UC1)) : image(i, k).clone());
+      f.images.push_back(black ? cv::Mat(cv::Mat::zeros(m.height(), m.width(), CV_8UC1))
+                               : image(i, k).clone());
     }
     const int64_t t_prev = i == 0 ? std::numeric_limits<int64_t>::min() : time(i - 1);
     for (const ImuSample& s : (noisy_imu ? noisy_imu_ : imu_).samples) {
@@ -89,7 +91,8 @@ class SimScene {
   }
 
   // World point seen at pixel uv of camera k at frame i (ray cast), false when none.
-  bool surface_point(std::size_t i, std::size_t k, const Eigen::Vector2d& uv, Eigen::Vector3d* P_w) const {
+  bool surface_point(std::size_t i, std::size_t k, const Eigen::Vector2d& uv,
+                     Eigen::Vector3d* P_w) const {
     Eigen::Vector3d f_b;
     if (!rig().bearing_in_body(k, uv, &f_b)) return false;
     const SE3 T_w_b = pose(i);
@@ -111,8 +114,8 @@ class SimScene {
   }
 
  private:
-  static SequenceSpec make_preset(const std::string& preset, double seconds, double scale, double texels,
-                                  double rate, uint64_t seed) {
+  static SequenceSpec make_preset(const std::string& preset, double seconds, double scale,
+                                  double texels, double rate, uint64_t seed) {
     SequenceOptions o;
     o.seconds = seconds;
     o.image_scale = scale;

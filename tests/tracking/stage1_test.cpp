@@ -1,5 +1,3 @@
-#include "tracking/stage1_tracker.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,6 +9,7 @@
 #include "sim/rig_presets.h"
 #include "tracking/feature_tracker.h"
 #include "tracking/sim_scene.h"
+#include "tracking/stage1_tracker.h"
 
 namespace geoflow {
 namespace {
@@ -18,10 +17,11 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 // A world point at body yaw/elevation (degrees) and distance, for body pose T_w_b.
-Eigen::Vector3d body_point(const SE3& T_w_b, double yaw_deg, double elevation_deg, double distance) {
+Eigen::Vector3d body_point(const SE3& T_w_b, double yaw_deg, double elevation_deg,
+                           double distance) {
   const double y = yaw_deg * kDeg, e = elevation_deg * kDeg;
-  return T_w_b * Eigen::Vector3d(distance * std::cos(e) * std::cos(y), distance * std::cos(e) * std::sin(y),
-                                 distance * std::sin(e));
+  return T_w_b * Eigen::Vector3d(distance * std::cos(e) * std::cos(y),
+                                 distance * std::cos(e) * std::sin(y), distance * std::sin(e));
 }
 
 CrossViewObservation observe(const Rig& rig, const SE3& T_w_b, MapPointId id, int camera,
@@ -39,16 +39,18 @@ CrossViewObservation observe(const Rig& rig, const SE3& T_w_b, MapPointId id, in
 TEST(CrossViewCheck, KeepsConsistentPairsAndRejectsAWrongCrossCameraAssociation) {
   const Rig rig = make_rig3_fisheye();
   const SE3 T_w_b(so3_exp(Eigen::Vector3d(0.1, -0.05, 0.7)), Eigen::Vector3d(1.0, 2.0, 1.5));
-  const Eigen::Vector3d P = body_point(T_w_b, 45.0, 5.0, 2.0);      // front and left see it
-  const Eigen::Vector3d Q = body_point(T_w_b, 60.0, -12.0, 1.5);    // another point
+  const Eigen::Vector3d P = body_point(T_w_b, 45.0, 5.0, 2.0);    // front and left see it
+  const Eigen::Vector3d Q = body_point(T_w_b, 60.0, -12.0, 1.5);  // another point
   const double threshold = 0.5 * kDeg;
 
-  std::vector<CrossViewObservation> good = {observe(rig, T_w_b, 0, 0, P), observe(rig, T_w_b, 0, 1, P)};
+  std::vector<CrossViewObservation> good = {observe(rig, T_w_b, 0, 0, P),
+                                            observe(rig, T_w_b, 0, 1, P)};
   EXPECT_TRUE(cross_view_epipolar_check(rig, good, threshold).empty());
 
   // Camera 1's keypoint is really Q's: the pair violates the rig's epipolar geometry; the
   // observation further from its prediction goes.
-  std::vector<CrossViewObservation> wrong = {observe(rig, T_w_b, 0, 0, P, 0.5), observe(rig, T_w_b, 0, 1, Q, 6.0)};
+  std::vector<CrossViewObservation> wrong = {observe(rig, T_w_b, 0, 0, P, 0.5),
+                                             observe(rig, T_w_b, 0, 1, Q, 6.0)};
   EXPECT_EQ(cross_view_epipolar_check(rig, wrong, threshold), (std::vector<int>{1}));
   wrong[0].prediction_error_px = 9.0;
   EXPECT_EQ(cross_view_epipolar_check(rig, wrong, threshold), (std::vector<int>{0}));
@@ -57,7 +59,8 @@ TEST(CrossViewCheck, KeepsConsistentPairsAndRejectsAWrongCrossCameraAssociation)
   // both inconsistent pairs and goes, whatever the prediction errors say.
   const Eigen::Vector3d F = body_point(T_w_b, 2.0, 3.0, 3.0);
   const Eigen::Vector3d G = body_point(T_w_b, -6.0, -3.0, 3.0);
-  std::vector<CrossViewObservation> three = {observe(rig, T_w_b, 7, 0, F, 3.0), observe(rig, T_w_b, 7, 1, F, 3.0),
+  std::vector<CrossViewObservation> three = {observe(rig, T_w_b, 7, 0, F, 3.0),
+                                             observe(rig, T_w_b, 7, 1, F, 3.0),
                                              observe(rig, T_w_b, 7, 2, G, 0.0)};
   EXPECT_EQ(cross_view_epipolar_check(rig, three, threshold), (std::vector<int>{2}));
   three[2] = observe(rig, T_w_b, 7, 2, F);
@@ -105,7 +108,8 @@ Stage1Outcome run_stage1(const std::vector<std::size_t>& black_cameras) {
     LocalMap local;
     std::vector<Eigen::Vector2f> prev;
     std::vector<MapPointId> ids;
-    for (int i : select_spread_keypoints(detected.keypoints, {}, 15.0, 180, rig.model(k).width(), rig.model(k).height())) {
+    for (int i : select_spread_keypoints(detected.keypoints, {}, 15.0, 180, rig.model(k).width(),
+                                         rig.model(k).height())) {
       MapPoint p;
       if (!scene.surface_point(a, k, detected.keypoints[i].uv.cast<double>(), &p.P_w)) continue;
       p.id = next_id++;
@@ -115,7 +119,8 @@ Stage1Outcome run_stage1(const std::vector<std::size_t>& black_cameras) {
     }
     bool black = false;
     for (std::size_t c : black_cameras) black = black || c == k;
-    tracker.add_image(black ? cv::Mat(cv::Mat::zeros(scene.image(b, k).size(), CV_8UC1)) : scene.image(b, k));
+    tracker.add_image(black ? cv::Mat(cv::Mat::zeros(scene.image(b, k).size(), CV_8UC1))
+                            : scene.image(b, k));
     std::vector<Eigen::Vector2f> seeds, predicted_uv, flowed;
     std::vector<uint8_t> guided, ok;
     guided_flow_seeds(rig, k, predicted, local, ids, prev, &seeds, &guided, &predicted_uv);
@@ -134,7 +139,8 @@ Stage1Outcome run_stage1(const std::vector<std::size_t>& black_cameras) {
       camera_of.push_back(static_cast<int>(k));
     }
   }
-  const MotionOnlyBaReport report = motion_only_bundle_adjustment(&problem, motion_ba_options(options, 1.2));
+  const MotionOnlyBaReport report =
+      motion_only_bundle_adjustment(&problem, motion_ba_options(options, 1.2));
   for (std::size_t j = 0; j < camera_of.size(); ++j) {
     if (!report.outlier[j]) ++out.inliers_per_camera[camera_of[j]];
   }
@@ -147,8 +153,8 @@ Stage1Outcome run_stage1(const std::vector<std::size_t>& black_cameras) {
 TEST(Stage1, GuidedFlowAndMotionOnlyBaRecoverThePoseFromA5cmPrediction) {
   const Stage1Outcome r = run_stage1({});
   std::printf("pose error %.2f mm, %.3f deg; inliers %d %d %d; rejected by the search radius %d\n",
-              1e3 * r.position_error_m, r.rotation_error_deg, r.inliers_per_camera[0], r.inliers_per_camera[1],
-              r.inliers_per_camera[2], r.rejected);
+              1e3 * r.position_error_m, r.rotation_error_deg, r.inliers_per_camera[0],
+              r.inliers_per_camera[1], r.inliers_per_camera[2], r.rejected);
   EXPECT_LT(r.position_error_m, 0.01);
   EXPECT_LT(r.rotation_error_deg, 0.2);
   for (int n : r.inliers_per_camera) EXPECT_GT(n, 80);
@@ -156,8 +162,9 @@ TEST(Stage1, GuidedFlowAndMotionOnlyBaRecoverThePoseFromA5cmPrediction) {
 
 TEST(Stage1, ABlackCameraContributesNothingAndThePoseIsStillRecovered) {
   const Stage1Outcome r = run_stage1({1});
-  std::printf("camera 1 black: pose error %.2f mm, %.3f deg; inliers %d %d %d\n", 1e3 * r.position_error_m,
-              r.rotation_error_deg, r.inliers_per_camera[0], r.inliers_per_camera[1], r.inliers_per_camera[2]);
+  std::printf("camera 1 black: pose error %.2f mm, %.3f deg; inliers %d %d %d\n",
+              1e3 * r.position_error_m, r.rotation_error_deg, r.inliers_per_camera[0],
+              r.inliers_per_camera[1], r.inliers_per_camera[2]);
   EXPECT_EQ(r.inliers_per_camera[1], 0);
   EXPECT_LT(r.position_error_m, 0.01);
   EXPECT_LT(r.rotation_error_deg, 0.2);
@@ -173,8 +180,10 @@ TEST(Stage1, SeedsProjectionsAndRotationCompensation) {
   local.add(p);
   std::vector<Eigen::Vector2f> seeds, predicted;
   std::vector<uint8_t> guided;
-  const std::vector<Eigen::Vector2f> fallback = {Eigen::Vector2f(1, 2), Eigen::Vector2f(3, 4), Eigen::Vector2f(5, 6)};
-  guided_flow_seeds(rig, 0, T_w_b, local, {4, kNoMapPoint, 9}, fallback, &seeds, &guided, &predicted);
+  const std::vector<Eigen::Vector2f> fallback = {Eigen::Vector2f(1, 2), Eigen::Vector2f(3, 4),
+                                                 Eigen::Vector2f(5, 6)};
+  guided_flow_seeds(rig, 0, T_w_b, local, {4, kNoMapPoint, 9}, fallback, &seeds, &guided,
+                    &predicted);
   Eigen::Vector2d uv;
   ASSERT_TRUE(rig.project(0, T_w_b, p.P_w, &uv));
   EXPECT_EQ(guided, (std::vector<uint8_t>{1, 0, 0}));
@@ -189,7 +198,8 @@ TEST(Stage1, SeedsProjectionsAndRotationCompensation) {
   ASSERT_TRUE(m.unproject(Eigen::Vector2d(400.0, 240.0), &f));
   Eigen::Vector2d expected;
   ASSERT_TRUE(m.project(R * f, &expected));
-  const std::vector<Eigen::Vector2f> turned = rotation_compensated_seeds(m, R, {Eigen::Vector2f(400.0f, 240.0f)});
+  const std::vector<Eigen::Vector2f> turned =
+      rotation_compensated_seeds(m, R, {Eigen::Vector2f(400.0f, 240.0f)});
   EXPECT_LT((turned[0].cast<double>() - expected).norm(), 1e-3);
   EXPECT_GT((turned[0] - Eigen::Vector2f(400.0f, 240.0f)).norm(), 5.0f);
 

@@ -1,5 +1,3 @@
-#include "tracking/stage2_tracker.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +7,7 @@
 #include "geometry/so3.h"
 #include "sim/rig_presets.h"
 #include "tracking/bearing_ransac.h"
+#include "tracking/stage2_tracker.h"
 
 namespace geoflow {
 namespace {
@@ -19,7 +18,7 @@ constexpr double kDeg = M_PI / 180.0;
 // pixel noise and a share of outliers moved 4-30 px in a random direction.
 struct TrackSet {
   std::vector<Eigen::Vector2f> prev, cur;
-  std::vector<bool> outlier;    // injected
+  std::vector<bool> outlier;     // injected
   std::vector<bool> detectable;  // the injected error is visible to the epipolar test
   Eigen::Matrix3d R_prev_cur;
   SE3 T_prev_cur;
@@ -28,7 +27,8 @@ struct TrackSet {
 TrackSet make_tracks(const CameraModel& model, const SE3& T_prev_cur, int n, double outlier_share,
                      double noise_px, uint64_t seed) {
   std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> uni(-1.0, 1.0), depth(0.8, 6.0), shift(4.0, 30.0), unit(0.0, 1.0);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0), depth(0.8, 6.0), shift(4.0, 30.0),
+      unit(0.0, 1.0);
   std::normal_distribution<double> noise(0.0, noise_px);
   TrackSet t;
   t.R_prev_cur = T_prev_cur.rotation();
@@ -42,7 +42,9 @@ TrackSet make_tracks(const CameraModel& model, const SE3& T_prev_cur, int n, dou
     const Eigen::Vector3d p_prev = depth(rng) * dir;
     const Eigen::Vector3d p_cur = T_cur_prev * p_prev;
     Eigen::Vector2d a, b;
-    if (!model.project(p_prev, &a) || !model.project(p_cur, &b) || !model.in_image(a, 2) || !model.in_image(b, 2)) continue;
+    if (!model.project(p_prev, &a) || !model.project(p_cur, &b) || !model.in_image(a, 2) ||
+        !model.in_image(b, 2))
+      continue;
     a += Eigen::Vector2d(noise(rng), noise(rng));
     b += Eigen::Vector2d(noise(rng), noise(rng));
     bool out = unit(rng) < outlier_share;
@@ -123,7 +125,8 @@ TEST(Stage2, TranslationDirectionIsRecovered) {
     f2.push_back(b);
   }
   std::mt19937_64 rng(3);
-  const BearingRansacResult r = ransac_translation_known_rotation(f1, f2, t.R_prev_cur, BearingRansacOptions(), &rng);
+  const BearingRansacResult r =
+      ransac_translation_known_rotation(f1, f2, t.R_prev_cur, BearingRansacOptions(), &rng);
   ASSERT_TRUE(r.estimated);
   const Eigen::Vector3d truth = kMotion.translation().normalized();
   EXPECT_GT(std::abs(r.t.dot(truth)), std::cos(0.5 * kDeg));
@@ -163,12 +166,14 @@ TEST(Stage2, PureRotationKeepsInliersAndCutsGrossOutliers) {
 TEST(Stage2, TooFewTracksAreKeptUnchecked) {
   const Rig rig = make_rig3_fisheye();
   const TrackSet t = make_tracks(rig.model(0), kMotion, 6, 0.5, 0.3, 14);
-  const Stage2Result r = check_tracks_2d(rig.model(0), t.prev, t.cur, t.R_prev_cur, TrackingOptions(), 1);
+  const Stage2Result r =
+      check_tracks_2d(rig.model(0), t.prev, t.cur, t.R_prev_cur, TrackingOptions(), 1);
   EXPECT_FALSE(r.checked);
   for (bool in : r.inlier) EXPECT_TRUE(in);
   // Pixels outside the image circle never back-project: those tracks are out.
-  const Stage2Result c = check_tracks_2d(rig.model(0), {Eigen::Vector2f(1, 1)}, {Eigen::Vector2f(320, 240)},
-                                         std::nullopt, TrackingOptions(), 1);
+  const Stage2Result c =
+      check_tracks_2d(rig.model(0), {Eigen::Vector2f(1, 1)}, {Eigen::Vector2f(320, 240)},
+                      std::nullopt, TrackingOptions(), 1);
   EXPECT_FALSE(c.inlier[0]);
 }
 
@@ -190,7 +195,8 @@ TEST(Stage2, SymmetricPlaneAngleMatchesTheGeometryModule) {
   for (int i = 0; i < 20; ++i) {
     const Eigen::Vector3d f1 = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
     const Eigen::Vector3d f2 = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
-    EXPECT_NEAR(symmetric_plane_angle(E, f1, f2), symmetric_epipolar_angle_error(f1, f2, kMotion), 1e-9);
+    EXPECT_NEAR(symmetric_plane_angle(E, f1, f2), symmetric_epipolar_angle_error(f1, f2, kMotion),
+                1e-9);
   }
 }
 

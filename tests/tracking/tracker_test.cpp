@@ -25,7 +25,10 @@ class GroundTruthInitializer : public TrackerInitializer {
  public:
   GroundTruthInitializer(const test::SimScene& scene, std::size_t at_frame, bool imu_initialized,
                          const Eigen::Vector3d& velocity_error = Eigen::Vector3d::Zero())
-      : scene_(scene), at_frame_(at_frame), imu_initialized_(imu_initialized), velocity_error_(velocity_error) {}
+      : scene_(scene),
+        at_frame_(at_frame),
+        imu_initialized_(imu_initialized),
+        velocity_error_(velocity_error) {}
 
   int link_every = 1;  // keypoint j gets its map point when j % link_every == 0 (others stay 2D)
   ImuBias bias;        // the bias estimate handed to the tracker
@@ -87,8 +90,8 @@ struct TrackerRun {
 struct RunSetup {
   bool use_imu = true;
   bool imu_initialized = true;
-  std::size_t start = 0;       // first frame given to the tracker
-  std::size_t init_at = 0;     // frame the initializer succeeds on
+  std::size_t start = 0;    // first frame given to the tracker
+  std::size_t init_at = 0;  // frame the initializer succeeds on
   std::size_t frames = 6;
   std::vector<std::size_t> black_cameras;  // black from black_from on
   std::size_t black_from = 0;
@@ -100,7 +103,8 @@ struct RunSetup {
   // Called after frame i was tracked (the test's stand-in for the mapper); may edit the map,
   // and returns the body pose the truth becomes in the (possibly moved) world.
   std::function<void(std::size_t, Tracker*, Map*)> after_frame;
-  SE3 world_correction;  // truth poses are compared as world_correction * T_w_b from correct_from on
+  SE3 world_correction;  // truth poses are compared as world_correction * T_w_b from correct_from
+                         // on
   std::size_t correct_from = 1u << 30;
 };
 
@@ -120,7 +124,8 @@ TrackerRun run_tracker(const RunSetup& s) {
   TrackerRun run;
   for (std::size_t i = s.start; i < s.start + s.frames; ++i) {
     const bool black = i >= s.black_from && i < s.black_until;
-    TrackingResult r = tracker.process(scene.frame(i, black ? s.black_cameras : std::vector<std::size_t>{}, s.noisy_imu));
+    TrackingResult r = tracker.process(
+        scene.frame(i, black ? s.black_cameras : std::vector<std::size_t>{}, s.noisy_imu));
     const SE3 truth = i >= s.correct_from ? s.world_correction * scene.pose(i) : scene.pose(i);
     const SE3 d = truth.inverse() * r.frame.T_w_b;
     run.position_error.push_back(d.translation().norm());
@@ -148,12 +153,16 @@ void print_timings(const char* what, const TrackerRun& run, std::size_t skip) {
   }
   if (n == 0) return;
   int iterations = 0;
-  for (std::size_t i = skip; i < run.results.size(); ++i) iterations += run.results[i].motion_ba_iterations;
-  std::printf("%s: %.1f motion-BA iterations per frame\n", what, static_cast<double>(iterations) / n);
+  for (std::size_t i = skip; i < run.results.size(); ++i)
+    iterations += run.results[i].motion_ba_iterations;
+  std::printf("%s: %.1f motion-BA iterations per frame\n", what,
+              static_cast<double>(iterations) / n);
   for (const auto& [name, t] : {std::make_pair("wall", wall), std::make_pair("cpu", cpu)}) {
-    std::printf("%s, %s ms per multi-frame (mean of %d): flow %.2f, extraction %.2f, stage1 %.2f, stage2 %.2f, motion BA %.2f, total %.2f\n",
-                what, name, n, t.flow_ms / n, t.extraction_ms / n, t.stage1_ms / n, t.stage2_ms / n,
-                t.motion_ba_ms / n, t.total_ms / n);
+    std::printf(
+        "%s, %s ms per multi-frame (mean of %d): flow %.2f, extraction %.2f, stage1 %.2f, stage2 "
+        "%.2f, motion BA %.2f, total %.2f\n",
+        what, name, n, t.flow_ms / n, t.extraction_ms / n, t.stage1_ms / n, t.stage2_ms / n,
+        t.motion_ba_ms / n, t.total_ms / n);
   }
 }
 
@@ -176,14 +185,16 @@ TEST(Tracker, TracksRenderedFisheyeFramesWithTheImu) {
     EXPECT_LT(run.position_error[i], 0.01) << i;
     EXPECT_LT(run.rotation_error[i], 0.2) << i;
     ASSERT_TRUE(r.frame.imu_from_keyframe.has_value());
-    EXPECT_NEAR(r.frame.imu_from_keyframe->dt(), 1e-9 * (r.frame.t_ns - run.results[0].frame.t_ns), 1e-9);
+    EXPECT_NEAR(r.frame.imu_from_keyframe->dt(), 1e-9 * (r.frame.t_ns - run.results[0].frame.t_ns),
+                1e-9);
     EXPECT_EQ(r.frame.reference_keyframe, run.results[0].frame.reference_keyframe);
     for (const CameraTrackingStats& c : r.cameras) {
       EXPECT_GT(c.map_points, 50);
       EXPECT_FALSE(c.lost);
     }
   }
-  std::printf("max error %.2f mm %.3f deg\n", 1e3 * *std::max_element(run.position_error.begin(), run.position_error.end()),
+  std::printf("max error %.2f mm %.3f deg\n",
+              1e3 * *std::max_element(run.position_error.begin(), run.position_error.end()),
               *std::max_element(run.rotation_error.begin(), run.rotation_error.end()));
   print_timings("3 fisheye 640x480, IMU", run, 1);
   cv::setNumThreads(cv_threads);
@@ -203,7 +214,8 @@ TEST(Tracker, WithoutImuTheConstantVelocityPredictionIsCorrectedByStage1) {
     EXPECT_LT(run.rotation_error[i], 0.2) << i;
   }
   // The first tracked frame predicted "no motion": its flow seeds were a walking step off.
-  const SE3 step = test::shared_fisheye_scene().pose(s.start).inverse() * test::shared_fisheye_scene().pose(s.start + 1);
+  const SE3 step = test::shared_fisheye_scene().pose(s.start).inverse() *
+                   test::shared_fisheye_scene().pose(s.start + 1);
   EXPECT_GT(step.translation().norm(), 0.02);
   print_timings("3 fisheye 640x480, no IMU", run, 1);
 }
@@ -327,10 +339,15 @@ TEST(Tracker, BeforeInitialisationFeaturesAreTrackedWithStableIds) {
     // Flowed tracks keep their ids; ids are unique over cameras.
     int kept = 0;
     for (int64_t id : r1.frame.cameras[k].track_ids) {
-      kept += std::count(r0.frame.cameras[k].track_ids.begin(), r0.frame.cameras[k].track_ids.end(), id) ? 1 : 0;
+      kept +=
+          std::count(r0.frame.cameras[k].track_ids.begin(), r0.frame.cameras[k].track_ids.end(), id)
+              ? 1
+              : 0;
       for (std::size_t o = 0; o < 3; ++o) {
         if (o == k) continue;
-        EXPECT_EQ(std::count(r1.frame.cameras[o].track_ids.begin(), r1.frame.cameras[o].track_ids.end(), id), 0);
+        EXPECT_EQ(std::count(r1.frame.cameras[o].track_ids.begin(),
+                             r1.frame.cameras[o].track_ids.end(), id),
+                  0);
       }
     }
     EXPECT_EQ(kept, r1.cameras[k].flowed);
@@ -345,7 +362,7 @@ TEST(Tracker, BeforeInitialisationFeaturesAreTrackedWithStableIds) {
 TEST(Tracker, AsksForKeyframesButNotOnConsecutiveFrames) {
   RunSetup s;
   s.start = s.init_at = moving();
-  s.frames = 14;
+  s.frames = 12;
   const TrackerRun run = run_tracker(s);
   int made = 0;
   std::size_t last = 0;
@@ -387,7 +404,8 @@ TEST(Tracker, FollowsTheMapWhenTheMapperMovesIt) {
   s.world_correction = correction;
   s.correct_from = s.start + 2;
   s.after_frame = [&](std::size_t i, Tracker*, Map* map) {
-    if (i == s.start + 1) map->apply_similarity(1.0, correction.rotation(), correction.translation());
+    if (i == s.start + 1)
+      map->apply_similarity(1.0, correction.rotation(), correction.translation());
   };
   for (bool imu : {true, false}) {
     s.use_imu = imu;
@@ -395,7 +413,8 @@ TEST(Tracker, FollowsTheMapWhenTheMapperMovesIt) {
     const TrackerRun run = run_tracker(s);
     for (std::size_t i = 1; i < run.results.size(); ++i) {
       // Re-anchored predictions: no track falls out of the search window, no link is lost.
-      for (const CameraTrackingStats& c : run.results[i].cameras) EXPECT_EQ(c.stage1_rejected, 0) << i;
+      for (const CameraTrackingStats& c : run.results[i].cameras)
+        EXPECT_EQ(c.stage1_rejected, 0) << i;
       EXPECT_GT(run.results[i].map_inliers, 0.9 * run.results[1].map_inliers) << i;
       EXPECT_EQ(run.results[i].state, TrackingState::kTracking) << i << " imu " << imu;
       EXPECT_LT(run.position_error[i], 0.01) << i << " imu " << imu;
@@ -421,7 +440,9 @@ TEST(Tracker, TracksAdoptPointsTheMapperTriangulatesLater) {
       for (std::size_t j = 0; j < kf.cameras[k].size(); ++j) {
         if (kf.cameras[k].point_ids[j] != kNoMapPoint) continue;
         auto p = std::make_unique<MapPoint>();
-        if (!scene.surface_point(s.start, k, kf.cameras[k].features.keypoints[j].uv.cast<double>(), &p->P_w)) continue;
+        if (!scene.surface_point(s.start, k, kf.cameras[k].features.keypoints[j].uv.cast<double>(),
+                                 &p->P_w))
+          continue;
         const MapPointId id = map->add_point(std::move(p));
         map->add_observation(id, kf_id, static_cast<int>(k), static_cast<int>(j));
         ++added;

@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "common/error.h"
-#include "tracking/motion_model.h"
 #include "geometry/so3.h"
+#include "tracking/motion_model.h"
 
 namespace geoflow {
 namespace {
@@ -67,7 +67,10 @@ TEST(MotionModel, ConstantVelocityContinuesTheLastMotion) {
   const SE3 h = constant_velocity_prediction(a, 0, b, 50'000'000, 75'000'000);
   EXPECT_LT((h.matrix() - (b * SE3::exp(0.5 * step.log())).matrix()).norm(), 1e-12);
   EXPECT_LT((constant_velocity_prediction(b, 10, a, 10, 20).matrix() - a.matrix()).norm(), 1e-15);
-  EXPECT_LT((constant_velocity_estimate(a, 0, b, 50'000'000) - (b.translation() - a.translation()) / 0.05).norm(), 1e-12);
+  EXPECT_LT(
+      (constant_velocity_estimate(a, 0, b, 50'000'000) - (b.translation() - a.translation()) / 0.05)
+          .norm(),
+      1e-12);
 }
 
 TEST(MotionModel, GyroRotationIntegratesRateMinusBias) {
