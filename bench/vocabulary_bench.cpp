@@ -67,7 +67,8 @@ cv::Mat orb_descriptors(uint64_t seed, int count) {
 
 std::vector<std::vector<BinaryDescriptor>> training_images() {
   std::vector<std::vector<BinaryDescriptor>> images;
-  for (int i = 0; i < 40; ++i) images.push_back(binary_descriptors_from_mat(orb_descriptors(100 + i, 1000)));
+  for (int i = 0; i < 40; ++i)
+    images.push_back(binary_descriptors_from_mat(orb_descriptors(100 + i, 1000)));
   return images;
 }
 
@@ -95,10 +96,14 @@ void transform_bench(benchmark::State& state, const Vocabulary& vocabulary) {
   state.counters["direct_nodes"] = static_cast<double>(direct.size());
 }
 
-void BM_Transform500_k10L6_RandomTree(benchmark::State& state) { transform_bench(state, million_word_vocabulary()); }
+void BM_Transform500_k10L6_RandomTree(benchmark::State& state) {
+  transform_bench(state, million_word_vocabulary());
+}
 BENCHMARK(BM_Transform500_k10L6_RandomTree)->Unit(benchmark::kMicrosecond);
 
-void BM_Transform500_k10L5_Trained(benchmark::State& state) { transform_bench(state, trained_vocabulary()); }
+void BM_Transform500_k10L5_Trained(benchmark::State& state) {
+  transform_bench(state, trained_vocabulary());
+}
 BENCHMARK(BM_Transform500_k10L5_Trained)->Unit(benchmark::kMicrosecond);
 
 void BM_Train_k10L5_40kOrbDescriptors(benchmark::State& state) {
@@ -113,7 +118,12 @@ void BM_Train_k10L5_40kOrbDescriptors(benchmark::State& state) {
   }
   state.counters["words"] = static_cast<double>(words);
 }
-BENCHMARK(BM_Train_k10L5_40kOrbDescriptors)->ArgName("threads")->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_Train_k10L5_40kOrbDescriptors)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
 
 std::string temp_file(const std::string& name) {
   return (std::filesystem::temp_directory_path() / ("geoflow_vocabulary_bench_" + name)).string();
@@ -169,7 +179,11 @@ void BM_DatabaseQuery(benchmark::State& state) {
     benchmark::DoNotOptimize(results.data());
   }
 }
-BENCHMARK(BM_DatabaseQuery)->ArgName("entries")->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DatabaseQuery)
+    ->ArgName("entries")
+    ->Arg(1000)
+    ->Arg(10000)
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace geoflow

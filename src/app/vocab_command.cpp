@@ -1,5 +1,6 @@
 // `geoflow vocab`: train a bag-of-words vocabulary from image folders or EuRoC datasets, print
-// a vocabulary's header and statistics, and convert between the text (ORBvoc.txt) and binary formats.
+// a vocabulary's header and statistics, and convert between the text (ORBvoc.txt) and binary
+// formats.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -30,15 +31,17 @@ double seconds_since(Clock::time_point start) {
 
 bool is_image_file(const fs::path& p) {
   std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".pgm" || ext == ".ppm" || ext == ".bmp" ||
-         ext == ".tif" || ext == ".tiff";
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".pgm" || ext == ".ppm" ||
+         ext == ".bmp" || ext == ".tif" || ext == ".tiff";
 }
 
 std::vector<std::string> images_in(const fs::path& folder) {
   std::vector<std::string> files;
   for (const auto& entry : fs::directory_iterator(folder)) {
-    if (entry.is_regular_file() && is_image_file(entry.path())) files.push_back(entry.path().string());
+    if (entry.is_regular_file() && is_image_file(entry.path()))
+      files.push_back(entry.path().string());
   }
   std::sort(files.begin(), files.end());
   return files;
@@ -55,7 +58,8 @@ std::vector<fs::path> image_folders(const std::string& dir) {
     std::vector<fs::path> cams;
     for (const auto& entry : fs::directory_iterator(base)) {
       const std::string name = entry.path().filename().string();
-      if (entry.is_directory() && name.rfind("cam", 0) == 0 && fs::is_directory(entry.path() / "data", ec)) {
+      if (entry.is_directory() && name.rfind("cam", 0) == 0 &&
+          fs::is_directory(entry.path() / "data", ec)) {
         cams.push_back(entry.path() / "data");
       }
     }
@@ -91,7 +95,9 @@ void run_train(const TrainArguments& args) {
   if (args.max_images < 0) throw Error("vocab train: --max-images must be >= 0");
   if (args.threads < 0) throw Error("vocab train: --threads must be >= 0");
   const VocabularyFormat format = parse_vocabulary_format(args.format);
-  const int threads = args.threads == 0 ? std::max(1, static_cast<int>(std::thread::hardware_concurrency())) : args.threads;
+  const int threads = args.threads == 0
+                          ? std::max(1, static_cast<int>(std::thread::hardware_concurrency()))
+                          : args.threads;
   const Clock::time_point start = Clock::now();
 
   std::vector<std::string> files;
@@ -99,21 +105,26 @@ void run_train(const TrainArguments& args) {
   for (const std::string& dir : args.images) {
     for (const fs::path& folder : image_folders(dir)) {
       const std::vector<std::string> all = images_in(folder);
-      if (all.empty()) throw InputError(folder.string(), "no images (png, jpg, pgm, bmp, tif) in this folder");
+      if (all.empty())
+        throw InputError(folder.string(), "no images (png, jpg, pgm, bmp, tif) in this folder");
       ++folders;
-      for (std::size_t i = 0; i < all.size(); i += static_cast<std::size_t>(args.every)) files.push_back(all[i]);
+      for (std::size_t i = 0; i < all.size(); i += static_cast<std::size_t>(args.every))
+        files.push_back(all[i]);
     }
   }
   if (args.max_images > 0 && files.size() > static_cast<std::size_t>(args.max_images)) {
     // Keep an even spread over all folders rather than the first ones.
     std::vector<std::string> kept;
     const double step = static_cast<double>(files.size()) / args.max_images;
-    for (int i = 0; i < args.max_images; ++i) kept.push_back(files[static_cast<std::size_t>(i * step)]);
+    for (int i = 0; i < args.max_images; ++i)
+      kept.push_back(files[static_cast<std::size_t>(i * step)]);
     files = std::move(kept);
   }
-  if (files.size() < 2) throw Error("vocab train: need at least 2 training images (IDF weights count images)");
-  std::printf("vocab train: %zu images from %zu folder(s), up to %d ORB features each, %d threads\n", files.size(),
-              folders, args.max_features, threads);
+  if (files.size() < 2)
+    throw Error("vocab train: need at least 2 training images (IDF weights count images)");
+  std::printf(
+      "vocab train: %zu images from %zu folder(s), up to %d ORB features each, %d threads\n",
+      files.size(), folders, args.max_features, threads);
   std::fflush(stdout);
 
   OrbOptions orb;
@@ -164,17 +175,23 @@ void run_train(const TrainArguments& args) {
   const Vocabulary& voc = trained.vocabulary;
   std::size_t stop_words = 0;
   for (uint32_t w = 0; w < voc.num_words(); ++w) stop_words += voc.word_weight(w) == 0.0 ? 1 : 0;
-  std::printf("vocab train: k=%d L=%d: %zu words, %zu nodes, mean word depth %.2f, %zu stop words (in every image), "
-              "%zu of %zu splits stopped at %d iterations; trained in %.1f s\n",
-              voc.branching(), voc.levels(), voc.num_words(), voc.num_nodes(), voc.mean_word_depth(), stop_words,
-              trained.unconverged_splits, trained.splits, args.max_iterations, seconds_since(train_start));
+  std::printf(
+      "vocab train: k=%d L=%d: %zu words, %zu nodes, mean word depth %.2f, %zu stop words (in "
+      "every image), "
+      "%zu of %zu splits stopped at %d iterations; trained in %.1f s\n",
+      voc.branching(), voc.levels(), voc.num_words(), voc.num_nodes(), voc.mean_word_depth(),
+      stop_words, trained.unconverged_splits, trained.splits, args.max_iterations,
+      seconds_since(train_start));
   if (2 * stop_words > voc.num_words()) {
-    std::printf("vocab train: warning: most words occur in every training image (idf 0, ignored when scoring); "
-                "use more (and more varied) images or a larger k / L\n");
+    std::printf(
+        "vocab train: warning: most words occur in every training image (idf 0, ignored when "
+        "scoring); "
+        "use more (and more varied) images or a larger k / L\n");
   }
   save_vocabulary(args.out, voc, format);
-  std::printf("vocab train: wrote %s (%s, %ju bytes), total %.1f s\n", args.out.c_str(), vocabulary_format_name(format),
-              static_cast<uintmax_t>(fs::file_size(args.out)), seconds_since(start));
+  std::printf("vocab train: wrote %s (%s, %ju bytes), total %.1f s\n", args.out.c_str(),
+              vocabulary_format_name(format), static_cast<uintmax_t>(fs::file_size(args.out)),
+              seconds_since(start));
 }
 
 void run_info(const std::string& path) {
@@ -203,8 +220,9 @@ void run_info(const std::string& path) {
   std::printf("words per level:");
   for (std::size_t l = 1; l < per_level.size(); ++l) std::printf(" %zu", per_level[l]);
   std::printf("\n");
-  std::printf("weights:    min %.4g, max %.4g, mean %.4g, %zu stop words (weight 0)\n", min_w, max_w,
-              sum_w / static_cast<double>(std::max<std::size_t>(voc.num_words(), 1)), stop_words);
+  std::printf("weights:    min %.4g, max %.4g, mean %.4g, %zu stop words (weight 0)\n", min_w,
+              max_w, sum_w / static_cast<double>(std::max<std::size_t>(voc.num_words(), 1)),
+              stop_words);
   std::printf("load time:  %.1f ms\n", load_ms);
 }
 
@@ -217,47 +235,60 @@ struct ConvertArguments {
 void run_convert(const ConvertArguments& args) {
   const Clock::time_point start = Clock::now();
   const VocabularyFormat in_format = detect_vocabulary_format(args.in);
-  const VocabularyFormat out_format = args.format.empty()
-                                          ? (in_format == VocabularyFormat::kText ? VocabularyFormat::kBinary
-                                                                                  : VocabularyFormat::kText)
-                                          : parse_vocabulary_format(args.format);
+  const VocabularyFormat out_format =
+      args.format.empty() ? (in_format == VocabularyFormat::kText ? VocabularyFormat::kBinary
+                                                                  : VocabularyFormat::kText)
+                          : parse_vocabulary_format(args.format);
   const Vocabulary voc = load_vocabulary(args.in);
   const double load_s = seconds_since(start);
   save_vocabulary(args.out, voc, out_format);
-  std::printf("vocab convert: %s (%s, %zu words, loaded in %.2f s) -> %s (%s, %ju bytes), %.2f s\n", args.in.c_str(),
-              vocabulary_format_name(in_format), voc.num_words(), load_s, args.out.c_str(),
-              vocabulary_format_name(out_format), static_cast<uintmax_t>(fs::file_size(args.out)), seconds_since(start));
+  std::printf("vocab convert: %s (%s, %zu words, loaded in %.2f s) -> %s (%s, %ju bytes), %.2f s\n",
+              args.in.c_str(), vocabulary_format_name(in_format), voc.num_words(), load_s,
+              args.out.c_str(), vocabulary_format_name(out_format),
+              static_cast<uintmax_t>(fs::file_size(args.out)), seconds_since(start));
 }
 
 }  // namespace
 
 void add_vocab_command(CLI::App& app) {
-  CLI::App* vocab = app.add_subcommand("vocab", "Bag-of-words vocabularies: train, info, convert (text <-> binary)");
+  CLI::App* vocab = app.add_subcommand(
+      "vocab", "Bag-of-words vocabularies: train, info, convert (text <-> binary)");
   vocab->require_subcommand(1);
 
   auto train = std::make_shared<TrainArguments>();
-  CLI::App* t = vocab->add_subcommand("train", "Train a vocabulary from image folders or EuRoC datasets (mav0/cam*/data)");
-  t->add_option("--images", train->images, "image folders or dataset folders (one or more)")->required()->expected(1, -1);
+  CLI::App* t = vocab->add_subcommand(
+      "train", "Train a vocabulary from image folders or EuRoC datasets (mav0/cam*/data)");
+  t->add_option("--images", train->images, "image folders or dataset folders (one or more)")
+      ->required()
+      ->expected(1, -1);
   t->add_option("--out", train->out, "output vocabulary file")->required();
   t->add_option("--k", train->k, "branching factor")->capture_default_str();
   t->add_option("--levels", train->levels, "depth L")->capture_default_str();
-  t->add_option("--max-features", train->max_features, "ORB features per image")->capture_default_str();
-  t->add_option("--seed", train->seed, "seed of the k-means++ seeding")->capture_default_str();
-  t->add_option("--format", train->format, "binary or text (ORBvoc.txt layout)")->capture_default_str();
-  t->add_option("--every", train->every, "use every N-th image of each folder")->capture_default_str();
-  t->add_option("--max-images", train->max_images, "at most this many images, spread evenly (0 = all)")
+  t->add_option("--max-features", train->max_features, "ORB features per image")
       ->capture_default_str();
-  t->add_option("--iterations", train->max_iterations, "k-medians rounds per split at most")->capture_default_str();
-  t->add_option("--threads", train->threads, "worker threads (0 = all cores)")->capture_default_str();
+  t->add_option("--seed", train->seed, "seed of the k-means++ seeding")->capture_default_str();
+  t->add_option("--format", train->format, "binary or text (ORBvoc.txt layout)")
+      ->capture_default_str();
+  t->add_option("--every", train->every, "use every N-th image of each folder")
+      ->capture_default_str();
+  t->add_option("--max-images", train->max_images,
+                "at most this many images, spread evenly (0 = all)")
+      ->capture_default_str();
+  t->add_option("--iterations", train->max_iterations, "k-medians rounds per split at most")
+      ->capture_default_str();
+  t->add_option("--threads", train->threads, "worker threads (0 = all cores)")
+      ->capture_default_str();
   t->callback([train]() { run_train(*train); });
 
   auto info_path = std::make_shared<std::string>();
-  CLI::App* i = vocab->add_subcommand("info", "Print a vocabulary's parameters, size, weights and load time");
+  CLI::App* i =
+      vocab->add_subcommand("info", "Print a vocabulary's parameters, size, weights and load time");
   i->add_option("vocabulary", *info_path, "vocabulary file (text or binary)")->required();
   i->callback([info_path]() { run_info(*info_path); });
 
   auto convert = std::make_shared<ConvertArguments>();
-  CLI::App* c = vocab->add_subcommand("convert", "Convert a vocabulary between the text and binary formats");
+  CLI::App* c =
+      vocab->add_subcommand("convert", "Convert a vocabulary between the text and binary formats");
   c->add_option("in", convert->in, "input vocabulary (text or binary)")->required();
   c->add_option("out", convert->out, "output file")->required();
   c->add_option("--format", convert->format, "output format (default: the other one)");

@@ -22,8 +22,8 @@ TEST(BowScore, KnownAnswers) {
   const BowVector d = {{1, 0.25}, {2, 0.75}};
   EXPECT_DOUBLE_EQ(bow_l1_score(a, a), 1.0);
   EXPECT_DOUBLE_EQ(bow_l1_score(a, c), 0.0);
-  EXPECT_DOUBLE_EQ(bow_l1_score(a, b), 0.5);       // |a - b|_1 = 0.5 + 0 + 0.5
-  EXPECT_DOUBLE_EQ(bow_l1_score(a, d), 0.75);      // |a - d|_1 = 0.25 + 0.25
+  EXPECT_DOUBLE_EQ(bow_l1_score(a, b), 0.5);   // |a - b|_1 = 0.5 + 0 + 0.5
+  EXPECT_DOUBLE_EQ(bow_l1_score(a, d), 0.75);  // |a - d|_1 = 0.25 + 0.25
   EXPECT_DOUBLE_EQ(bow_score(BowScoring::kL1, d, a), 0.75);
   EXPECT_DOUBLE_EQ(bow_l1_score(a, BowVector()), 0.0);
   // L2 on L2-normalised vectors: 1 - sqrt(1 - a.b).
@@ -37,11 +37,14 @@ TEST(BowScore, KnownAnswers) {
   EXPECT_DOUBLE_EQ(bow_score(BowScoring::kChiSquare, a, a), 1.0);
   EXPECT_DOUBLE_EQ(bow_score(BowScoring::kChiSquare, a, d), 2.0 * (0.125 / 0.75 + 0.375 / 1.25));
   EXPECT_DOUBLE_EQ(bow_score(BowScoring::kBhattacharyya, a, a), 1.0);
-  EXPECT_DOUBLE_EQ(bow_score(BowScoring::kBhattacharyya, a, d), std::sqrt(0.125) + std::sqrt(0.375));
+  EXPECT_DOUBLE_EQ(bow_score(BowScoring::kBhattacharyya, a, d),
+                   std::sqrt(0.125) + std::sqrt(0.375));
   EXPECT_DOUBLE_EQ(bow_score(BowScoring::kDotProduct, a, d), 0.125 + 0.375);
   EXPECT_DOUBLE_EQ(bow_score(BowScoring::kKl, a, a), 0.0);
-  EXPECT_NEAR(bow_score(BowScoring::kKl, a, d), 0.5 * std::log(2.0) + 0.5 * std::log(0.5 / 0.75), 1e-15);
-  EXPECT_NEAR(bow_score(BowScoring::kKl, a, b), 0.5 * (std::log(0.5) - bow_kl_log_epsilon()), 1e-12);
+  EXPECT_NEAR(bow_score(BowScoring::kKl, a, d), 0.5 * std::log(2.0) + 0.5 * std::log(0.5 / 0.75),
+              1e-15);
+  EXPECT_NEAR(bow_score(BowScoring::kKl, a, b), 0.5 * (std::log(0.5) - bow_kl_log_epsilon()),
+              1e-12);
   BowVector n = {{1, 2.0}, {4, -2.0}};
   normalize_bow(&n, 1);
   EXPECT_DOUBLE_EQ(n.at(1), 0.5);
@@ -61,8 +64,8 @@ BowVector random_bow(std::mt19937_64& rng, int words, uint32_t vocabulary_size, 
 }
 
 TEST(BowDatabase, QueryMatchesBruteForceScoringForEveryScoring) {
-  for (BowScoring scoring : {BowScoring::kL1, BowScoring::kL2, BowScoring::kChiSquare, BowScoring::kBhattacharyya,
-                             BowScoring::kDotProduct}) {
+  for (BowScoring scoring : {BowScoring::kL1, BowScoring::kL2, BowScoring::kChiSquare,
+                             BowScoring::kBhattacharyya, BowScoring::kDotProduct}) {
     std::mt19937_64 rng(static_cast<uint64_t>(scoring) + 1);
     BowDatabase db(scoring);
     std::vector<BowVector> entries;

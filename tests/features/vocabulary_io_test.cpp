@@ -1,5 +1,7 @@
 // Vocabulary files: the DBoW2 / ORB-SLAM text format and geoflow's binary format, round trips
 // and every kind of bad file.
+#include "features/orb/vocabulary_io.h"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -11,7 +13,6 @@
 #include <string>
 
 #include "common/error.h"
-#include "features/orb/vocabulary_io.h"
 #include "features/orb/vocabulary_training.h"
 
 namespace geoflow {
@@ -23,7 +24,8 @@ class VocabularyIoTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("geoflow_vocabulary_io_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+           ("geoflow_vocabulary_io_" +
+            std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
@@ -45,7 +47,8 @@ class VocabularyIoTest : public ::testing::Test {
 
 // Expects fn() to throw InputError naming `file` (and `line` when > 0) with `fragment` in it.
 template <typename F>
-void expect_input_error(F&& fn, const std::string& file, const std::string& fragment, int line = 0) {
+void expect_input_error(F&& fn, const std::string& file, const std::string& fragment,
+                        int line = 0) {
   try {
     fn();
     ADD_FAILURE() << "no error for " << file << " (expected '" << fragment << "')";
@@ -105,7 +108,8 @@ void expect_same(const Vocabulary& a, const Vocabulary& b) {
     EXPECT_EQ(a.node(i).parent, b.node(i).parent);
     EXPECT_EQ(a.node(i).is_leaf, b.node(i).is_leaf);
     EXPECT_EQ(a.node(i).descriptor, b.node(i).descriptor);
-    EXPECT_EQ(a.node(i).weight, b.node(i).weight);  // exact: the text writer prints round-trip doubles
+    EXPECT_EQ(a.node(i).weight,
+              b.node(i).weight);  // exact: the text writer prints round-trip doubles
   }
 }
 
@@ -145,8 +149,10 @@ TEST_F(VocabularyIoTest, TextAcceptsCrLfAndBlankLines) {
   std::string text = small_orbvoc_text();
   std::string crlf;
   for (char c : text) {
-    if (c == '\n') crlf += "\r\n";
-    else crlf += c;
+    if (c == '\n')
+      crlf += "\r\n";
+    else
+      crlf += c;
   }
   write(path("crlf.txt"), crlf + "\r\n\n");
   const Vocabulary voc = load_vocabulary(path("crlf.txt"));
@@ -240,7 +246,8 @@ TEST_F(VocabularyIoTest, TextErrorsNameTheLine) {
   try_text("3 2 7 0\n" + body, "out of range", 1);
   try_text(header, "no node lines", 0);
   try_text(header + "0 1 1 2 3\n", "32 descriptor bytes", 2);
-  try_text(header + first_node + "0 1" + std::string(32 * 2, ' ').replace(1, 3, "300") + "\n", "descriptor", 3);
+  try_text(header + first_node + "0 1" + std::string(32 * 2, ' ').replace(1, 3, "300") + "\n",
+           "descriptor", 3);
   std::string no_weight = first_node.substr(0, first_node.rfind(' ')) + "\n";
   try_text(header + no_weight, "weight", 2);
   std::string bad_weight = first_node.substr(0, first_node.rfind(' ')) + " 1.5abc\n";
@@ -262,7 +269,8 @@ TEST_F(VocabularyIoTest, FormatNames) {
   EXPECT_STREQ(vocabulary_format_name(VocabularyFormat::kBinary), "binary");
   EXPECT_THROW(parse_vocabulary_format("yaml"), Error);
   EXPECT_THROW(vocabulary_to_binary(Vocabulary()), Error);
-  EXPECT_THROW(save_vocabulary_binary(path("no/such/dir/v.bin"), trained_vocabulary(3, 2, 1)), Error);
+  EXPECT_THROW(save_vocabulary_binary(path("no/such/dir/v.bin"), trained_vocabulary(3, 2, 1)),
+               Error);
 }
 
 TEST(VocabularyChecksum, EverySingleByteChangeIsDetected) {

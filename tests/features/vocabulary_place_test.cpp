@@ -3,8 +3,8 @@
 // away) as the best of a database of >= 10 other places.
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <vector>
 
@@ -23,8 +23,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 // 451 x 288 images (the EuRoC-like camera at 0.6 scale) on 120 texels/m textures keep the
-// rendering of the ~100 images to a few seconds of CPU. A k = 8, L = 4 vocabulary (4096 words) separated
-// true places from distractors by only ~5% in L1 score here; k = 10, L = 5 by 15-40%.
+// rendering of the ~100 images to a few seconds of CPU. A k = 8, L = 4 vocabulary (4096 words)
+// separated true places from distractors by only ~5% in L1 score here; k = 10, L = 5 by 15-40%.
 constexpr double kImageScale = 0.6;
 constexpr double kTexelsPerMetre = 120.0;
 
@@ -43,7 +43,8 @@ class SimulatedViews {
   SimulatedViews(World world, double texels_per_metre)
       : world_(std::move(world)),
         textures_(world_, texture_options(texels_per_metre)),
-        renderer_(world_, textures_, scale_rig(make_mono_pinhole_rig(), kImageScale), render_options()),
+        renderer_(world_, textures_, scale_rig(make_mono_pinhole_rig(), kImageScale),
+                  render_options()),
         extractor_(orb_options()) {}
 
   cv::Mat descriptors(const SE3& T_w_b, uint64_t noise_seed) const {
@@ -107,7 +108,8 @@ struct Place {
 
 // For every place, the query's best database entry must be that place. Prints the ranking
 // margins for the report.
-void expect_places_recognised(const SimulatedViews& views, const std::vector<Place>& places, const char* name) {
+void expect_places_recognised(const SimulatedViews& views, const std::vector<Place>& places,
+                              const char* name) {
   const Vocabulary& vocabulary = room_vocabulary();
   BowDatabase database(vocabulary.scoring());
   for (std::size_t i = 0; i < places.size(); ++i) {
@@ -122,23 +124,29 @@ void expect_places_recognised(const SimulatedViews& views, const std::vector<Pla
     vocabulary.transform(views.descriptors(places[i].query, 3000 + i), &q);
     const std::vector<BowDatabase::Result> results = database.query(q, places.size());
     ASSERT_GE(results.size(), 2u);
-    EXPECT_EQ(results[0].id, i) << name << " place " << i << ": best is " << results[0].id << " (" << results[0].score
-                                << "), second " << results[1].id << " (" << results[1].score << ")";
+    EXPECT_EQ(results[0].id, i) << name << " place " << i << ": best is " << results[0].id << " ("
+                                << results[0].score << "), second " << results[1].id << " ("
+                                << results[1].score << ")";
     double true_score = 0.0, best_other = 0.0;
     for (const auto& r : results) {
-      if (r.id == i) true_score = r.score;
-      else best_other = std::max(best_other, r.score);
+      if (r.id == i)
+        true_score = r.score;
+      else
+        best_other = std::max(best_other, r.score);
     }
     worst_ratio = std::min(worst_ratio, true_score / std::max(best_other, 1e-9));
     mean_true += true_score / static_cast<double>(places.size());
     mean_other += best_other / static_cast<double>(places.size());
   }
-  std::printf("%s: %zu places; true place L1 score %.3f on average, best distractor %.3f; worst ratio %.2f\n", name,
-              places.size(), mean_true, mean_other, worst_ratio);
+  std::printf(
+      "%s: %zu places; true place L1 score %.3f on average, best distractor %.3f; worst ratio "
+      "%.2f\n",
+      name, places.size(), mean_true, mean_other, worst_ratio);
 }
 
 // Shifts a pose `lateral` metres to its left and turns it by `yaw`.
-SE3 moved(double x, double y, double z, double yaw, double lateral, double dyaw, double pitch = 0.0) {
+SE3 moved(double x, double y, double z, double yaw, double lateral, double dyaw,
+          double pitch = 0.0) {
   return body_pose(x - lateral * std::sin(yaw), y + lateral * std::cos(yaw), z, yaw + dyaw, pitch);
 }
 
@@ -175,14 +183,17 @@ TEST(VocabularyPlace, SamePlaceFromAnotherViewpointRanksFirstInACorridor) {
   // 12 places on the corridor centreline (|x| = 13.75 or |y| = 4.75), 4-5 m apart, each
   // looking at a side wall 1.25 m away (alternately the outer and the inner one).
   std::vector<Place> places;
-  const double cx = kCorridorOuterHalfX - 0.5 * kCorridorWidth, cy = kCorridorOuterHalfY - 0.5 * kCorridorWidth;
+  const double cx = kCorridorOuterHalfX - 0.5 * kCorridorWidth,
+               cy = kCorridorOuterHalfY - 0.5 * kCorridorWidth;
   auto add = [&](double x, double y, double yaw) {
     const int i = static_cast<int>(places.size());
     places.push_back({body_pose(x, y, 1.5, yaw, 0.1), query_of(x, y, 1.5, yaw, 0.1, i)});
   };
-  for (int i = 0; i < 5; ++i) add(-10.0 + 5.0 * i, -cy, i % 2 ? 0.5 * kPi : -0.5 * kPi);  // south side
-  for (int i = 0; i < 2; ++i) add(cx, -2.0 + 4.0 * i, i % 2 ? kPi : 0.0);                 // east side
-  for (int i = 0; i < 5; ++i) add(10.0 - 5.0 * i, cy, i % 2 ? -0.5 * kPi : 0.5 * kPi);   // north side
+  for (int i = 0; i < 5; ++i)
+    add(-10.0 + 5.0 * i, -cy, i % 2 ? 0.5 * kPi : -0.5 * kPi);             // south side
+  for (int i = 0; i < 2; ++i) add(cx, -2.0 + 4.0 * i, i % 2 ? kPi : 0.0);  // east side
+  for (int i = 0; i < 5; ++i)
+    add(10.0 - 5.0 * i, cy, i % 2 ? -0.5 * kPi : 0.5 * kPi);  // north side
   expect_places_recognised(views, places, "corridor");
 }
 

@@ -1,5 +1,7 @@
 // Vocabulary tree: descent (transform) to words and direct-index nodes, BoW vectors for every
 // weighting, node layouts, and rejection of invalid trees.
+#include "features/orb/vocabulary.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,7 +9,6 @@
 #include <vector>
 
 #include "common/error.h"
-#include "features/orb/vocabulary.h"
 
 namespace geoflow {
 namespace {
@@ -19,7 +20,8 @@ BinaryDescriptor random_descriptor(std::mt19937_64& rng) {
 }
 
 // root -> {1, 2}; 1 -> {3, 4}; 2 -> {5, 6}; leaves 3..6 are words 0..3.
-Vocabulary tiny_vocabulary(BowWeighting weighting = BowWeighting::kTfIdf, BowScoring scoring = BowScoring::kL1) {
+Vocabulary tiny_vocabulary(BowWeighting weighting = BowWeighting::kTfIdf,
+                           BowScoring scoring = BowScoring::kL1) {
   std::vector<VocabularyNode> nodes(7);
   auto set = [&](int id, uint32_t parent, bool leaf, uint64_t w0, uint64_t w1, double weight) {
     nodes[id].parent = parent;
@@ -163,7 +165,9 @@ TEST(Vocabulary, RejectsInvalidTrees) {
   EXPECT_THROW(Vocabulary(2, 0, BowWeighting::kTfIdf, BowScoring::kL1, good), Error);
   EXPECT_THROW(Vocabulary(2, 1, static_cast<BowWeighting>(4), BowScoring::kL1, good), Error);
   EXPECT_THROW(Vocabulary(2, 1, BowWeighting::kTfIdf, static_cast<BowScoring>(6), good), Error);
-  EXPECT_THROW(Vocabulary(2, 1, BowWeighting::kTfIdf, BowScoring::kL1, std::vector<VocabularyNode>(1)), Error);
+  EXPECT_THROW(
+      Vocabulary(2, 1, BowWeighting::kTfIdf, BowScoring::kL1, std::vector<VocabularyNode>(1)),
+      Error);
   auto bad = good;
   bad[1].parent = 2;  // parent after the node
   EXPECT_THROW(Vocabulary(2, 1, BowWeighting::kTfIdf, BowScoring::kL1, bad), Error);

@@ -1,5 +1,7 @@
 // Vocabulary training: flat k-medians on binary descriptors (medians, seeding, recovery of
 // separated clusters) and the hierarchical tree with its IDF weights.
+#include "features/orb/vocabulary_training.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -12,7 +14,6 @@
 #include "common/error.h"
 #include "features/orb/kmedians.h"
 #include "features/orb/vocabulary.h"
-#include "features/orb/vocabulary_training.h"
 
 namespace geoflow {
 namespace {
@@ -81,7 +82,8 @@ TEST(KMedians, HammingDistanceCountsDifferingBits) {
   std::mt19937_64 rng(3);
   const BinaryDescriptor a = random_descriptor(rng);
   EXPECT_EQ(hamming_distance(a, a), 0);
-  for (int flips : {1, 17, 64, 200, 256}) EXPECT_EQ(hamming_distance(a, flip_bits(a, flips, rng)), flips);
+  for (int flips : {1, 17, 64, 200, 256})
+    EXPECT_EQ(hamming_distance(a, flip_bits(a, flips, rng)), flips);
 }
 
 TEST(KMedians, RecoversSeparatedClustersExactly) {
@@ -89,7 +91,8 @@ TEST(KMedians, RecoversSeparatedClustersExactly) {
     const ClusteredData data = make_clusters(10, 30, 16, 100 + seed);
     KMediansOptions options;
     options.k = 10;
-    const KMediansResult result = binary_kmedians(data.descriptors, iota_members(data.descriptors.size()), options, seed);
+    const KMediansResult result =
+        binary_kmedians(data.descriptors, iota_members(data.descriptors.size()), options, seed);
     ASSERT_EQ(result.centres.size(), 10u) << "seed " << seed;
     EXPECT_TRUE(result.converged);
     // Every found cluster is exactly one true cluster, and its median is the true centre (the
@@ -102,7 +105,8 @@ TEST(KMedians, RecoversSeparatedClustersExactly) {
     std::set<int> used;
     for (const auto& [label, cluster] : cluster_of_label) {
       EXPECT_TRUE(used.insert(cluster).second) << "seed " << seed << ": two true clusters merged";
-      EXPECT_EQ(result.centres[static_cast<std::size_t>(cluster)], data.centres[static_cast<std::size_t>(label)]);
+      EXPECT_EQ(result.centres[static_cast<std::size_t>(cluster)],
+                data.centres[static_cast<std::size_t>(label)]);
     }
   }
 }
@@ -143,7 +147,8 @@ TEST(KMedians, AssignmentIsTheFirstNearestCentreAndDeterministic) {
   for (std::size_t i = 0; i < d.size(); ++i) {
     int best = 0;
     for (std::size_t c = 1; c < a.centres.size(); ++c) {
-      if (hamming_distance(d[i], a.centres[c]) < hamming_distance(d[i], a.centres[static_cast<std::size_t>(best)])) {
+      if (hamming_distance(d[i], a.centres[c]) <
+          hamming_distance(d[i], a.centres[static_cast<std::size_t>(best)])) {
         best = static_cast<int>(c);
       }
     }
@@ -156,7 +161,8 @@ TEST(KMedians, AssignmentIsTheFirstNearestCentreAndDeterministic) {
 TEST(VocabularyTraining, HierarchyRecoversTwoLevelClusters) {
   std::mt19937_64 rng(21);
   std::vector<std::vector<BinaryDescriptor>> images(20);
-  std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> members;  // (group, sub) -> (image, row)
+  std::map<std::pair<int, int>, std::vector<std::pair<int, int>>>
+      members;  // (group, sub) -> (image, row)
   std::vector<BinaryDescriptor> sub_centres;
   std::vector<std::pair<int, int>> sub_label;
   for (int g = 0; g < 4; ++g) {
@@ -199,7 +205,8 @@ TEST(VocabularyTraining, HierarchyRecoversTwoLevelClusters) {
     EXPECT_TRUE(words.insert(*w.begin()).second);
     const uint32_t leaf = voc.word_node(*w.begin());
     EXPECT_EQ(voc.node_level(leaf), 2);
-    EXPECT_EQ(voc.node(leaf).descriptor, sub_centres[static_cast<std::size_t>(label.first * 4 + label.second)]);
+    EXPECT_EQ(voc.node(leaf).descriptor,
+              sub_centres[static_cast<std::size_t>(label.first * 4 + label.second)]);
   }
   for (const auto& [group, node] : group_node) EXPECT_TRUE(groups_seen.insert(node).second);
   // Every word is in all 20 images: idf ln(20/20) = 0 for all of them (all stop words).
@@ -228,7 +235,8 @@ TEST(VocabularyTraining, TransformPutsEveryTrainingDescriptorInItsOwnLeaf) {
       EXPECT_EQ(word, trained.training_words[i]) << "descriptor " << i;
       if (count[word] == 1) {
         ++singletons;
-        EXPECT_EQ(voc.node(voc.word_node(word)).descriptor, d);  // a one-member leaf is that descriptor
+        EXPECT_EQ(voc.node(voc.word_node(word)).descriptor,
+                  d);  // a one-member leaf is that descriptor
       }
       ++i;
     }
@@ -267,7 +275,8 @@ TEST(VocabularyTraining, IdfWeightsFollowDocumentFrequency) {
 
   // TF-IDF vector of an image with 3 x B and 1 x C (A is a stop word and drops out):
   // B: 3 ln2, C: ln8 = 3 ln2 -> L1-normalised 0.5 / 0.5.
-  std::vector<BinaryDescriptor> query = {centre[0], centre[1], centre[1], centre[1], centre[2], centre[0]};
+  std::vector<BinaryDescriptor> query = {centre[0], centre[1], centre[1],
+                                         centre[1], centre[2], centre[0]};
   BowVector bow;
   BowFeatureIndex direct;
   voc.transform(query, &bow, &direct, 1);
@@ -284,7 +293,8 @@ TEST(VocabularyTraining, IdfWeightsFollowDocumentFrequency) {
 TEST(VocabularyTraining, ResultDoesNotDependOnThreadCountButOnSeed) {
   const ClusteredData data = make_clusters(30, 30, 40, 77);
   std::vector<std::vector<BinaryDescriptor>> images(10);
-  for (std::size_t i = 0; i < data.descriptors.size(); ++i) images[i % 10].push_back(data.descriptors[i]);
+  for (std::size_t i = 0; i < data.descriptors.size(); ++i)
+    images[i % 10].push_back(data.descriptors[i]);
   VocabularyTrainingOptions options;
   options.branching = 4;
   options.levels = 3;
@@ -310,15 +320,19 @@ TEST(VocabularyTraining, ResultDoesNotDependOnThreadCountButOnSeed) {
 
 TEST(VocabularyTraining, RejectsBadInput) {
   VocabularyTrainingOptions options;
-  EXPECT_THROW(train_vocabulary(std::vector<std::vector<BinaryDescriptor>>{{}, {}}, options), Error);
+  EXPECT_THROW(train_vocabulary(std::vector<std::vector<BinaryDescriptor>>{{}, {}}, options),
+               Error);
   std::mt19937_64 rng(1);
-  std::vector<std::vector<BinaryDescriptor>> images = {{random_descriptor(rng), random_descriptor(rng)}};
+  std::vector<std::vector<BinaryDescriptor>> images = {
+      {random_descriptor(rng), random_descriptor(rng)}};
   options.branching = 1;
   EXPECT_THROW(train_vocabulary(images, options), Error);
   options.branching = 10;
   options.levels = 0;
   EXPECT_THROW(train_vocabulary(images, options), Error);
-  EXPECT_THROW(train_vocabulary(std::vector<cv::Mat>{cv::Mat(3, 16, CV_8U)}, VocabularyTrainingOptions()), Error);
+  EXPECT_THROW(
+      train_vocabulary(std::vector<cv::Mat>{cv::Mat(3, 16, CV_8U)}, VocabularyTrainingOptions()),
+      Error);
 }
 
 }  // namespace

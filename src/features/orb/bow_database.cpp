@@ -11,7 +11,9 @@ namespace geoflow {
 BowDatabase::BowDatabase(BowScoring scoring) : scoring_(scoring) {
   const int s = static_cast<int>(scoring);
   if (s < 0 || s > 5) throw Error("BowDatabase: unknown scoring type " + std::to_string(s));
-  if (scoring == BowScoring::kKl) throw Error("BowDatabase: KL is a divergence; use L1, L2, chi-square, Bhattacharyya or dot product");
+  if (scoring == BowScoring::kKl)
+    throw Error(
+        "BowDatabase: KL is a divergence; use L1, L2, chi-square, Bhattacharyya or dot product");
 }
 
 uint32_t BowDatabase::add(const BowVector& v) {
@@ -29,8 +31,9 @@ void BowDatabase::erase(uint32_t id) {
     auto it = inverted_.find(entry.first);
     if (it == inverted_.end()) continue;
     std::vector<Posting>& list = it->second;
-    const auto pos = std::lower_bound(list.begin(), list.end(), id,
-                                      [](const Posting& p, uint32_t value) { return p.id < value; });
+    const auto pos =
+        std::lower_bound(list.begin(), list.end(), id,
+                         [](const Posting& p, uint32_t value) { return p.id < value; });
     if (pos != list.end() && pos->id == id) list.erase(pos);
     if (list.empty()) inverted_.erase(it);
   }
@@ -69,10 +72,18 @@ std::vector<BowDatabase::Result> BowDatabase::query(const BowVector& query, std:
       const double w = p.weight;
       double c = 0.0;
       switch (scoring_) {
-        case BowScoring::kL1: c = std::fabs(q - w) - std::fabs(q) - std::fabs(w); break;
-        case BowScoring::kChiSquare: c = q + w != 0.0 ? q * w / (q + w) : 0.0; break;
-        case BowScoring::kBhattacharyya: c = std::sqrt(q * w); break;
-        default: c = q * w; break;  // L2, dot product
+        case BowScoring::kL1:
+          c = std::fabs(q - w) - std::fabs(q) - std::fabs(w);
+          break;
+        case BowScoring::kChiSquare:
+          c = q + w != 0.0 ? q * w / (q + w) : 0.0;
+          break;
+        case BowScoring::kBhattacharyya:
+          c = std::sqrt(q * w);
+          break;
+        default:
+          c = q * w;
+          break;  // L2, dot product
       }
       if (shared[p.id]++ == 0) touched.push_back(p.id);
       accumulated[p.id] += c;
@@ -84,16 +95,27 @@ std::vector<BowDatabase::Result> BowDatabase::query(const BowVector& query, std:
     const double a = accumulated[id];
     double score = 0.0;
     switch (scoring_) {
-      case BowScoring::kL1: score = -0.5 * a; break;
-      case BowScoring::kL2: score = a >= 1.0 ? 1.0 : 1.0 - std::sqrt(1.0 - a); break;
-      case BowScoring::kChiSquare: score = 2.0 * a; break;
-      default: score = a; break;
+      case BowScoring::kL1:
+        score = -0.5 * a;
+        break;
+      case BowScoring::kL2:
+        score = a >= 1.0 ? 1.0 : 1.0 - std::sqrt(1.0 - a);
+        break;
+      case BowScoring::kChiSquare:
+        score = 2.0 * a;
+        break;
+      default:
+        score = a;
+        break;
     }
     if (score >= min_score) results.push_back(Result{id, score, shared[id]});
   }
-  const auto better = [](const Result& x, const Result& y) { return x.score > y.score || (x.score == y.score && x.id < y.id); };
+  const auto better = [](const Result& x, const Result& y) {
+    return x.score > y.score || (x.score == y.score && x.id < y.id);
+  };
   const std::size_t n = std::min(max_results, results.size());
-  std::partial_sort(results.begin(), results.begin() + static_cast<std::ptrdiff_t>(n), results.end(), better);
+  std::partial_sort(results.begin(), results.begin() + static_cast<std::ptrdiff_t>(n),
+                    results.end(), better);
   results.resize(n);
   return results;
 }

@@ -14,9 +14,9 @@ namespace geoflow {
 class BowDatabase {
  public:
   struct Result {
-    uint32_t id = 0;          // as returned by add()
-    double score = 0.0;       // bow_score(scoring, query, entry)
-    int shared_words = 0;     // words the query and the entry both hold
+    uint32_t id = 0;       // as returned by add()
+    double score = 0.0;    // bow_score(scoring, query, entry)
+    int shared_words = 0;  // words the query and the entry both hold
   };
   struct Posting {
     uint32_t id = 0;
@@ -43,7 +43,8 @@ class BowDatabase {
   // The best `max_results` entries sharing at least one word with the query, by score, best
   // first (ties by id); entries scoring below min_score are left out. Only the inverted lists
   // of the query's words are visited. Entries with no shared word (score 0) never appear.
-  std::vector<Result> query(const BowVector& query, std::size_t max_results, double min_score = 0.0) const;
+  std::vector<Result> query(const BowVector& query, std::size_t max_results,
+                            double min_score = 0.0) const;
 
  private:
   BowScoring scoring_;

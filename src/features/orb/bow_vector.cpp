@@ -9,31 +9,44 @@ namespace geoflow {
 
 const char* bow_weighting_name(BowWeighting weighting) {
   switch (weighting) {
-    case BowWeighting::kTfIdf: return "tf-idf";
-    case BowWeighting::kTf: return "tf";
-    case BowWeighting::kIdf: return "idf";
-    case BowWeighting::kBinary: return "binary";
+    case BowWeighting::kTfIdf:
+      return "tf-idf";
+    case BowWeighting::kTf:
+      return "tf";
+    case BowWeighting::kIdf:
+      return "idf";
+    case BowWeighting::kBinary:
+      return "binary";
   }
   return "unknown";
 }
 
 const char* bow_scoring_name(BowScoring scoring) {
   switch (scoring) {
-    case BowScoring::kL1: return "L1";
-    case BowScoring::kL2: return "L2";
-    case BowScoring::kChiSquare: return "chi-square";
-    case BowScoring::kKl: return "KL";
-    case BowScoring::kBhattacharyya: return "Bhattacharyya";
-    case BowScoring::kDotProduct: return "dot-product";
+    case BowScoring::kL1:
+      return "L1";
+    case BowScoring::kL2:
+      return "L2";
+    case BowScoring::kChiSquare:
+      return "chi-square";
+    case BowScoring::kKl:
+      return "KL";
+    case BowScoring::kBhattacharyya:
+      return "Bhattacharyya";
+    case BowScoring::kDotProduct:
+      return "dot-product";
   }
   return "unknown";
 }
 
 int bow_scoring_norm(BowScoring scoring) {
   switch (scoring) {
-    case BowScoring::kL2: return 2;
-    case BowScoring::kDotProduct: return 0;
-    default: return 1;
+    case BowScoring::kL2:
+      return 2;
+    case BowScoring::kDotProduct:
+      return 0;
+    default:
+      return 1;
   }
 }
 
@@ -74,7 +87,8 @@ double bow_l1_score(const BowVector& a, const BowVector& b) {
   // |a - b|_1 = |a|_1 + |b|_1 + sum over common words (|a_i - b_i| - |a_i| - |b_i|) and
   // |a|_1 = |b|_1 = 1, so only the common words need visiting (Nister & Stewenius 2006).
   double common = 0.0;
-  for_common_words(a, b, [&](double x, double y) { common += std::fabs(x - y) - std::fabs(x) - std::fabs(y); });
+  for_common_words(
+      a, b, [&](double x, double y) { common += std::fabs(x - y) - std::fabs(x) - std::fabs(y); });
   return -0.5 * common;
 }
 

@@ -19,7 +19,14 @@ enum class BowWeighting { kTfIdf = 0, kTf = 1, kIdf = 2, kBinary = 3 };
 
 // How two vectors are compared; the values are DBoW2's (the 3rd number of the header). All but
 // KL are similarities in [0, 1] for normalised vectors (1 = identical); KL is a divergence.
-enum class BowScoring { kL1 = 0, kL2 = 1, kChiSquare = 2, kKl = 3, kBhattacharyya = 4, kDotProduct = 5 };
+enum class BowScoring {
+  kL1 = 0,
+  kL2 = 1,
+  kChiSquare = 2,
+  kKl = 3,
+  kBhattacharyya = 4,
+  kDotProduct = 5
+};
 
 const char* bow_weighting_name(BowWeighting weighting);
 const char* bow_scoring_name(BowScoring scoring);

@@ -40,7 +40,8 @@ struct BitCounter {
 };
 
 // Index of the first nearest centre.
-GEOFLOW_VOCABULARY_POPCNT int nearest_centre(const BinaryDescriptor& d, const std::vector<BinaryDescriptor>& centres) {
+GEOFLOW_VOCABULARY_POPCNT int nearest_centre(const BinaryDescriptor& d,
+                                             const std::vector<BinaryDescriptor>& centres) {
   int best = 0;
   int best_distance = hamming_distance(d, centres[0]);
   for (std::size_t c = 1; c < centres.size(); ++c) {
@@ -74,8 +75,9 @@ void drop_empty_centres(KMediansResult* result) {
 // a few candidates drawn with probability proportional to the squared distance to the nearest
 // chosen centre. In Hamming space clusters are only a few times tighter than the gaps between
 // them, so single-draw k-means++ often seeds one cluster twice; the candidates fix most of that.
-GEOFLOW_VOCABULARY_POPCNT std::vector<BinaryDescriptor> seed_kmeanspp(const std::vector<BinaryDescriptor>& all,
-                                            const std::vector<uint32_t>& members, int k, uint64_t seed) {
+GEOFLOW_VOCABULARY_POPCNT std::vector<BinaryDescriptor> seed_kmeanspp(
+    const std::vector<BinaryDescriptor>& all, const std::vector<uint32_t>& members, int k,
+    uint64_t seed) {
   std::mt19937_64 rng(seed);
   const std::size_t n = members.size();
   const int trials = 2 + static_cast<int>(std::log(static_cast<double>(k)));
@@ -123,14 +125,16 @@ GEOFLOW_VOCABULARY_POPCNT std::vector<BinaryDescriptor> seed_kmeanspp(const std:
 
 }  // namespace
 
-BinaryDescriptor bitwise_median(const std::vector<BinaryDescriptor>& all, const std::vector<uint32_t>& members) {
+BinaryDescriptor bitwise_median(const std::vector<BinaryDescriptor>& all,
+                                const std::vector<uint32_t>& members) {
   BitCounter counter;
   for (uint32_t m : members) counter.add(all[m]);
   return counter.median();
 }
 
-KMediansResult binary_kmedians(const std::vector<BinaryDescriptor>& all, const std::vector<uint32_t>& members,
-                               const KMediansOptions& options, uint64_t seed) {
+KMediansResult binary_kmedians(const std::vector<BinaryDescriptor>& all,
+                               const std::vector<uint32_t>& members, const KMediansOptions& options,
+                               uint64_t seed) {
   if (options.k < 1) throw Error("k-medians: k must be >= 1");
   if (options.max_iterations < 1) throw Error("k-medians: max_iterations must be >= 1");
   KMediansResult result;
@@ -161,7 +165,8 @@ KMediansResult binary_kmedians(const std::vector<BinaryDescriptor>& all, const s
     if (few) {
       result.centres = distinct;
       result.assignment.reserve(members.size());
-      for (uint32_t m : members) result.assignment.push_back(nearest_centre(all[m], result.centres));
+      for (uint32_t m : members)
+        result.assignment.push_back(nearest_centre(all[m], result.centres));
       result.converged = true;
       return result;
     }
@@ -199,7 +204,8 @@ KMediansResult binary_kmedians(const std::vector<BinaryDescriptor>& all, const s
       int far_distance = 0;
       std::size_t far = members.size();
       for (std::size_t i = 0; i < members.size(); ++i) {
-        const int d = hamming_distance(all[members[i]], result.centres[static_cast<std::size_t>(result.assignment[i])]);
+        const int d = hamming_distance(
+            all[members[i]], result.centres[static_cast<std::size_t>(result.assignment[i])]);
         if (!taken[i] && d > far_distance) {
           far_distance = d;
           far = i;

@@ -28,7 +28,8 @@ struct KMediansResult {
 
 // Bitwise majority vote: bit b is set when at least half of the descriptors have it (DBoW2's
 // rule, ties set). Empty input gives all zeros.
-BinaryDescriptor bitwise_median(const std::vector<BinaryDescriptor>& all, const std::vector<uint32_t>& members);
+BinaryDescriptor bitwise_median(const std::vector<BinaryDescriptor>& all,
+                                const std::vector<uint32_t>& members);
 
 // Clusters all[members[i]]. With at most k distinct descriptors every distinct one is its own
 // centre (in first-appearance order). Otherwise: greedy k-means++ seeding from `seed` (first
@@ -37,7 +38,8 @@ BinaryDescriptor bitwise_median(const std::vector<BinaryDescriptor>& all, const 
 // rounds; a centre left without members restarts at the member farthest from its centre. The
 // result always ends with an assignment to the returned centres. Deterministic for
 // (inputs, options, seed).
-KMediansResult binary_kmedians(const std::vector<BinaryDescriptor>& all, const std::vector<uint32_t>& members,
-                               const KMediansOptions& options, uint64_t seed);
+KMediansResult binary_kmedians(const std::vector<BinaryDescriptor>& all,
+                               const std::vector<uint32_t>& members, const KMediansOptions& options,
+                               uint64_t seed);
 
 }  // namespace geoflow

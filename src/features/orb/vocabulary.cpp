@@ -11,19 +11,27 @@ namespace geoflow {
 
 Vocabulary::Vocabulary(int branching, int levels, BowWeighting weighting, BowScoring scoring,
                        std::vector<VocabularyNode> nodes)
-    : branching_(branching), levels_(levels), weighting_(weighting), scoring_(scoring), nodes_(std::move(nodes)) {
+    : branching_(branching),
+      levels_(levels),
+      weighting_(weighting),
+      scoring_(scoring),
+      nodes_(std::move(nodes)) {
   if (branching < 2 || branching > 1000) {
-    throw Error("vocabulary: branching factor k = " + std::to_string(branching) + " is outside [2, 1000]");
+    throw Error("vocabulary: branching factor k = " + std::to_string(branching) +
+                " is outside [2, 1000]");
   }
   if (levels < 1 || levels > 32) {
     throw Error("vocabulary: depth L = " + std::to_string(levels) + " is outside [1, 32]");
   }
   const int w = static_cast<int>(weighting);
   const int s = static_cast<int>(scoring);
-  if (w < 0 || w > 3) throw Error("vocabulary: unknown weighting type " + std::to_string(w) + " (DBoW2 has 0..3)");
-  if (s < 0 || s > 5) throw Error("vocabulary: unknown scoring type " + std::to_string(s) + " (DBoW2 has 0..5)");
+  if (w < 0 || w > 3)
+    throw Error("vocabulary: unknown weighting type " + std::to_string(w) + " (DBoW2 has 0..3)");
+  if (s < 0 || s > 5)
+    throw Error("vocabulary: unknown scoring type " + std::to_string(s) + " (DBoW2 has 0..5)");
   if (nodes_.size() < 2) throw Error("vocabulary: no nodes below the root");
-  if (nodes_.size() > std::numeric_limits<uint32_t>::max() / 2) throw Error("vocabulary: too many nodes");
+  if (nodes_.size() > std::numeric_limits<uint32_t>::max() / 2)
+    throw Error("vocabulary: too many nodes");
   build_index();
 }
 
@@ -42,18 +50,19 @@ void Vocabulary::build_index() {
   for (std::size_t i = 1; i < n; ++i) {
     const VocabularyNode& node = nodes_[i];
     if (node.parent >= i) {
-      throw Error("vocabulary: node " + std::to_string(i) + " has parent " + std::to_string(node.parent) +
-                  ", which does not come before it");
+      throw Error("vocabulary: node " + std::to_string(i) + " has parent " +
+                  std::to_string(node.parent) + ", which does not come before it");
     }
     if (nodes_[node.parent].is_leaf) {
-      throw Error("vocabulary: node " + std::to_string(i) + " has the leaf " + std::to_string(node.parent) +
-                  " as its parent");
+      throw Error("vocabulary: node " + std::to_string(i) + " has the leaf " +
+                  std::to_string(node.parent) + " as its parent");
     }
-    if (!std::isfinite(node.weight)) throw Error("vocabulary: node " + std::to_string(i) + " has a non-finite weight");
+    if (!std::isfinite(node.weight))
+      throw Error("vocabulary: node " + std::to_string(i) + " has a non-finite weight");
     node_levels_[i] = static_cast<uint8_t>(node_levels_[node.parent] + 1);
     if (node_levels_[i] > levels_) {
-      throw Error("vocabulary: node " + std::to_string(i) + " is at level " + std::to_string(node_levels_[i]) +
-                  ", deeper than L = " + std::to_string(levels_));
+      throw Error("vocabulary: node " + std::to_string(i) + " is at level " +
+                  std::to_string(node_levels_[i]) + ", deeper than L = " + std::to_string(levels_));
     }
     uint16_t& count = child_count_[node.parent];
     if (count == 0) {
@@ -62,8 +71,8 @@ void Vocabulary::build_index() {
       contiguous = false;  // a second run of children of the same parent
     }
     if (++count > branching_) {
-      throw Error("vocabulary: node " + std::to_string(node.parent) + " has more than k = " +
-                  std::to_string(branching_) + " children");
+      throw Error("vocabulary: node " + std::to_string(node.parent) +
+                  " has more than k = " + std::to_string(branching_) + " children");
     }
     if (node.is_leaf) {
       node_words_[i] = static_cast<uint32_t>(word_nodes_.size());
@@ -96,7 +105,8 @@ void Vocabulary::build_index() {
 }
 
 std::vector<uint32_t> Vocabulary::children(uint32_t id) const {
-  if (id >= nodes_.size()) throw Error("vocabulary: node id " + std::to_string(id) + " out of range");
+  if (id >= nodes_.size())
+    throw Error("vocabulary: node id " + std::to_string(id) + " out of range");
   std::vector<uint32_t> out;
   for (uint32_t c = child_first_[id]; c < child_first_[id] + child_count_[id]; ++c) {
     out.push_back(child_ids_.empty() ? c : child_ids_[c]);
@@ -131,7 +141,8 @@ void Vocabulary::set_word_weights(const std::vector<double>& weights) {
 }
 
 GEOFLOW_VOCABULARY_POPCNT
-uint32_t Vocabulary::transform(const BinaryDescriptor& descriptor, int direct_level, uint32_t* direct_node) const {
+uint32_t Vocabulary::transform(const BinaryDescriptor& descriptor, int direct_level,
+                               uint32_t* direct_node) const {
   if (empty()) throw Error("vocabulary: transform on an empty vocabulary");
   uint32_t id = 0;
   int level = 0;
@@ -167,8 +178,8 @@ uint32_t Vocabulary::transform(const BinaryDescriptor& descriptor, int direct_le
   return node_words_[id];
 }
 
-void Vocabulary::transform(const std::vector<BinaryDescriptor>& descriptors, BowVector* bow, BowFeatureIndex* direct,
-                           int levels_up) const {
+void Vocabulary::transform(const std::vector<BinaryDescriptor>& descriptors, BowVector* bow,
+                           BowFeatureIndex* direct, int levels_up) const {
   if (empty()) throw Error("vocabulary: transform on an empty vocabulary");
   bow->clear();
   if (direct) direct->clear();
@@ -176,7 +187,7 @@ void Vocabulary::transform(const std::vector<BinaryDescriptor>& descriptors, Bow
   const bool accumulate = weighting_ == BowWeighting::kTf || weighting_ == BowWeighting::kTfIdf;
   // Sorting (word, row) pairs and building the maps in order is several times faster than
   // inserting into them row by row.
-  std::vector<std::pair<uint32_t, uint32_t>> words;       // (word, row)
+  std::vector<std::pair<uint32_t, uint32_t>> words;        // (word, row)
   std::vector<std::pair<uint32_t, uint32_t>> direct_rows;  // (node, row)
   words.reserve(descriptors.size());
   if (direct) direct_rows.reserve(descriptors.size());
@@ -212,14 +223,16 @@ void Vocabulary::transform(const std::vector<BinaryDescriptor>& descriptors, Bow
       const uint32_t node = direct_rows[i].first;
       std::vector<int> rows;
       std::size_t j = i;
-      for (; j < direct_rows.size() && direct_rows[j].first == node; ++j) rows.push_back(static_cast<int>(direct_rows[j].second));
+      for (; j < direct_rows.size() && direct_rows[j].first == node; ++j)
+        rows.push_back(static_cast<int>(direct_rows[j].second));
       direct->emplace_hint(direct->end(), node, std::move(rows));
       i = j;
     }
   }
 }
 
-void Vocabulary::transform(const cv::Mat& descriptors, BowVector* bow, BowFeatureIndex* direct, int levels_up) const {
+void Vocabulary::transform(const cv::Mat& descriptors, BowVector* bow, BowFeatureIndex* direct,
+                           int levels_up) const {
   transform(binary_descriptors_from_mat(descriptors), bow, direct, levels_up);
 }
 
@@ -227,11 +240,14 @@ void Vocabulary::transform(FeatureSet* features, int levels_up) const {
   if (features->kind != DescriptorKind::kBinary256) {
     throw Error("vocabulary: a binary vocabulary cannot transform float descriptors");
   }
-  if (!features->descriptors.empty() && static_cast<std::size_t>(features->descriptors.rows) != features->keypoints.size()) {
-    throw Error("vocabulary: feature set has " + std::to_string(features->keypoints.size()) + " keypoints but " +
-                std::to_string(features->descriptors.rows) + " descriptor rows");
+  if (!features->descriptors.empty() &&
+      static_cast<std::size_t>(features->descriptors.rows) != features->keypoints.size()) {
+    throw Error("vocabulary: feature set has " + std::to_string(features->keypoints.size()) +
+                " keypoints but " + std::to_string(features->descriptors.rows) +
+                " descriptor rows");
   }
-  transform(features->descriptors, &features->global.bow, &features->global.bow_features, levels_up);
+  transform(features->descriptors, &features->global.bow, &features->global.bow_features,
+            levels_up);
 }
 
 }  // namespace geoflow

@@ -84,7 +84,8 @@ class Vocabulary {
   void transform(const cv::Mat& descriptors, BowVector* bow, BowFeatureIndex* direct = nullptr,
                  int levels_up = kDefaultDirectIndexLevelsUp) const;
   void transform(const std::vector<BinaryDescriptor>& descriptors, BowVector* bow,
-                 BowFeatureIndex* direct = nullptr, int levels_up = kDefaultDirectIndexLevelsUp) const;
+                 BowFeatureIndex* direct = nullptr,
+                 int levels_up = kDefaultDirectIndexLevelsUp) const;
 
   // Fills features->global.bow and .bow_features from a binary FeatureSet (throws Error for a
   // float one).

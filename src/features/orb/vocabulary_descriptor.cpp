@@ -23,7 +23,8 @@ std::vector<BinaryDescriptor> binary_descriptors_from_mat(const cv::Mat& descrip
 
 cv::Mat binary_descriptors_to_mat(const std::vector<BinaryDescriptor>& descriptors) {
   cv::Mat out(static_cast<int>(descriptors.size()), 32, CV_8UC1);
-  for (int r = 0; r < out.rows; ++r) descriptors[static_cast<std::size_t>(r)].to_bytes(out.ptr<uint8_t>(r));
+  for (int r = 0; r < out.rows; ++r)
+    descriptors[static_cast<std::size_t>(r)].to_bytes(out.ptr<uint8_t>(r));
   return out;
 }
 

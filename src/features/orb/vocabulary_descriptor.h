@@ -46,8 +46,10 @@ struct BinaryDescriptor {
 static_assert(sizeof(BinaryDescriptor) == 32, "BinaryDescriptor must be 32 bytes");
 
 inline int hamming_distance(const BinaryDescriptor& a, const BinaryDescriptor& b) {
-  return __builtin_popcountll(a.words[0] ^ b.words[0]) + __builtin_popcountll(a.words[1] ^ b.words[1]) +
-         __builtin_popcountll(a.words[2] ^ b.words[2]) + __builtin_popcountll(a.words[3] ^ b.words[3]);
+  return __builtin_popcountll(a.words[0] ^ b.words[0]) +
+         __builtin_popcountll(a.words[1] ^ b.words[1]) +
+         __builtin_popcountll(a.words[2] ^ b.words[2]) +
+         __builtin_popcountll(a.words[3] ^ b.words[3]);
 }
 
 // Rows of a CV_8U matrix with 32 columns (ORB descriptors). Throws Error on another type/width.

@@ -25,7 +25,8 @@ constexpr std::size_t kChecksumBytes = 8;
 
 std::string read_file_bytes(const std::string& path) {
   std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!f) throw InputError(path, std::string("cannot open vocabulary file: ") + std::strerror(errno));
+  if (!f)
+    throw InputError(path, std::string("cannot open vocabulary file: ") + std::strerror(errno));
   std::string bytes;
   char buffer[1 << 16];
   if (std::fseek(f.get(), 0, SEEK_END) == 0) {
@@ -56,12 +57,14 @@ void put_u64(std::string* out, uint64_t v) {
 }
 uint32_t get_u32(const char* p) {
   uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(static_cast<unsigned char>(p[i])) << (8 * i);
+  for (int i = 0; i < 4; ++i)
+    v |= static_cast<uint32_t>(static_cast<unsigned char>(p[i])) << (8 * i);
   return v;
 }
 uint64_t get_u64(const char* p) {
   uint64_t v = 0;
-  for (int i = 0; i < 8; ++i) v |= static_cast<uint64_t>(static_cast<unsigned char>(p[i])) << (8 * i);
+  for (int i = 0; i < 8; ++i)
+    v |= static_cast<uint64_t>(static_cast<unsigned char>(p[i])) << (8 * i);
   return v;
 }
 uint64_t double_bits(double d) {
@@ -147,8 +150,8 @@ std::string format_double(double v) {
 Vocabulary build(const std::string& source, int k, int levels, int scoring, int weighting,
                  std::vector<VocabularyNode> nodes, int line = 0) {
   try {
-    return Vocabulary(k, levels, static_cast<BowWeighting>(weighting), static_cast<BowScoring>(scoring),
-                      std::move(nodes));
+    return Vocabulary(k, levels, static_cast<BowWeighting>(weighting),
+                      static_cast<BowScoring>(scoring), std::move(nodes));
   } catch (const InputError&) {
     throw;
   } catch (const Error& e) {
@@ -182,7 +185,8 @@ Vocabulary parse_vocabulary_text(const std::string& text, const std::string& sou
   int line_number = 0;
   auto next_line = [&](const char** line_begin, const char** line_end) {
     if (p >= end) return false;
-    const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+    const char* nl =
+        static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
     *line_begin = p;
     *line_end = nl ? nl : end;
     p = nl ? nl + 1 : end;
@@ -194,12 +198,16 @@ Vocabulary parse_vocabulary_text(const std::string& text, const std::string& sou
   const char* le = nullptr;
   // Header.
   for (;;) {
-    if (!next_line(&lb, &le)) throw InputError(source, "empty file: expected the header 'k L scoring weighting'");
+    if (!next_line(&lb, &le))
+      throw InputError(source, "empty file: expected the header 'k L scoring weighting'");
     if (!only_space_left(lb, le)) break;
   }
   for (const char* c = lb; c < le; ++c) {
     if (*c == '\0' || static_cast<unsigned char>(*c) >= 0x80) {
-      throw InputError(source, "neither a DBoW2 text vocabulary nor a geoflow binary one (binary data in the first line, no GFVOCAB magic)", line_number);
+      throw InputError(source,
+                       "neither a DBoW2 text vocabulary nor a geoflow binary one (binary data in "
+                       "the first line, no GFVOCAB magic)",
+                       line_number);
     }
   }
   int k = 0, levels = 0, scoring = 0, weighting = 0;
@@ -208,9 +216,11 @@ Vocabulary parse_vocabulary_text(const std::string& text, const std::string& sou
       !next_number(q, le, &weighting) || !only_space_left(q, le)) {
     throw InputError(source, "header must be four integers 'k L scoring weighting'", line_number);
   }
-  if (k < 2 || k > 1000 || levels < 1 || levels > 32 || scoring < 0 || scoring > 5 || weighting < 0 || weighting > 3) {
+  if (k < 2 || k > 1000 || levels < 1 || levels > 32 || scoring < 0 || scoring > 5 ||
+      weighting < 0 || weighting > 3) {
     throw InputError(source,
-                     "header values out of range (k in [2, 1000], L in [1, 32], scoring in [0, 5], weighting in [0, 3]): " +
+                     "header values out of range (k in [2, 1000], L in [1, 32], scoring in [0, 5], "
+                     "weighting in [0, 3]): " +
                          std::string(lb, le),
                      line_number);
   }
@@ -219,7 +229,8 @@ Vocabulary parse_vocabulary_text(const std::string& text, const std::string& sou
   // A full tree has (k^(L+1) - 1) / (k - 1) nodes; reserve at most that, bounded by the lines
   // the file can hold (each node line has at least 35 tokens).
   const double full = (std::pow(static_cast<double>(k), levels + 1.0) - 1.0) / (k - 1.0);
-  nodes.reserve(static_cast<std::size_t>(std::min(full, static_cast<double>(text.size()) / 70.0 + 2.0)));
+  nodes.reserve(
+      static_cast<std::size_t>(std::min(full, static_cast<double>(text.size()) / 70.0 + 2.0)));
   while (next_line(&lb, &le)) {
     if (only_space_left(lb, le)) continue;
     const uint32_t id = static_cast<uint32_t>(nodes.size());
@@ -243,15 +254,20 @@ Vocabulary parse_vocabulary_text(const std::string& text, const std::string& sou
     for (int b = 0; b < 32; ++b) {
       int v = -1;
       if (!next_number(q, le, &v)) {
-        throw InputError(source, "expected 32 descriptor bytes, found " + std::to_string(b), line_number);
+        throw InputError(source, "expected 32 descriptor bytes, found " + std::to_string(b),
+                         line_number);
       }
-      if (v < 0 || v > 255) throw InputError(source, "descriptor byte " + std::to_string(v) + " outside [0, 255]", line_number);
+      if (v < 0 || v > 255)
+        throw InputError(source, "descriptor byte " + std::to_string(v) + " outside [0, 255]",
+                         line_number);
       bytes[b] = static_cast<uint8_t>(v);
     }
     node.descriptor = BinaryDescriptor::from_bytes(bytes);
-    if (!next_number(q, le, &node.weight)) throw InputError(source, "missing or malformed weight", line_number);
+    if (!next_number(q, le, &node.weight))
+      throw InputError(source, "missing or malformed weight", line_number);
     if (!std::isfinite(node.weight)) throw InputError(source, "weight is not finite", line_number);
-    if (!only_space_left(q, le)) throw InputError(source, "unexpected text after the weight", line_number);
+    if (!only_space_left(q, le))
+      throw InputError(source, "unexpected text after the weight", line_number);
     nodes.push_back(node);
   }
   if (nodes.size() < 2) throw InputError(source, "no node lines after the header");
@@ -264,7 +280,8 @@ namespace {
 template <typename Sink>
 void write_text(const Vocabulary& vocabulary, Sink&& sink) {
   if (vocabulary.empty()) throw Error("cannot write an empty vocabulary");
-  std::string out = std::to_string(vocabulary.branching()) + " " + std::to_string(vocabulary.levels()) + " " +
+  std::string out = std::to_string(vocabulary.branching()) + " " +
+                    std::to_string(vocabulary.levels()) + " " +
                     std::to_string(static_cast<int>(vocabulary.scoring())) + " " +
                     std::to_string(static_cast<int>(vocabulary.weighting())) + "\n";
   out.reserve(1 << 20);
@@ -353,18 +370,21 @@ void write_binary(const Vocabulary& vocabulary, Sink&& sink) {
 template <typename Read>
 Vocabulary read_binary(uint64_t size, Read&& read, const std::string& source) {
   char header[kHeaderBytes];
-  const std::size_t got = read(header, static_cast<std::size_t>(std::min<uint64_t>(size, kHeaderBytes)));
+  const std::size_t got =
+      read(header, static_cast<std::size_t>(std::min<uint64_t>(size, kHeaderBytes)));
   if (got < 8 || std::memcmp(header, kMagic, 8) != 0) {
     throw InputError(source, "not a geoflow binary vocabulary (wrong magic; expected \"GFVOCAB\")");
   }
   if (size < kHeaderBytes + kChecksumBytes || got < kHeaderBytes) {
     throw InputError(source, "truncated: " + std::to_string(size) + " bytes, shorter than the " +
-                                 std::to_string(kHeaderBytes + kChecksumBytes) + "-byte header and checksum");
+                                 std::to_string(kHeaderBytes + kChecksumBytes) +
+                                 "-byte header and checksum");
   }
   const uint32_t version = get_u32(header + 8);
   if (version == 0) throw InputError(source, "invalid format version 0");
   if (version > static_cast<uint32_t>(kVocabularyBinaryVersion)) {
-    throw InputError(source, "format version " + std::to_string(version) + " is newer than this geoflow reads (" +
+    throw InputError(source, "format version " + std::to_string(version) +
+                                 " is newer than this geoflow reads (" +
                                  std::to_string(kVocabularyBinaryVersion) + ")");
   }
   const uint64_t n = get_u64(header + 32);
@@ -375,7 +395,9 @@ Vocabulary read_binary(uint64_t size, Read&& read, const std::string& source) {
                                  " bytes) but the file has " + std::to_string(size) + " bytes");
   }
   const uint64_t expected = kHeaderBytes + n * kNodeBytes + kChecksumBytes;
-  if (size != expected) throw InputError(source, std::to_string(size - expected) + " unexpected bytes after the checksum");
+  if (size != expected)
+    throw InputError(source,
+                     std::to_string(size - expected) + " unexpected bytes after the checksum");
 
   Checksum64 checksum(expected - kChecksumBytes);
   checksum.update(header, kHeaderBytes);
@@ -383,7 +405,8 @@ Vocabulary read_binary(uint64_t size, Read&& read, const std::string& source) {
   std::vector<char> chunk(kChunkNodes * kNodeBytes);
   uint64_t bad_leaf_node = 0;
   for (std::size_t first = 1; first <= n; first += kChunkNodes) {
-    const std::size_t count = static_cast<std::size_t>(std::min<uint64_t>(kChunkNodes, n + 1 - first));
+    const std::size_t count =
+        static_cast<std::size_t>(std::min<uint64_t>(kChunkNodes, n + 1 - first));
     if (read(chunk.data(), count * kNodeBytes) != count * kNodeBytes) {
       throw InputError(source, "read error or file shrank while reading");
     }
@@ -400,14 +423,19 @@ Vocabulary read_binary(uint64_t size, Read&& read, const std::string& source) {
     }
   }
   char trailer[kChecksumBytes];
-  if (read(trailer, kChecksumBytes) != kChecksumBytes) throw InputError(source, "read error at the checksum");
-  if (checksum.finish() != get_u64(trailer)) throw InputError(source, "checksum mismatch: the file is corrupt");
-  if (bad_leaf_node != 0) throw InputError(source, "node " + std::to_string(bad_leaf_node) + ": is_leaf byte is not 0 or 1");
-  const uint32_t k = get_u32(header + 12), levels = get_u32(header + 16), scoring = get_u32(header + 20),
-                 weighting = get_u32(header + 24);
+  if (read(trailer, kChecksumBytes) != kChecksumBytes)
+    throw InputError(source, "read error at the checksum");
+  if (checksum.finish() != get_u64(trailer))
+    throw InputError(source, "checksum mismatch: the file is corrupt");
+  if (bad_leaf_node != 0)
+    throw InputError(source,
+                     "node " + std::to_string(bad_leaf_node) + ": is_leaf byte is not 0 or 1");
+  const uint32_t k = get_u32(header + 12), levels = get_u32(header + 16),
+                 scoring = get_u32(header + 20), weighting = get_u32(header + 24);
   if (k > 1000 || levels > 32 || scoring > 5 || weighting > 3) {
-    throw InputError(source, "header values out of range (k " + std::to_string(k) + ", L " + std::to_string(levels) +
-                                 ", scoring " + std::to_string(scoring) + ", weighting " + std::to_string(weighting) + ")");
+    throw InputError(source, "header values out of range (k " + std::to_string(k) + ", L " +
+                                 std::to_string(levels) + ", scoring " + std::to_string(scoring) +
+                                 ", weighting " + std::to_string(weighting) + ")");
   }
   return build(source, static_cast<int>(k), static_cast<int>(levels), static_cast<int>(scoring),
                static_cast<int>(weighting), std::move(nodes));
@@ -417,26 +445,31 @@ using FilePtr = std::unique_ptr<FILE, int (*)(FILE*)>;
 
 FilePtr open_for_reading(const std::string& path) {
   FilePtr f(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!f) throw InputError(path, std::string("cannot open vocabulary file: ") + std::strerror(errno));
+  if (!f)
+    throw InputError(path, std::string("cannot open vocabulary file: ") + std::strerror(errno));
   return f;
 }
 
 uint64_t file_size(FILE* f, const std::string& path) {
   if (std::fseek(f, 0, SEEK_END) != 0) throw InputError(path, "cannot seek (not a regular file?)");
   const long size = std::ftell(f);
-  if (size < 0 || std::fseek(f, 0, SEEK_SET) != 0) throw InputError(path, "cannot seek (not a regular file?)");
+  if (size < 0 || std::fseek(f, 0, SEEK_SET) != 0)
+    throw InputError(path, "cannot seek (not a regular file?)");
   return static_cast<uint64_t>(size);
 }
 
 Vocabulary read_binary_file(FILE* f, uint64_t size, const std::string& path) {
-  return read_binary(size, [f](char* dst, std::size_t n) { return std::fread(dst, 1, n, f); }, path);
+  return read_binary(
+      size, [f](char* dst, std::size_t n) { return std::fread(dst, 1, n, f); }, path);
 }
 
 }  // namespace
 
 std::string vocabulary_to_binary(const Vocabulary& vocabulary) {
   std::string out;
-  out.reserve(kHeaderBytes + (vocabulary.num_nodes() > 0 ? vocabulary.num_nodes() - 1 : 0) * kNodeBytes + kChecksumBytes);
+  out.reserve(kHeaderBytes +
+              (vocabulary.num_nodes() > 0 ? vocabulary.num_nodes() - 1 : 0) * kNodeBytes +
+              kChecksumBytes);
   write_binary(vocabulary, [&out](const char* data, std::size_t size) { out.append(data, size); });
   return out;
 }
@@ -456,7 +489,9 @@ Vocabulary parse_vocabulary_binary(const std::string& bytes, const std::string& 
 
 // ---- files ----
 
-Vocabulary load_vocabulary_text(const std::string& path) { return parse_vocabulary_text(read_file_bytes(path), path); }
+Vocabulary load_vocabulary_text(const std::string& path) {
+  return parse_vocabulary_text(read_file_bytes(path), path);
+}
 
 Vocabulary load_vocabulary_binary(const std::string& path) {
   FilePtr f = open_for_reading(path);
@@ -468,11 +503,13 @@ VocabularyFormat detect_vocabulary_format(const std::string& path) {
   FilePtr f = open_for_reading(path);
   char head[8] = {};
   const std::size_t n = std::fread(head, 1, 8, f.get());
-  return n == 8 && std::memcmp(head, kMagic, 8) == 0 ? VocabularyFormat::kBinary : VocabularyFormat::kText;
+  return n == 8 && std::memcmp(head, kMagic, 8) == 0 ? VocabularyFormat::kBinary
+                                                     : VocabularyFormat::kText;
 }
 
 Vocabulary load_vocabulary(const std::string& path) {
-  if (detect_vocabulary_format(path) == VocabularyFormat::kBinary) return load_vocabulary_binary(path);
+  if (detect_vocabulary_format(path) == VocabularyFormat::kBinary)
+    return load_vocabulary_binary(path);
   return load_vocabulary_text(path);
 }
 
@@ -485,7 +522,8 @@ void save_vocabulary_text(const std::string& path, const Vocabulary& vocabulary)
       throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
     }
   });
-  if (std::fclose(f.release()) != 0) throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
+  if (std::fclose(f.release()) != 0)
+    throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
 }
 
 void save_vocabulary_binary(const std::string& path, const Vocabulary& vocabulary) {
@@ -497,10 +535,12 @@ void save_vocabulary_binary(const std::string& path, const Vocabulary& vocabular
       throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
     }
   });
-  if (std::fclose(f.release()) != 0) throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
+  if (std::fclose(f.release()) != 0)
+    throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
 }
 
-void save_vocabulary(const std::string& path, const Vocabulary& vocabulary, VocabularyFormat format) {
+void save_vocabulary(const std::string& path, const Vocabulary& vocabulary,
+                     VocabularyFormat format) {
   if (format == VocabularyFormat::kText) {
     save_vocabulary_text(path, vocabulary);
   } else {

@@ -44,7 +44,8 @@ Vocabulary load_vocabulary(const std::string& path);
 VocabularyFormat detect_vocabulary_format(const std::string& path);
 void save_vocabulary_text(const std::string& path, const Vocabulary& vocabulary);
 void save_vocabulary_binary(const std::string& path, const Vocabulary& vocabulary);
-void save_vocabulary(const std::string& path, const Vocabulary& vocabulary, VocabularyFormat format);
+void save_vocabulary(const std::string& path, const Vocabulary& vocabulary,
+                     VocabularyFormat format);
 
 // 64-bit checksum used by the binary format (exposed for tests and other binary formats).
 uint64_t vocabulary_checksum(const char* data, std::size_t size);

@@ -28,7 +28,8 @@ struct PendingNode {
 // Runs job(i) for i in [0, count) on `threads` workers.
 template <typename Job>
 void parallel_for(std::size_t count, int threads, Job&& job) {
-  const std::size_t workers = std::min<std::size_t>(static_cast<std::size_t>(std::max(threads, 1)), count);
+  const std::size_t workers =
+      std::min<std::size_t>(static_cast<std::size_t>(std::max(threads, 1)), count);
   if (workers <= 1) {
     for (std::size_t i = 0; i < count; ++i) job(i);
     return;
@@ -47,12 +48,15 @@ void parallel_for(std::size_t count, int threads, Job&& job) {
 
 VocabularyTrainingResult train_vocabulary(const std::vector<std::vector<BinaryDescriptor>>& images,
                                           const VocabularyTrainingOptions& options) {
-  if (options.branching < 2 || options.branching > 1000) throw Error("vocabulary training: k must be in [2, 1000]");
-  if (options.levels < 1 || options.levels > 32) throw Error("vocabulary training: L must be in [1, 32]");
+  if (options.branching < 2 || options.branching > 1000)
+    throw Error("vocabulary training: k must be in [2, 1000]");
+  if (options.levels < 1 || options.levels > 32)
+    throw Error("vocabulary training: L must be in [1, 32]");
   if (options.max_iterations < 1) throw Error("vocabulary training: max_iterations must be >= 1");
   if (options.threads < 0) throw Error("vocabulary training: threads must be >= 0");
-  const int threads =
-      options.threads == 0 ? std::max(1, static_cast<int>(std::thread::hardware_concurrency())) : options.threads;
+  const int threads = options.threads == 0
+                          ? std::max(1, static_cast<int>(std::thread::hardware_concurrency()))
+                          : options.threads;
 
   std::vector<BinaryDescriptor> all;
   std::vector<uint32_t> image_of;
@@ -63,7 +67,8 @@ VocabularyTrainingResult train_vocabulary(const std::vector<std::vector<BinaryDe
     }
   }
   if (all.empty()) throw Error("vocabulary training: the training images hold no descriptors");
-  if (all.size() >= std::numeric_limits<uint32_t>::max()) throw Error("vocabulary training: too many descriptors");
+  if (all.size() >= std::numeric_limits<uint32_t>::max())
+    throw Error("vocabulary training: too many descriptors");
 
   VocabularyTrainingResult result;
   result.num_images = images.size();
@@ -84,7 +89,8 @@ VocabularyTrainingResult train_vocabulary(const std::vector<std::vector<BinaryDe
     std::vector<KMediansResult> splits(current.size());
     parallel_for(current.size(), threads, [&](std::size_t i) {
       if (current[i].members.size() > 1 || current[i].id == 0) {
-        splits[i] = binary_kmedians(all, current[i].members, kmedians, splitmix64(options.seed ^ splitmix64(current[i].id)));
+        splits[i] = binary_kmedians(all, current[i].members, kmedians,
+                                    splitmix64(options.seed ^ splitmix64(current[i].id)));
       }
     });
     std::vector<PendingNode> next;
@@ -132,7 +138,8 @@ VocabularyTrainingResult train_vocabulary(const std::vector<std::vector<BinaryDe
   // still marked inner without children was handled above.
 
   // Word weights from the clustering itself (transform reproduces it, see KMediansResult).
-  Vocabulary vocabulary(options.branching, options.levels, options.weighting, options.scoring, std::move(nodes));
+  Vocabulary vocabulary(options.branching, options.levels, options.weighting, options.scoring,
+                        std::move(nodes));
   std::vector<uint32_t> images_with(vocabulary.num_words(), 0);
   std::vector<uint32_t> last_image(vocabulary.num_words(), std::numeric_limits<uint32_t>::max());
   result.training_words.resize(all.size());
@@ -157,7 +164,8 @@ VocabularyTrainingResult train_vocabulary(const std::vector<std::vector<BinaryDe
   return result;
 }
 
-VocabularyTrainingResult train_vocabulary(const std::vector<cv::Mat>& images, const VocabularyTrainingOptions& options) {
+VocabularyTrainingResult train_vocabulary(const std::vector<cv::Mat>& images,
+                                          const VocabularyTrainingOptions& options) {
   std::vector<std::vector<BinaryDescriptor>> converted;
   converted.reserve(images.size());
   for (const cv::Mat& m : images) converted.push_back(binary_descriptors_from_mat(m));

@@ -43,11 +43,13 @@ struct VocabularyTrainingResult {
 // word. Weights: TF-IDF and IDF ln(N / N_i) (N images, N_i of them with the word; words in every
 // image get 0 and are stop words), TF and binary 1. Throws Error on bad options or when there
 // are no descriptors.
-VocabularyTrainingResult train_vocabulary(const std::vector<std::vector<BinaryDescriptor>>& images,
-                                          const VocabularyTrainingOptions& options = VocabularyTrainingOptions());
+VocabularyTrainingResult train_vocabulary(
+    const std::vector<std::vector<BinaryDescriptor>>& images,
+    const VocabularyTrainingOptions& options = VocabularyTrainingOptions());
 // The same from per-image CV_8U N x 32 descriptor matrices.
-VocabularyTrainingResult train_vocabulary(const std::vector<cv::Mat>& images,
-                                          const VocabularyTrainingOptions& options = VocabularyTrainingOptions());
+VocabularyTrainingResult train_vocabulary(
+    const std::vector<cv::Mat>& images,
+    const VocabularyTrainingOptions& options = VocabularyTrainingOptions());
 
 // IDF weights (word-id order) of a vocabulary for a set of images, by transforming every
 // descriptor: ln(N / N_i); a word no image reaches gets ln(N), as rare as a word seen once.
