@@ -105,18 +105,17 @@ TrackingResult Tracker::process(const MultiFrame& input) {
       const FrameCamera& pc = last_.cameras[k];
       w.prev_uv.resize(pc.size());
       for (std::size_t i = 0; i < pc.size(); ++i) w.prev_uv[i] = pc.keypoints[i].uv;
-      const std::vector<Eigen::Vector2f> fallback =
-          ctx.rotation_known
-              ? rotation_compensated_seeds(rig_.model(k),
-                                           camera_rotation(k, pred.T_w_b, last_.T_w_b), w.prev_uv)
-              : w.prev_uv;
+      w.fallback = ctx.rotation_known
+                       ? rotation_compensated_seeds(
+                             rig_.model(k), camera_rotation(k, pred.T_w_b, last_.T_w_b), w.prev_uv)
+                       : w.prev_uv;
       if (mapped) {
-        guided_flow_seeds(rig_, k, pred.T_w_b, local, pc.point_ids, fallback, &w.seeds, &w.guided,
+        guided_flow_seeds(rig_, k, pred.T_w_b, local, pc.point_ids, w.fallback, &w.seeds, &w.guided,
                           &w.predicted);
       } else {
-        w.seeds = fallback;
-        w.guided.assign(fallback.size(), 0);
-        w.predicted.assign(fallback.size(), Eigen::Vector2f::Zero());
+        w.seeds = w.fallback;
+        w.guided.assign(w.fallback.size(), 0);
+        w.predicted.assign(w.fallback.size(), Eigen::Vector2f::Zero());
       }
     }
   }
@@ -130,7 +129,30 @@ TrackingResult Tracker::process(const MultiFrame& input) {
       // translation left), start close enough for the flow on few pyramid levels.
       const std::vector<uint8_t> close =
           ctx.imu_available ? std::vector<uint8_t>(work[k].seeds.size(), 1) : work[k].guided;
-      trackers_[k].track(work[k].prev_uv, work[k].seeds, &work[k].flowed_uv, &work[k].ok, close);
+      TrackerCameraWork& w = work[k];
+      trackers_[k].track(w.prev_uv, w.seeds, &w.flowed_uv, &w.ok, close);
+      // A guided track whose flow failed at its map point's projection (a wrong point, or a
+      // prediction far off) gets a second chance as a 2D track from its unguided seed.
+      w.guide_failed.assign(w.prev_uv.size(), 0);
+      std::vector<int> retry;
+      std::vector<Eigen::Vector2f> from, seeds, to;
+      for (std::size_t i = 0; i < w.prev_uv.size(); ++i) {
+        if (!w.guided[i] || w.ok[i]) continue;
+        retry.push_back(static_cast<int>(i));
+        from.push_back(w.prev_uv[i]);
+        seeds.push_back(w.fallback[i]);
+      }
+      if (retry.empty()) return;
+      std::vector<uint8_t> ok;
+      trackers_[k].track(from, seeds, &to, &ok,
+                         std::vector<uint8_t>(retry.size(), ctx.imu_available ? 1 : 0));
+      for (std::size_t j = 0; j < retry.size(); ++j) {
+        const int i = retry[j];
+        w.guide_failed[i] = 1;
+        w.guided[i] = 0;
+        w.ok[i] = ok[j];
+        w.flowed_uv[i] = to[j];
+      }
     });
   }
   t0.add_to(&result.timings.flow_ms, &result.timings.cpu.flow_ms);
@@ -147,14 +169,21 @@ TrackingResult Tracker::process(const MultiFrame& input) {
       MapPointId pid = mapped ? pc.point_ids[i] : kNoMapPoint;
       float err = 0.0f;
       if (pid != kNoMapPoint) {
-        if (!w.guided[i]) {
-          pid = kNoMapPoint;  // the point left the local map or its projection left the image
+        if (w.guide_failed[i]) {
+          pid = kNoMapPoint;
+          ++result.cameras[k].stage1_rejected;
+          dropped_links_[pc.track_ids[i]] = pc.point_ids[i];
+        } else if (!w.guided[i]) {
+          // The point left the local map or its projection left the image: dropped, and not
+          // taken back from the keyframe while the track lives.
+          dropped_links_[pc.track_ids[i]] = pid;
+          pid = kNoMapPoint;
         } else if (!within_search_radius(
                        kp.uv, w.predicted[i],
                        lost ? options_.lost_search_radius_px : options_.search_radius_px)) {
           pid = kNoMapPoint;
           ++result.cameras[k].stage1_rejected;
-          dropped_links_.insert(pc.track_ids[i]);
+          dropped_links_[pc.track_ids[i]] = pc.point_ids[i];
         } else {
           err = (kp.uv - w.predicted[i]).norm();
           w.visible.push_back(pc.point_ids[i]);
@@ -246,8 +275,8 @@ TrackingResult Tracker::process(const MultiFrame& input) {
     for (int r :
          cross_view_epipolar_check(rig_, obs, options_.epipolar_threshold_deg * kDegToRad)) {
       TrackerCameraWork& w = work[obs[r].camera];
+      if (w.track_ids[obs[r].index] >= 0) dropped_links_[w.track_ids[obs[r].index]] = obs[r].point;
       w.point_ids[obs[r].index] = kNoMapPoint;
-      if (w.track_ids[obs[r].index] >= 0) dropped_links_.insert(w.track_ids[obs[r].index]);
       ++result.cameras[obs[r].camera].epipolar_rejected;
     }
   }
@@ -386,7 +415,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
     std::unordered_set<int64_t> alive;
     for (const FrameCamera& c : frame.cameras) alive.insert(c.track_ids.begin(), c.track_ids.end());
     for (auto it = dropped_links_.begin(); it != dropped_links_.end();) {
-      it = alive.count(*it) ? std::next(it) : dropped_links_.erase(it);
+      it = alive.count(it->first) ? std::next(it) : dropped_links_.erase(it);
     }
   }
   const int64_t keep_from = mapped && reference_.id != kNoKeyFrame

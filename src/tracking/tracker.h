@@ -170,7 +170,9 @@ class Tracker {
   int64_t last_keyframe_request_ns_ = 0;
   int64_t lost_since_ns_ = 0;
   int64_t next_track_id_ = 0;
-  std::unordered_set<int64_t> dropped_links_;  // tracks whose map link was rejected: not re-adopted
+  // Track id -> the map point whose link to it was rejected: that link is not re-adopted from
+  // the keyframes (another point, e.g. a new triangulation, may be).
+  std::unordered_map<int64_t, MapPointId> dropped_links_;
   float scale_factor_ = 1.2f;
 };
 

@@ -147,8 +147,9 @@ void Tracker::run_motion_ba(const MultiFrame& input, TrackerFrameContext* ctx,
       for (std::size_t j = 0; j < where.size(); ++j) {
         if (!report.outlier[j]) continue;
         TrackerCameraWork& w = (*work)[where[j].first];
-        w.point_ids[where[j].second] = kNoMapPoint;
-        if (w.track_ids[where[j].second] >= 0) dropped_links_.insert(w.track_ids[where[j].second]);
+        const std::size_t i = static_cast<std::size_t>(where[j].second);
+        if (w.track_ids[i] >= 0) dropped_links_[w.track_ids[i]] = w.point_ids[i];
+        w.point_ids[i] = kNoMapPoint;
         ++result->cameras[where[j].first].ba_outliers;
       }
       result->map_inliers = report.num_inliers;

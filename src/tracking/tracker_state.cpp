@@ -282,7 +282,8 @@ bool Tracker::sync_with_map(LocalMap* local) {
       const KeyFrameCamera& c = f->cameras[k];
       for (std::size_t i = 0; i < c.point_ids.size() && i < c.track_ids.size(); ++i) {
         if (c.point_ids[i] == kNoMapPoint || c.track_ids[i] < 0) continue;
-        if (dropped_links_.count(c.track_ids[i]) != 0) continue;
+        const auto dropped = dropped_links_.find(c.track_ids[i]);
+        if (dropped != dropped_links_.end() && dropped->second == c.point_ids[i]) continue;
         const auto it = by_track[k].find(c.track_ids[i]);
         if (it == by_track[k].end()) continue;
         MapPointId& mine = last_.cameras[k].point_ids[it->second];

@@ -15,8 +15,9 @@ namespace geoflow {
 
 // One camera's tracks of this frame while they are being built.
 struct TrackerCameraWork {
-  std::vector<Eigen::Vector2f> prev_uv, seeds, predicted, flowed_uv;
+  std::vector<Eigen::Vector2f> prev_uv, fallback, seeds, predicted, flowed_uv;
   std::vector<uint8_t> guided, ok;
+  std::vector<uint8_t> guide_failed;  // guided flow failed; flowed again as a 2D track
   std::vector<Keypoint> keypoints;
   std::vector<int64_t> track_ids;  // -1: a new track, id assigned after all cameras
   std::vector<MapPointId> point_ids;

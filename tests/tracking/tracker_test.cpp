@@ -31,6 +31,7 @@ class GroundTruthInitializer : public TrackerInitializer {
         velocity_error_(velocity_error) {}
 
   int link_every = 1;  // keypoint j gets its map point when j % link_every == 0 (others stay 2D)
+  int corrupt_every = 0;  // > 0: the point of every such keypoint is moved 30 cm sideways
   ImuBias bias;        // the bias estimate handed to the tracker
 
   bool initialize(const MultiFrame& input, Frame* frame, Map* map, bool* imu_initialized) override {
@@ -57,6 +58,10 @@ class GroundTruthInitializer : public TrackerInitializer {
         if (j % link_every != 0) continue;
         auto p = std::make_unique<MapPoint>();
         if (!scene_.surface_point(i, k, c.keypoints[j].uv.cast<double>(), &p->P_w)) continue;
+        if (corrupt_every > 0 && j % corrupt_every == 0) {
+          const Eigen::Vector3d ray = p->P_w - (kf->T_w_b * scene_.rig().T_b_c(k)).translation();
+          p->P_w += 0.3 * ray.cross(Eigen::Vector3d::UnitZ() + 0.3 * Eigen::Vector3d::UnitX()).normalized();
+        }
         kc.point_ids[j] = map->add_point(std::move(p));
       }
       c.point_ids = kc.point_ids;
@@ -100,6 +105,7 @@ struct RunSetup {
   int threads = 1;
   bool noisy_imu = false;
   int link_every = 1;
+  int corrupt_every = 0;
   // Called after frame i was tracked (the test's stand-in for the mapper); may edit the map,
   // and returns the body pose the truth becomes in the (possibly moved) world.
   std::function<void(std::size_t, Tracker*, Map*)> after_frame;
@@ -119,6 +125,7 @@ TrackerRun run_tracker(const RunSetup& s) {
   options.threads = s.threads;
   GroundTruthInitializer init(scene, s.init_at, s.imu_initialized, s.velocity_error);
   init.link_every = s.link_every;
+  init.corrupt_every = s.corrupt_every;
   if (s.noisy_imu) init.bias = scene.noisy_bias(s.init_at);
   Tracker tracker(*rig, orb, options, scene.imu_noise(), &map, &init);
   TrackerRun run;
@@ -474,6 +481,50 @@ TEST(Tracker, SwitchesToTheImuWhenTheMapperInitialisesIt) {
     EXPECT_LT(run.position_error[i], 0.01) << i;
     EXPECT_LT(run.rotation_error[i], 0.2) << i;
   }
+}
+
+TEST(Tracker, RejectedLinksAreNotReadoptedButANewPointIs) {
+  // Every 10th map point is 30 cm off: its tracks lose the link in stage 1 / motion BA and do
+  // not pick the bad point up again from the keyframe; once the "mapper" replaces it with a
+  // good point on the same keypoint, the track takes that one.
+  const test::SimScene& scene = test::shared_fisheye_scene();
+  RunSetup s;
+  s.start = s.init_at = moving();
+  s.frames = 5;
+  s.corrupt_every = 10;
+  int replaced = 0;
+  s.after_frame = [&](std::size_t i, Tracker*, Map* map) {
+    if (i != s.start + 2) return;
+    const KeyFrameId kf_id = map->newest_keyframe();
+    for (std::size_t k = 0; k < 3; ++k) {
+      const KeyFrameCamera& c = map->keyframe(kf_id)->cameras[k];
+      for (std::size_t j = 0; j < c.size(); j += 10) {
+        if (c.point_ids[j] == kNoMapPoint) continue;
+        map->erase_point(c.point_ids[j]);
+        auto p = std::make_unique<MapPoint>();
+        if (!scene.surface_point(s.start, k, c.features.keypoints[j].uv.cast<double>(), &p->P_w)) continue;
+        map->add_observation(map->add_point(std::move(p)), kf_id, static_cast<int>(k), static_cast<int>(j));
+        ++replaced;
+      }
+    }
+  };
+  const TrackerRun run = run_tracker(s);
+  ASSERT_GT(replaced, 40);
+  int rejected = 0;
+  for (const CameraTrackingStats& c : run.results[1].cameras) {
+    rejected += c.stage1_rejected + c.ba_outliers + c.epipolar_rejected;
+  }
+  EXPECT_GE(rejected, replaced * 9 / 10);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const CameraTrackingStats& c1 = run.results[1].cameras[k];
+    const CameraTrackingStats& c2 = run.results[2].cameras[k];
+    const CameraTrackingStats& c3 = run.results[3].cameras[k];
+    EXPECT_LT(c2.map_points, 0.93 * c2.tracks) << k;  // not re-adopted
+    EXPECT_LE(c2.stage1_rejected + c2.ba_outliers, 2) << k;  // so not rejected again
+    EXPECT_GT(c3.map_points, 0.97 * c3.tracks) << k;  // the new points are taken
+    EXPECT_GT(c1.tracks, 100) << k;
+  }
+  for (std::size_t i = 1; i < run.results.size(); ++i) EXPECT_LT(run.position_error[i], 0.01) << i;
 }
 
 }  // namespace
