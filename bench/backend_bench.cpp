@@ -32,8 +32,9 @@ MotionOnlyBaProblem motion_problem(const test::BaScenario& sc, int k, bool with_
   MotionOnlyBaProblem p;
   p.rig = sc.problem.rig;
   p.frame = sc.truth[k];
-  p.frame.T_w_b = SE3(p.frame.T_w_b.rotation() * so3_exp(5.0 * M_PI / 180.0 * test::random_unit(rng)),
-                      p.frame.T_w_b.translation() + 0.10 * test::random_unit(rng));
+  p.frame.T_w_b =
+      SE3(p.frame.T_w_b.rotation() * so3_exp(5.0 * M_PI / 180.0 * test::random_unit(rng)),
+          p.frame.T_w_b.translation() + 0.10 * test::random_unit(rng));
   p.frame.bias = ImuBias();
   for (const BaObservation& ob : sc.problem.observations) {
     if (ob.keyframe != k) continue;
@@ -82,7 +83,8 @@ void BM_LocalBa(benchmark::State& state) {
   o.rounds = 2;
   o.max_iterations = 10;
   o.max_solver_time_s = 10.0;
-  o.linear_solver = state.range(0) == 0 ? BaLinearSolver::kDenseSchur : BaLinearSolver::kSparseSchur;
+  o.linear_solver =
+      state.range(0) == 0 ? BaLinearSolver::kDenseSchur : BaLinearSolver::kSparseSchur;
   BaReport r;
   for (auto _ : state) {
     state.PauseTiming();
@@ -94,7 +96,8 @@ void BM_LocalBa(benchmark::State& state) {
   state.counters["keyframes"] = r.num_free_keyframes;
   state.counters["points"] = r.num_free_points;
   state.counters["observations"] = r.num_used;
-  state.counters["obs_per_camera"] = double(r.num_used) / (3.0 * (r.num_free_keyframes + r.num_fixed_keyframes));
+  state.counters["obs_per_camera"] =
+      double(r.num_used) / (3.0 * (r.num_free_keyframes + r.num_fixed_keyframes));
   state.counters["lm_iterations"] = r.iterations;
 }
 BENCHMARK(BM_LocalBa)->Arg(0)->Arg(1)->ArgNames({"sparse"})->Unit(benchmark::kMillisecond);

@@ -86,10 +86,10 @@ struct BaOptions {
   // rejection uses the 99.5 % quantiles: ORB-SLAM's 5.991 for both would discard one good
   // observation in twenty every round (and cap the flags' precision at ~0.7 with 10 % outliers).
   int rounds = 2;
-  double huber_chi2_2dof = 5.991;    // 95 %, 2 degrees of freedom
-  double huber_chi2_3dof = 7.815;    // 95 %, 3 degrees of freedom (with depth)
-  double outlier_chi2_2dof = 10.597; // 99.5 %, 2 degrees of freedom
-  double outlier_chi2_3dof = 12.838; // 99.5 %, 3 degrees of freedom
+  double huber_chi2_2dof = 5.991;     // 95 %, 2 degrees of freedom
+  double huber_chi2_3dof = 7.815;     // 95 %, 3 degrees of freedom (with depth)
+  double outlier_chi2_2dof = 10.597;  // 99.5 %, 2 degrees of freedom
+  double outlier_chi2_3dof = 12.838;  // 99.5 %, 3 degrees of freedom
   bool robust_last_round = true;
   // Observations closer than this to the camera model's field-of-view limit sit out the next
   // round (without being flagged): a point at a fisheye's rim would flip in and out of the valid
@@ -124,8 +124,8 @@ struct BaReport {
   double initial_cost = 0.0;  // Ceres cost (1/2 sum of robustified squares) of the first round
   double final_cost = 0.0;    // of the last round
   double solve_time_s = 0.0;
-  bool converged = false;     // the last round reached a Ceres convergence criterion
-  int gauge_keyframe = -1;    // a keyframe whose pose was fixed for the gauge (-1: none needed)
+  bool converged = false;   // the last round reached a Ceres convergence criterion
+  int gauge_keyframe = -1;  // a keyframe whose pose was fixed for the gauge (-1: none needed)
   std::string message;
 };
 

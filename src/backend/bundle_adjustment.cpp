@@ -33,8 +33,8 @@ void validate(const BaProblem& p, const BaOptions& o) {
   const int nc = static_cast<int>(p.rig->size());
   for (std::size_t i = 0; i < p.observations.size(); ++i) {
     const BaObservation& ob = p.observations[i];
-    if (ob.keyframe < 0 || ob.keyframe >= nk || ob.point < 0 || ob.point >= np ||
-        ob.camera < 0 || ob.camera >= nc || ob.octave < 0 || !ob.uv.allFinite()) {
+    if (ob.keyframe < 0 || ob.keyframe >= nk || ob.point < 0 || ob.point >= np || ob.camera < 0 ||
+        ob.camera >= nc || ob.octave < 0 || !ob.uv.allFinite()) {
       throw Error("bundle adjustment: observation " + std::to_string(i) +
                   " has an invalid keyframe, point, camera, octave or pixel");
     }
@@ -195,7 +195,8 @@ BaReport solve(BaProblem* p, std::vector<Role> kf, std::vector<Role> pt, const B
       double* x = s.pose[k].data();
       if (!problem.HasParameterBlock(x)) {
         problem.AddParameterBlock(x, kPoseParamSize, &se3_manifold);
-        if (kf[k] != Role::kFree || k == report.gauge_keyframe) problem.SetParameterBlockConstant(x);
+        if (kf[k] != Role::kFree || k == report.gauge_keyframe)
+          problem.SetParameterBlockConstant(x);
       }
       return x;
     };
@@ -214,8 +215,8 @@ BaReport solve(BaProblem* p, std::vector<Role> kf, std::vector<Role> pt, const B
       double* pose = pose_block(ob.keyframe);
       double* point = vector_block(s.P[ob.point], pt[ob.point] != Role::kFree);
       if (with_depth[i]) {
-        problem.AddResidualBlock(new ReprojectionDepthFactor(rig, meas[i]), robust ? &huber3 : nullptr,
-                                 pose, point);
+        problem.AddResidualBlock(new ReprojectionDepthFactor(rig, meas[i]),
+                                 robust ? &huber3 : nullptr, pose, point);
       } else {
         problem.AddResidualBlock(new ReprojectionFactor(rig, meas[i]), robust ? &huber2 : nullptr,
                                  pose, point);

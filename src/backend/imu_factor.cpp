@@ -24,8 +24,8 @@ ImuFactor::ImuFactor(const PreintegratedImu& preintegration, const Eigen::Vector
   // the eigen-decomposition square root should rounding still make it indefinite.
   const Matrix15d information = preintegration_.information();
   const Eigen::LLT<Matrix15d> llt(information);
-  sqrt_info_ = llt.info() == Eigen::Success ? Matrix15d(llt.matrixU())
-                                            : preintegration_.sqrt_information();
+  sqrt_info_ =
+      llt.info() == Eigen::Success ? Matrix15d(llt.matrixU()) : preintegration_.sqrt_information();
 }
 
 bool ImuFactor::Evaluate(double const* const* parameters, double* residuals,
@@ -51,10 +51,9 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals,
     const Eigen::Matrix<double, 15, 6> Jw = sqrt_info_ * J.pose_j;
     lift_pose_jacobian<15>(Jw, parameters[4], jacobians[4]);
   }
-  const Eigen::Matrix<double, 15, 3>* blocks3[8] = {nullptr,         &J.velocity_i,
-                                                   &J.gyro_bias_i,  &J.accel_bias_i,
-                                                   nullptr,         &J.velocity_j,
-                                                   &J.gyro_bias_j,  &J.accel_bias_j};
+  const Eigen::Matrix<double, 15, 3>* blocks3[8] = {nullptr,         &J.velocity_i,  &J.gyro_bias_i,
+                                                    &J.accel_bias_i, nullptr,        &J.velocity_j,
+                                                    &J.gyro_bias_j,  &J.accel_bias_j};
   for (int b = 0; b < 8; ++b) {
     if (blocks3[b] == nullptr || jacobians[b] == nullptr) continue;
     Eigen::Map<Block3> out(jacobians[b]);

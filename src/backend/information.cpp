@@ -35,9 +35,9 @@ Eigen::Matrix<double, N, N> sqrt_information_from_covariance(
   return sqrt_information<N>(information);
 }
 
-#define GEOFLOW_INSTANTIATE_SQRT_INFORMATION(N)                                               \
+#define GEOFLOW_INSTANTIATE_SQRT_INFORMATION(N)                                                 \
   template Eigen::Matrix<double, N, N> sqrt_information<N>(const Eigen::Matrix<double, N, N>&); \
-  template Eigen::Matrix<double, N, N> sqrt_information_from_covariance<N>(                    \
+  template Eigen::Matrix<double, N, N> sqrt_information_from_covariance<N>(                     \
       const Eigen::Matrix<double, N, N>&);
 
 GEOFLOW_INSTANTIATE_SQRT_INFORMATION(1)

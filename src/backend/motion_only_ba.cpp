@@ -84,15 +84,16 @@ MotionOnlyBaReport motion_only_bundle_adjustment(MotionOnlyBaProblem* p, const B
                                             r, nullptr, nullptr);
       const double chi2 = r[0] * r[0] + r[1] * r[1] + (with_depth[i] ? r[2] * r[2] : 0.0);
       report.outlier[i] = !ok || chi2 > (with_depth[i] ? o.outlier_chi2_3dof : o.outlier_chi2_2dof);
-      active[i] = !report.outlier[i] && inside_field_of_view(rig, meas[i].camera, T,
-                                                             p->observations[i].P_w, o.fov_margin_rad);
+      active[i] =
+          !report.outlier[i] &&
+          inside_field_of_view(rig, meas[i].camera, T, p->observations[i].P_w, o.fov_margin_rad);
     }
   };
   {
     const SE3 T = pose_from_params(cur.pose.data());
     for (std::size_t i = 0; i < no; ++i) {
-      active[i] = inside_field_of_view(rig, meas[i].camera, T, p->observations[i].P_w,
-                                       o.fov_margin_rad);
+      active[i] =
+          inside_field_of_view(rig, meas[i].camera, T, p->observations[i].P_w, o.fov_margin_rad);
       report.outlier[i] = !active[i];
     }
   }
@@ -186,7 +187,8 @@ MotionOnlyBaReport motion_only_bundle_adjustment(MotionOnlyBaProblem* p, const B
       problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs);
       Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
       for (int r = 0; r < crs.num_rows; ++r) {
-        for (int idx = crs.rows[r]; idx < crs.rows[r + 1]; ++idx) J(r, crs.cols[idx]) = crs.values[idx];
+        for (int idx = crs.rows[r]; idx < crs.rows[r + 1]; ++idx)
+          J(r, crs.cols[idx]) = crs.values[idx];
       }
       const Eigen::MatrixXd H = J.transpose() * J;
       const int n_cur = with_imu ? 15 : 6;

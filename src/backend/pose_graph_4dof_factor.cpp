@@ -35,8 +35,7 @@ PoseGraph4DofFactor* PoseGraph4DofFactor::from_relative_pose(const Eigen::Matrix
   const double yaw_i = yaw_of(R_w_i);
   const Eigen::Matrix3d R_rp = rotation_about_z(yaw_i).transpose() * R_w_i;
   const double yaw_j = yaw_of(R_w_i * T_i_j.rotation());
-  return new PoseGraph4DofFactor(R_rp, T_i_j.translation(), wrap_angle(yaw_j - yaw_i),
-                                 information);
+  return new PoseGraph4DofFactor(R_rp, T_i_j.translation(), wrap_angle(yaw_j - yaw_i), information);
 }
 
 bool PoseGraph4DofFactor::Evaluate(double const* const* parameters, double* residuals,

@@ -21,8 +21,7 @@ bool PosePriorFactor::Evaluate(double const* const* parameters, double* residual
   return true;
 }
 
-VelocityBiasPriorFactor::VelocityBiasPriorFactor(const Vector9d& prior,
-                                                 const Matrix9d& information)
+VelocityBiasPriorFactor::VelocityBiasPriorFactor(const Vector9d& prior, const Matrix9d& information)
     : prior_(prior), sqrt_info_(sqrt_information<9>(information)) {}
 
 bool VelocityBiasPriorFactor::Evaluate(double const* const* parameters, double* residuals,
@@ -43,7 +42,8 @@ bool VelocityBiasPriorFactor::Evaluate(double const* const* parameters, double* 
   return true;
 }
 
-InertialStatePriorFactor::InertialStatePriorFactor(const SE3& T_prior, const Vector9d& v_bg_ba_prior,
+InertialStatePriorFactor::InertialStatePriorFactor(const SE3& T_prior,
+                                                   const Vector9d& v_bg_ba_prior,
                                                    const Matrix15d& information)
     : T_prior_inverse_(T_prior.inverse()),
       v_bg_ba_prior_(v_bg_ba_prior),
@@ -62,8 +62,7 @@ bool InertialStatePriorFactor::Evaluate(double const* const* parameters, double*
   r_out = sqrt_info_ * r;
   if (!jacobians) return true;
   if (jacobians[0]) {
-    const Eigen::Matrix<double, 15, 6> J =
-        sqrt_info_.leftCols<6>() * se3_right_jacobian_inverse(e);
+    const Eigen::Matrix<double, 15, 6> J = sqrt_info_.leftCols<6>() * se3_right_jacobian_inverse(e);
     lift_pose_jacobian<15>(J, parameters[0], jacobians[0]);
   }
   for (int b = 0; b < 3; ++b) {

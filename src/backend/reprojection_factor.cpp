@@ -153,8 +153,8 @@ FixedPointReprojectionDepthFactor::FixedPointReprojectionDepthFactor(
   require_depth(m_);
 }
 
-bool FixedPointReprojectionDepthFactor::Evaluate(double const* const* parameters,
-                                                 double* residuals, double** jacobians) const {
+bool FixedPointReprojectionDepthFactor::Evaluate(double const* const* parameters, double* residuals,
+                                                 double** jacobians) const {
   return evaluate_fixed_point<3>(rig_, m_, P_w_, parameters, residuals, jacobians);
 }
 

@@ -10,7 +10,7 @@
 
 namespace geoflow {
 
-constexpr int kPoseParamSize = 7;   // ambient: translation then Eigen's quaternion coeffs (x y z w)
+constexpr int kPoseParamSize = 7;  // ambient: translation then Eigen's quaternion coeffs (x y z w)
 constexpr int kPoseTangentSize = 6;
 
 using PoseParams = Eigen::Matrix<double, kPoseParamSize, 1>;

@@ -24,9 +24,9 @@ struct BaScenarioOptions {
   double keyframe_interval_s = 0.3;
   double first_keyframe_s = 3.0;  // after the handheld trajectory's static start and blend
   int num_landmarks = 450;
-  double pixel_sigma0 = 1.0;      // noise at octave 0 (matches BaOptions::sigma0_px)
+  double pixel_sigma0 = 1.0;  // noise at octave 0 (matches BaOptions::sigma0_px)
   double scale_factor = 1.2;
-  int max_octave = 2;             // octaves 0..max_octave
+  int max_octave = 2;  // octaves 0..max_octave
   double outlier_fraction = 0.0;
   bool with_imu = true;
   double gyro_bias_norm = 0.02;   // rad/s
@@ -36,19 +36,19 @@ struct BaScenarioOptions {
   // Initial values: pose perturbation of exactly these magnitudes in random directions.
   double pose_error_m = 0.10;
   double pose_error_rad = 5.0 * M_PI / 180.0;
-  double point_error_m = 0.05;    // Gaussian per axis
-  double velocity_error = 0.1;    // m/s Gaussian per axis
-  int num_fixed_keyframes = 3;    // the oldest ones keep ground truth and `fixed` (older
-                                  // covisible keyframes of a local BA)
+  double point_error_m = 0.05;  // Gaussian per axis
+  double velocity_error = 0.1;  // m/s Gaussian per axis
+  int num_fixed_keyframes = 3;  // the oldest ones keep ground truth and `fixed` (older
+                                // covisible keyframes of a local BA)
   bool imu_edges_to_fixed = false;
 };
 
 struct BaScenario {
   std::unique_ptr<FeatureScenario> feature;  // the simulator's scenario (owns the rig)
-  BaProblem problem;                 // initial values, fixed flags
-  std::vector<BaKeyframe> truth;     // ground-truth keyframe states (with true biases)
+  BaProblem problem;                         // initial values, fixed flags
+  std::vector<BaKeyframe> truth;             // ground-truth keyframe states (with true biases)
   std::vector<Eigen::Vector3d> true_points;
-  std::vector<bool> true_outlier;    // per observation
+  std::vector<bool> true_outlier;  // per observation
 };
 
 inline Eigen::Vector3d random_unit(std::mt19937_64& rng) {
@@ -82,10 +82,13 @@ inline BaScenario make_ba_scenario(const BaScenarioOptions& o) {
   std::normal_distribution<double> n01(0.0, 1.0);
 
   // Keyframes from first_keyframe_s on (after the handheld start's rest and blend).
-  const int64_t t_first = fs.trajectory->start_ns() + static_cast<int64_t>(1e9 * o.first_keyframe_s);
+  const int64_t t_first =
+      fs.trajectory->start_ns() + static_cast<int64_t>(1e9 * o.first_keyframe_s);
   std::vector<int> kf_index(fs.keyframes.size(), -1);
   for (std::size_t i = 0; i < fs.keyframes.size(); ++i) {
-    if (fs.keyframes[i].t_ns + 1000 < t_first || static_cast<int>(sc.truth.size()) >= o.num_keyframes) continue;
+    if (fs.keyframes[i].t_ns + 1000 < t_first ||
+        static_cast<int>(sc.truth.size()) >= o.num_keyframes)
+      continue;
     kf_index[i] = static_cast<int>(sc.truth.size());
     BaKeyframe f;
     f.t_ns = fs.keyframes[i].t_ns;
@@ -152,16 +155,16 @@ struct PoseErrors {
 };
 
 // Errors over keyframes [first, end) against ground truth (no alignment: the gauge is fixed).
-inline PoseErrors pose_errors(const std::vector<BaKeyframe>& est, const std::vector<BaKeyframe>& truth,
-                              std::size_t first = 0) {
+inline PoseErrors pose_errors(const std::vector<BaKeyframe>& est,
+                              const std::vector<BaKeyframe>& truth, std::size_t first = 0) {
   PoseErrors e;
   double sp = 0.0, sr = 0.0;
   std::size_t n = 0;
   for (std::size_t k = first; k < est.size(); ++k, ++n) {
     sp += (est[k].T_w_b.translation() - truth[k].T_w_b.translation()).squaredNorm();
-    const double ang = so3_log(Eigen::Matrix3d(truth[k].T_w_b.rotation().transpose() *
-                                               est[k].T_w_b.rotation()))
-                           .norm();
+    const double ang =
+        so3_log(Eigen::Matrix3d(truth[k].T_w_b.rotation().transpose() * est[k].T_w_b.rotation()))
+            .norm();
     sr += ang * ang;
   }
   if (n == 0) return e;

@@ -6,12 +6,12 @@
 #include <random>
 
 #include "backend/information.h"
+#include "backend/jacobian_check.h"
 #include "backend/pose_graph_4dof_factor.h"
 #include "backend/prior_factors.h"
 #include "backend/relative_pose_factor.h"
 #include "backend/reprojection_factor.h"
 #include "backend/se3_manifold.h"
-#include "backend/jacobian_check.h"
 #include "backend/test_rigs.h"
 #include "common/error.h"
 #include "geometry/so3.h"
@@ -105,10 +105,12 @@ TEST(ReprojectionFactor, JacobiansMatchNumericBeyondNinetyDegreesOfAFisheye) {
   int checked = 0;
   for (int trial = 0; trial < 200 && checked < 20; ++trial) {
     const SE3 T_w_b = SE3::exp(test::random_tangent(rng, 2.0, 1.0));
-    const double theta = (80.0 + 15.0 * std::uniform_real_distribution<double>(0, 1)(rng)) * M_PI / 180.0;
+    const double theta =
+        (80.0 + 15.0 * std::uniform_real_distribution<double>(0, 1)(rng)) * M_PI / 180.0;
     const double az = std::uniform_real_distribution<double>(-M_PI, M_PI)(rng);
-    const Eigen::Vector3d p_c = 2.5 * Eigen::Vector3d(std::sin(theta) * std::cos(az),
-                                                      std::sin(theta) * std::sin(az), std::cos(theta));
+    const Eigen::Vector3d p_c =
+        2.5 * Eigen::Vector3d(std::sin(theta) * std::cos(az), std::sin(theta) * std::sin(az),
+                              std::cos(theta));
     const Eigen::Vector3d P_w = T_w_b * (rig.T_b_c(1) * p_c);
     if (!inside_field_of_view(rig, 1, T_w_b, P_w, 1e-3)) continue;
     ReprojectionMeasurement m;
@@ -187,9 +189,8 @@ TEST(RelativePoseFactor, JacobiansMatchNumeric) {
     // A measurement near the true relative pose, so the residual is realistic but not zero.
     const SE3 T_i_j_meas = (T_w_i.inverse() * T_w_j).boxplus(test::random_tangent(rng, 0.2, 0.2));
     RelativePoseFactor f(T_i_j_meas, random_information(rng));
-    const auto e = test::check_jacobians(f, {as_vector(pose_to_params(T_w_i)),
-                                             as_vector(pose_to_params(T_w_j))},
-                                         {&se3, &se3});
+    const auto e = test::check_jacobians(
+        f, {as_vector(pose_to_params(T_w_i)), as_vector(pose_to_params(T_w_j))}, {&se3, &se3});
     EXPECT_LT(e.tangent, 1e-6 * (1.0 + e.scale));
     EXPECT_LT(e.ambient, 1e-6 * (1.0 + e.scale));
   }
@@ -239,7 +240,8 @@ TEST(PriorFactors, InertialStatePriorJacobiansMatchNumeric) {
     const SE3 T_prior = SE3::exp(test::random_tangent(rng, 2.0, 1.0));
     const SE3 T = T_prior.boxplus(test::random_tangent(rng, 0.3, 0.3));
     Eigen::Matrix<double, 15, 15> A = Eigen::Matrix<double, 15, 15>::Random();
-    const Eigen::Matrix<double, 15, 15> info = A * A.transpose() + Eigen::Matrix<double, 15, 15>::Identity();
+    const Eigen::Matrix<double, 15, 15> info =
+        A * A.transpose() + Eigen::Matrix<double, 15, 15>::Identity();
     InertialStatePriorFactor f(T_prior, Vector9d::Random(), info);
     const auto e = test::check_jacobians(
         f, {as_vector(pose_to_params(T)), {0.1, 0.2, 0.3}, {0.01, 0.0, -0.01}, {0.1, -0.1, 0.05}},
@@ -283,7 +285,8 @@ TEST(PoseGraph4DofFactor, JacobiansMatchNumeric) {
     PoseGraph4DofFactor f(R_rp, Eigen::Vector3d(u(rng), u(rng), u(rng)), u(rng),
                           A * A.transpose() + Matrix4d::Identity());
     const auto e = test::check_jacobians(
-        f, {{u(rng), u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng), u(rng)}}, {nullptr, nullptr});
+        f, {{u(rng), u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng), u(rng)}},
+        {nullptr, nullptr});
     EXPECT_LT(e.tangent, 1e-6 * (1.0 + e.scale));
   }
 }
@@ -308,9 +311,9 @@ TEST(PoseGraph4DofFactor, ZeroForTheMeasuredRelativePose) {
 TEST(PoseGraph4DofFactor, YawHelpers) {
   EXPECT_NEAR(wrap_angle(3.5 * M_PI), -0.5 * M_PI, 1e-12);
   EXPECT_NEAR(wrap_angle(-M_PI), M_PI, 1e-12);
-  const Eigen::Matrix3d Rzyx = rotation_about_z(0.7) *
-                               Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitY()).toRotationMatrix() *
-                               Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d Rzyx =
+      rotation_about_z(0.7) * Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+      Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX()).toRotationMatrix();
   EXPECT_NEAR(yaw_of(Rzyx), 0.7, 1e-12);
 }
 

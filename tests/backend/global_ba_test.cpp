@@ -54,10 +54,11 @@ TEST(GlobalBundleAdjustment, VisualInertialReachesTheNoiseLimitedOptimum) {
   const BaReport r = global_bundle_adjustment(&sc.problem, global_options());
   const test::PoseErrors e = test::pose_errors(sc.problem.keyframes, sc.truth, 1);
   const test::PoseErrors to_oracle = test::pose_errors(sc.problem.keyframes, oracle.keyframes, 1);
-  std::printf("global VI-BA: pos %.4f -> %.4f m, rot %.3f -> %.4f deg, median point error %.4f -> "
-              "%.4f m; from the ground-truth-started optimum: %.5f m, %.5f deg\n",
-              e0.position_rmse_m, e.position_rmse_m, e0.rotation_rmse_deg, e.rotation_rmse_deg, p0,
-              point_median_error(sc), to_oracle.position_rmse_m, to_oracle.rotation_rmse_deg);
+  std::printf(
+      "global VI-BA: pos %.4f -> %.4f m, rot %.3f -> %.4f deg, median point error %.4f -> "
+      "%.4f m; from the ground-truth-started optimum: %.5f m, %.5f deg\n",
+      e0.position_rmse_m, e.position_rmse_m, e0.rotation_rmse_deg, e.rotation_rmse_deg, p0,
+      point_median_error(sc), to_oracle.position_rmse_m, to_oracle.rotation_rmse_deg);
   EXPECT_EQ(r.num_free_keyframes, 15);
   EXPECT_LT(e.position_rmse_m, 0.25 * e0.position_rmse_m);
   EXPECT_LT(e.rotation_rmse_deg, 0.2);

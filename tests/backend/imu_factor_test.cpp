@@ -1,10 +1,11 @@
 // The IMU factor: analytic Jacobians (all eight blocks, through the SE3 manifold) against
 // central differences, zero residual at consistent states, and Mahalanobis whitening.
+#include "backend/imu_factor.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
 
-#include "backend/imu_factor.h"
 #include "backend/jacobian_check.h"
 #include "backend/se3_manifold.h"
 #include "backend/test_rigs.h"

@@ -45,10 +45,11 @@ TEST(LocalBundleAdjustment, VisualInertialConvergesAndRecoversBiases) {
     bg_true = std::max(bg_true, sc.truth[k].bias.b_g.norm());
     ba_true = std::max(ba_true, sc.truth[k].bias.b_a.norm());
   }
-  std::printf("pos %.4f m rot %.4f deg  |bg err| %.5f of %.5f  |ba err| %.4f of %.4f  v %.4f  "
-              "iters %d time %.3f s\n",
-              e.position_rmse_m, e.rotation_rmse_deg, bg_err, bg_true, ba_err, ba_true, v_err,
-              r.iterations, r.solve_time_s);
+  std::printf(
+      "pos %.4f m rot %.4f deg  |bg err| %.5f of %.5f  |ba err| %.4f of %.4f  v %.4f  "
+      "iters %d time %.3f s\n",
+      e.position_rmse_m, e.rotation_rmse_deg, bg_err, bg_true, ba_err, ba_true, v_err, r.iterations,
+      r.solve_time_s);
   EXPECT_LT(bg_err, 0.2 * bg_true);
   EXPECT_LT(ba_err, 0.5 * ba_true);
   EXPECT_LT(v_err, 0.02);

@@ -1,12 +1,13 @@
 // Motion-only BA on the simulated 3-fisheye rig: a perturbed pose is recovered against fixed
 // points, with outliers flagged; with the IMU to a fixed previous keyframe, and chained with a
 // prior on the previous frame (the marginal information the previous call returned).
+#include "backend/motion_only_ba.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
 
 #include "backend/ba_scenario.h"
-#include "backend/motion_only_ba.h"
 #include "common/error.h"
 #include "geometry/so3.h"
 
@@ -17,8 +18,9 @@ MotionOnlyBaProblem frame_problem(const test::BaScenario& sc, int k, std::mt1993
   MotionOnlyBaProblem p;
   p.rig = sc.problem.rig;
   p.frame = sc.truth[k];
-  p.frame.T_w_b = SE3(p.frame.T_w_b.rotation() * so3_exp(5.0 * M_PI / 180.0 * test::random_unit(rng)),
-                      p.frame.T_w_b.translation() + 0.10 * test::random_unit(rng));
+  p.frame.T_w_b =
+      SE3(p.frame.T_w_b.rotation() * so3_exp(5.0 * M_PI / 180.0 * test::random_unit(rng)),
+          p.frame.T_w_b.translation() + 0.10 * test::random_unit(rng));
   p.frame.v_w += 0.1 * test::random_unit(rng);
   p.frame.bias = ImuBias();
   for (const BaObservation& ob : sc.problem.observations) {
@@ -77,8 +79,9 @@ TEST(MotionOnlyBundleAdjustment, RecoversPerturbedPoseAndFlagsOutliers) {
       fn += !r.outlier[i] && truth[i];
     }
     ASSERT_EQ(r.information.rows(), 6);
-    EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(r.information).eigenvalues().minCoeff(),
-              0.0);
+    EXPECT_GT(
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(r.information).eigenvalues().minCoeff(),
+        0.0);
   }
   const double precision = double(tp) / std::max(1, tp + fp);
   const double recall = double(tp) / std::max(1, tp + fn);

@@ -1,10 +1,11 @@
 // Pose-graph optimisation: a loop with injected drift (yaw + translation for 4-DoF, full SE(3)
 // for 6-DoF) is corrected by loop edges; 4-DoF keeps every node's roll and pitch.
+#include "backend/pose_graph.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "backend/pose_graph.h"
 #include "backend/pose_graph_4dof_factor.h"
 #include "common/error.h"
 #include "geometry/so3.h"
@@ -21,7 +22,9 @@ std::vector<SE3> loop_ground_truth() {
   for (int k = 0; k < kNodes; ++k) {
     // The whole loop except its very end, so the last node is near (but not at) the first.
     const double s = 0.97 * k / (kNodes - 1);
-    gt.push_back(traj->at(traj->start_ns() + static_cast<int64_t>(s * (traj->end_ns() - traj->start_ns()))).T_w_b);
+    gt.push_back(
+        traj->at(traj->start_ns() + static_cast<int64_t>(s * (traj->end_ns() - traj->start_ns())))
+            .T_w_b);
   }
   return gt;
 }
@@ -37,7 +40,8 @@ double position_rmse(const std::vector<PoseGraphNode>& nodes, const std::vector<
 double rotation_rmse_deg(const std::vector<PoseGraphNode>& nodes, const std::vector<SE3>& gt) {
   double s = 0.0;
   for (std::size_t k = 0; k < gt.size(); ++k) {
-    s += so3_log(Eigen::Matrix3d(gt[k].rotation().transpose() * nodes[k].T_w_b.rotation())).squaredNorm();
+    s += so3_log(Eigen::Matrix3d(gt[k].rotation().transpose() * nodes[k].T_w_b.rotation()))
+             .squaredNorm();
   }
   return std::sqrt(s / gt.size()) * 180.0 / M_PI;
 }
@@ -78,9 +82,9 @@ std::vector<PoseGraphNode> dead_reckoning(const std::vector<SE3>& gt, bool four_
     if (four_dof) {
       const Eigen::Matrix3d Rz = rotation_about_z(0.15 * M_PI / 180.0);
       const Eigen::Vector3d t0 = nodes[k].T_w_b.translation();
-      nodes[k + 1].T_w_b =
-          SE3(Eigen::Matrix3d(Rz * next.rotation()),
-              Eigen::Vector3d(t0 + Rz * (next.translation() - t0) + Eigen::Vector3d(0.01, -0.006, 0.004)));
+      nodes[k + 1].T_w_b = SE3(Eigen::Matrix3d(Rz * next.rotation()),
+                               Eigen::Vector3d(t0 + Rz * (next.translation() - t0) +
+                                               Eigen::Vector3d(0.01, -0.006, 0.004)));
     } else {
       nodes[k + 1].T_w_b = next * SE3::exp(xi);
     }
@@ -104,8 +108,10 @@ TEST(PoseGraph, FourDofCorrectsYawAndTranslationDrift) {
   EXPECT_LT(rotation_rmse_deg(nodes, gt), 0.2 * rotation_rmse_deg(before, gt));
   // Roll and pitch (the yaw-free part of the rotation) did not change.
   for (int k = 0; k < kNodes; ++k) {
-    const Eigen::Matrix3d a = rotation_about_z(-yaw_of(before[k].T_w_b.rotation())) * before[k].T_w_b.rotation();
-    const Eigen::Matrix3d b = rotation_about_z(-yaw_of(nodes[k].T_w_b.rotation())) * nodes[k].T_w_b.rotation();
+    const Eigen::Matrix3d a =
+        rotation_about_z(-yaw_of(before[k].T_w_b.rotation())) * before[k].T_w_b.rotation();
+    const Eigen::Matrix3d b =
+        rotation_about_z(-yaw_of(nodes[k].T_w_b.rotation())) * nodes[k].T_w_b.rotation();
     EXPECT_LT((a - b).norm(), 1e-9);
   }
   EXPECT_EQ(r.gauge_node, -1);

@@ -19,10 +19,11 @@ inline Rig make_mixed_test_rig() {
   R_b_front << 0, 0, 1, -1, 0, 0, 0, -1, 0;
   const Eigen::Matrix3d R_left = so3_exp(Eigen::Vector3d(0, 0, M_PI / 2)) * R_b_front;
   const Eigen::Matrix3d R_right = so3_exp(Eigen::Vector3d(0, 0, -M_PI / 2)) * R_b_front;
-  rig.add_camera({"cam0",
-                  make_camera_model("pinhole-radtan", 752, 480, {458.654, 457.296, 367.215, 248.375},
-                                    {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05}),
-                  SE3(R_b_front, Eigen::Vector3d(0.10, 0.0, 0.02))});
+  rig.add_camera(
+      {"cam0",
+       make_camera_model("pinhole-radtan", 752, 480, {458.654, 457.296, 367.215, 248.375},
+                         {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05}),
+       SE3(R_b_front, Eigen::Vector3d(0.10, 0.0, 0.02))});
   rig.add_camera({"cam1",
                   make_camera_model("kannala-brandt", 640, 480, {190.0, 190.0, 319.5, 239.5},
                                     {0.01, -0.005, 0.001, -0.0002}),
@@ -48,7 +49,8 @@ inline Eigen::Vector3d random_visible_point(const Rig& rig, std::size_t k, const
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const CameraModel& model = rig.model(k);
   for (;;) {
-    const Eigen::Vector2d uv(20 + u(rng) * (model.width() - 40), 20 + u(rng) * (model.height() - 40));
+    const Eigen::Vector2d uv(20 + u(rng) * (model.width() - 40),
+                             20 + u(rng) * (model.height() - 40));
     Eigen::Vector3d bearing;
     if (!model.unproject(uv, &bearing)) continue;
     if (bearing.z() < 0.2) continue;  // keep clear of the fisheye's rim
