@@ -68,6 +68,13 @@ struct CameraTrackingStats {
   bool lost = false;  // fewer than min_tracked_per_camera tracks
 };
 
+// The output frame, per camera: flowed tracks first (in the previous frame's order, minus the
+// lost ones), then re-attached map points, then new detections. point_ids are the map-point
+// links that passed Stage 1 and motion-only BA (rejected links are kNoMapPoint: the track goes
+// on as a 2D track). inlier is false only for 2D tracks no geometric check could verify (too
+// few tracks in that camera for Stage 2); Stage 2 outliers are cut, not returned. Keypoints
+// keep the octave they were detected on. Before initialisation T_w_b has the gyro rotation and
+// no translation; while lost it is the IMU (or constant-velocity) coasting estimate.
 struct TrackingResult {
   TrackingState state = TrackingState::kNotInitialized;
   Frame frame;                // this frame: state, tracks, map links, imu_from_keyframe
