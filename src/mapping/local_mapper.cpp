@@ -532,6 +532,10 @@ void LocalMapper::try_imu_initialization() {
     for (KeyFrameId k : chain) previous.velocities.push_back(map_->keyframe(k)->v_w);
     previous.bias = map_->keyframe(newest)->bias;
     opt.prior_bias = previous.bias;
+    // The bias stays near the VI-BA's estimate: with a loose prior the inertial-only solve
+    // trades accelerometer bias for scale over a few seconds of gentle motion.
+    opt.accel_bias_prior_sigma = options_.imu_refine_bias_prior_sigma;
+    opt.gyro_bias_prior_sigma = options_.imu_refine_bias_prior_sigma;
     result = refine_visual_inertial(keyframes, preintegrations, previous, opt);
   }
   {

@@ -26,6 +26,12 @@
 namespace geoflow {
 
 struct LocalMapperOptions {
+  LocalMapperOptions() {
+    // A loose linear scale (> 5 % relative std) is retried with more keyframes rather than
+    // accepted: a wrong start is not recovered from by the local VI-BA.
+    imu_init.max_scale_relative_std = 0.05;
+  }
+
   // Realtime: keyframes are processed on the mapper's own thread from a queue. Deterministic
   // (false): insert_keyframe processes the keyframe before it returns.
   bool realtime = false;
@@ -69,6 +75,7 @@ struct LocalMapperOptions {
   int imu_init_min_keyframes = 10;
   std::vector<double> imu_refine_at_s = {5.0, 15.0};
   VisualInertialInitOptions imu_init;  // T_b_c and fix_scale are set by the mapper
+  double imu_refine_bias_prior_sigma = 0.01;  // around the current biases, both sensors
   int global_ba_iterations = 20;       // the full VI-BA after (re-)initialisation
 
   TriangulatorOptions triangulation;

@@ -54,6 +54,7 @@ struct FrameOptions {
   double position_noise = 0.0;
   double rotation_noise = 0.0;
   uint64_t seed = 1;
+  int imu_from = -1;  // simulated keyframe the pre-integration starts at (-1: the previous one)
 };
 
 // The frame of simulated keyframe k: every observation of that keyframe as a keypoint with its
@@ -101,12 +102,22 @@ inline Frame make_frame(const FeatureScenario& s, int k, const SyntheticDescript
   for (std::size_t c = 0; c < s.rig.size(); ++c) {
     if (!rows[c].empty()) cv::vconcat(rows[c], f.cameras[c].descriptors);
   }
-  if (options.with_imu && k > 0) {
+  const int from = options.imu_from >= 0 ? options.imu_from : k - 1;
+  if (options.with_imu && k > 0 && from < k) {
     PreintegratedImu pre(ImuBias(), s.noise);
-    pre.add_samples(s.imu.samples, s.keyframes[static_cast<std::size_t>(k - 1)].t_ns, f.t_ns);
+    pre.add_samples(s.imu.samples, s.keyframes[static_cast<std::size_t>(from)].t_ns, f.t_ns);
     f.imu_from_keyframe = pre;
   }
   return f;
+}
+
+// The simulated IMU samples in (t0, t1].
+inline ImuSamples imu_between(const FeatureScenario& s, int64_t t0, int64_t t1) {
+  ImuSamples out;
+  for (const ImuSample& x : s.imu.samples) {
+    if (x.t_ns > t0 && x.t_ns <= t1) out.push_back(x);
+  }
+  return out;
 }
 
 // Landmark index of a map point: the landmark of the track of its first observation.
