@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <random>
+#include <set>
 
 #include "mapping/sim_frames.h"
 #include "sim/rig_presets.h"
@@ -200,6 +202,98 @@ TEST(LocalMapperTest, OutliersAreRemovedFromTheMap) {
   EXPECT_LT(r.outlier_links, 0.01 * injected);
   EXPECT_LT(r.outlier_links, 0.002 * r.links);
   EXPECT_LT(r.max_position_error, 0.01);
+}
+
+// RGB-D without an IMU: a mono camera with depth at every keypoint (1 % noise); depth rows in BA.
+TEST(LocalMapperTest, RgbdKeepsKeyframesWithinACentimetre) {
+  FeatureScenario s = make_scenario(make_mono_pinhole_rig(), 3.0, 0.0, 26);
+  auto rig = std::make_shared<Rig>(s.rig);
+  Map map;
+  map.set_rig(rig);
+  LocalMapperOptions options;
+  options.use_imu = false;
+  options.cull_keyframes = false;
+  LocalMapper mapper(&map, rig, nullptr, options);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n(0.0, 0.01);
+  double max_error = 0.0;
+  for (int k = 0; k < static_cast<int>(s.keyframes.size()); ++k) {
+    test::FrameOptions fo;
+    fo.with_imu = false;
+    fo.position_noise = k == 0 ? 0.0 : 0.02;
+    fo.rotation_noise = k == 0 ? 0.0 : 0.005;
+    Frame f = test::make_frame(s, k, nullptr, fo);
+    const SE3 T_c_w = (s.keyframes[static_cast<std::size_t>(k)].T_w_b * s.rig.T_b_c(0)).inverse();
+    for (std::size_t i = 0; i < f.cameras[0].size(); ++i) {
+      const int landmark = static_cast<int>(f.cameras[0].track_ids[i] % 10'000'000);
+      const double z = (T_c_w * s.landmarks_w[static_cast<std::size_t>(landmark)]).z();
+      f.cameras[0].depth[i] = static_cast<float>(z * (1.0 + n(rng)));
+    }
+    test::attach_known_points(map, &f);
+    if (k == 0) {
+      std::unique_ptr<KeyFrame> kf = mapper.builder().build(f);
+      kf->fixed = true;
+      mapper.process_keyframe(map.add_keyframe(std::move(kf)));
+    } else {
+      mapper.insert_keyframe(f);
+    }
+  }
+  EXPECT_TRUE(mapper.metric());
+  for (KeyFrameId id : map.keyframe_ids()) {
+    const KeyFrame& kf = *map.keyframe(id);
+    std::size_t k = 0;
+    while (s.keyframes[k].t_ns != kf.t_ns) ++k;
+    max_error = std::max(max_error, (kf.T_w_b.translation() - s.keyframes[k].T_w_b.translation()).norm());
+  }
+  std::printf("RGB-D: %zu keyframes, %zu points, max position error %.4f m\n", map.num_keyframes(), map.num_points(), max_error);
+  EXPECT_LT(max_error, 0.01);
+  EXPECT_GT(mapper.stats().total_new_points, 200);
+}
+
+// Culling of recent points: a low found ratio (the tracker could not find it where predicted),
+// and, in a metric map, a cross-camera point nobody sees again within 2 keyframes.
+TEST(LocalMapperTest, RecentPointsAreCulled) {
+  const FeatureScenario s = make_scenario(make_stereo_pinhole_rig(), 2.0, 0.0, 27);
+  auto rig = std::make_shared<Rig>(s.rig);
+  test::SyntheticDescriptors descriptors(s.landmarks_w.size(), 9);
+  Map map;
+  map.set_rig(rig);
+  LocalMapperOptions options;
+  options.use_imu = false;
+  options.local_ba = false;
+  options.cull_keyframes = false;
+  LocalMapper mapper(&map, rig, nullptr, options);
+  Frame f0 = test::make_frame(s, 0, &descriptors, {});
+  const KeyFrameId k0 = mapper.insert_keyframe(f0);
+  const std::vector<MapPointId> first = map.point_ids();
+  ASSERT_GT(first.size(), 50u);
+  // Landmarks of the first half of those points vanish from later frames.
+  std::set<int> hidden;
+  for (std::size_t i = 0; i < first.size() / 2; ++i) hidden.insert(test::landmark_of(map, *map.point(first[i])));
+  // One visible point the tracker reports as rarely found.
+  const MapPointId rare = first.back();
+  map.point(rare)->visible = 10;
+  map.point(rare)->found = 2;
+  for (int k = 1; k <= 3; ++k) {
+    Frame f = test::make_frame(s, k, &descriptors, {});
+    for (FrameCamera& cam : f.cameras) {
+      for (std::size_t i = 0; i < cam.size(); ++i) {
+        if (hidden.count(static_cast<int>(cam.track_ids[i] % 10'000'000)) != 0) cam.track_ids[i] = -5 - static_cast<int64_t>(i);
+      }
+    }
+    test::attach_known_points(map, &f);
+    mapper.insert_keyframe(f);
+  }
+  (void)k0;
+  int culled_hidden = 0, kept_visible = 0;
+  for (std::size_t i = 0; i < first.size(); ++i) {
+    const bool bad = map.point(first[i])->bad;
+    if (i < first.size() / 2) culled_hidden += bad ? 1 : 0;
+    else if (first[i] != rare) kept_visible += bad ? 0 : 1;
+  }
+  EXPECT_EQ(culled_hidden, static_cast<int>(first.size() / 2));
+  EXPECT_GT(kept_visible, 0.9 * static_cast<double>(first.size() - first.size() / 2 - 1));
+  EXPECT_TRUE(map.point(rare)->bad);
 }
 
 }  // namespace
