@@ -221,7 +221,8 @@ int LocalMapper::triangulate(KeyFrameId id, TriangulationStats* stats) {
     others.push_back(k);
     k = map_->keyframe(k)->previous;
   }
-  std::vector<MapPointId> created = triangulator_.triangulate_across_cameras(map_, id, stats);
+  std::vector<MapPointId> created;
+  if (metric_) created = triangulator_.triangulate_across_cameras(map_, id, stats);
   const std::vector<MapPointId> from_depth = triangulator_.points_from_depth(map_, id, stats);
   created.insert(created.end(), from_depth.begin(), from_depth.end());
   const std::vector<MapPointId> from_tracks = triangulator_.triangulate_tracks(map_, id, others, stats);
@@ -231,7 +232,7 @@ int LocalMapper::triangulate(KeyFrameId id, TriangulationStats* stats) {
 }
 
 int LocalMapper::cull_recent_points() {
-  const int min_observations = metric_ ? 3 : 2;
+  const int min_observations = metric_.load() ? 3 : 2;
   int culled = 0;
   std::vector<std::pair<MapPointId, int64_t>> kept;
   for (const auto& [pid, created] : recent_points_) {

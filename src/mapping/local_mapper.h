@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -45,9 +46,11 @@ struct LocalMapperOptions {
   int max_fixed_keyframes = 10;
   BaOptions ba;                     // ba.max_iterations = config local_ba_iterations
 
-  // Metric map (overlapping cameras or depth): points need 3 observations rather than 2 to
-  // survive, and the IMU initialisation keeps the scale. Unset: decided from the rig overlap
-  // and whether keyframes carry depth.
+  // Metric map (the initializer's InitializationResult::metric: overlapping cameras or depth):
+  // points need 3 observations rather than 2 to survive, cross-camera triangulation runs (in
+  // an up-to-scale map its metric points would not fit), and the IMU initialisation keeps the
+  // scale. Unset: decided from the rig overlap and whether keyframes carry depth. A map made
+  // metric by the IMU initialisation counts as metric from then on.
   std::optional<bool> metric;
 
   // Recent-point culling (ORB-SLAM): a point is culled when its found ratio drops below
@@ -149,7 +152,7 @@ class LocalMapper {
   std::optional<ImuInitializationEvent> last_imu_initialization() const;
 
   LocalMappingStats stats() const;
-  bool metric() const { return metric_; }
+  bool metric() const { return metric_.load(); }
   const Triangulator& triangulator() const { return triangulator_; }
   const KeyFrameBuilder& builder() const { return builder_; }
   const LocalMapperOptions& options() const { return options_; }
@@ -172,7 +175,8 @@ class LocalMapper {
   LocalMapperOptions options_;
   KeyFrameBuilder builder_;
   Triangulator triangulator_;
-  bool metric_ = false;
+  std::atomic<bool> metric_{false};
+  bool scale_from_imu_ = false;  // the first IMU initialisation estimated the scale
 
   // Points created recently: (id, keyframes_processed when created).
   std::vector<std::pair<MapPointId, int64_t>> recent_points_;

@@ -23,7 +23,7 @@ void LocalMapper::try_imu_initialization() {
   const double span_s = 1e-9 * static_cast<double>(map_->keyframe(newest)->t_ns - map_->keyframe(oldest)->t_ns);
   const bool initialized = imu_initialized();
   // Metric maps keep the first alignment: only the scale of a monocular map needs more data.
-  if (initialized && (metric_ || imu_refinements_done_ >= options_.imu_refine_at_s.size() ||
+  if (initialized && (!scale_from_imu_ || imu_refinements_done_ >= options_.imu_refine_at_s.size() ||
                       span_s < options_.imu_refine_at_s[imu_refinements_done_])) {
     return;
   }
@@ -51,7 +51,8 @@ void LocalMapper::try_imu_initialization() {
   }
   VisualInertialInitOptions opt = options_.imu_init;
   opt.T_b_c = T_b_c0;
-  opt.fix_scale = metric_;
+  // Refinements only run for maps the IMU gave the scale to, and refine it.
+  opt.fix_scale = initialized ? false : metric_.load();
   ImuInitResult result;
   if (!initialized) {
     result = initialize_visual_inertial(keyframes, preintegrations, opt);
@@ -101,6 +102,8 @@ void LocalMapper::try_imu_initialization() {
   {
     std::lock_guard<std::mutex> state(state_mutex_);
     imu_initialized_ = true;
+    if (!opt.fix_scale) scale_from_imu_ = true;
+    metric_ = true;
     stats_.imu_initialized = true;
     event.generation = ++imu_generation_;
     stats_.imu_generation = imu_generation_;

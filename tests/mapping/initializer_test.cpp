@@ -225,6 +225,46 @@ TEST(InitializerTest, MonoInertialRecoversScaleAndGravity) {
   EXPECT_GT(std::abs(lambda - 1.0), 0.05);  // the up-to-scale start really was off
 }
 
+// A stereo rig started from motion (metric start disabled) is up to scale: the local mapper
+// must not mix in metric cross-camera points until the IMU gives the scale.
+TEST(InitializerTest, OverlappingRigStartedFromMotionStaysUpToScale) {
+  const FeatureScenario s = make_scenario(make_stereo_pinhole_rig(), 3.5, 10.0, 37);
+  auto rig = std::make_shared<Rig>(s.rig);
+  test::SyntheticDescriptors descriptors(s.landmarks_w.size(), 8);
+  InitializerOptions o;
+  o.allow_metric = false;
+  o.use_imu = false;
+  Initializer init(rig, nullptr, o);
+  Map map;
+  map.set_rig(rig);
+  InitializationResult r;
+  int k = 0;
+  for (; k < static_cast<int>(s.keyframes.size()) && !r.initialized; ++k) {
+    test::FrameOptions fo;
+    fo.with_imu = false;
+    r = init.add_frame(test::make_frame(s, k, &descriptors, fo), {}, &map);
+  }
+  ASSERT_TRUE(r.initialized) << r.status;
+  EXPECT_FALSE(r.metric);
+  LocalMapperOptions options;
+  options.use_imu = false;
+  options.metric = r.metric;
+  LocalMapper mapper(&map, rig, nullptr, options);
+  mapper.process_keyframe(r.keyframes.back());
+  for (; k < static_cast<int>(s.keyframes.size()); k += 2) {
+    test::FrameOptions fo;
+    fo.with_imu = false;
+    Frame f = test::make_frame(s, k, &descriptors, fo);
+    // Pose in the map's frame: unknown scale, so the tracker's guess is a visual one; here the
+    // truth's direction is irrelevant, only that no cross-camera point appears.
+    f.T_w_b = map.keyframe(map.newest_keyframe())->T_w_b;
+    test::attach_known_points(map, &f);
+    mapper.insert_keyframe(f);
+    EXPECT_EQ(mapper.stats().last_triangulation.cross_camera_points, 0);
+  }
+  EXPECT_FALSE(mapper.metric());
+}
+
 // Stereo visual-inertial: metric start in the first body frame, then the IMU initialisation
 // (scale fixed) rotates the map so gravity is -z.
 TEST(InitializerTest, StereoInertialAlignsGravity) {
