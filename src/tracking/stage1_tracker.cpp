@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "common/error.h"
@@ -190,6 +191,8 @@ BaOptions motion_ba_options(const TrackingOptions& options, double scale_factor)
   o.outlier_chi2_3dof = o.outlier_chi2_2dof * 12.838 / 10.597;
   o.rounds = options.motion_ba_rounds;
   o.max_iterations = options.motion_ba_iterations;
+  o.max_solver_time_s = options.motion_ba_max_time_s > 0.0 ? options.motion_ba_max_time_s
+                                                           : std::numeric_limits<double>::max();
   o.gravity_w = Eigen::Vector3d(0.0, 0.0, -options.gravity_magnitude);
   return o;
 }

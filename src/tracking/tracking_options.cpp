@@ -47,6 +47,8 @@ void validate_tracking_options(const TrackingOptions& o) {
   require(o.local_map_keyframes >= 1, "local_map_keyframes", "must be >= 1");
   require(o.motion_ba_rounds >= 1, "motion_ba_rounds", "must be >= 1");
   require(o.motion_ba_iterations >= 1, "motion_ba_iterations", "must be >= 1");
+  require(std::isfinite(o.motion_ba_max_time_s) && o.motion_ba_max_time_s >= 0.0,
+          "motion_ba_max_time_s", "must be >= 0");
   require(o.stage2_threshold_deg > 0.0 && o.stage2_threshold_deg < 45.0, "stage2_threshold_deg",
           "must be in (0, 45)");
   require(o.stage2_max_iterations >= 1, "stage2_max_iterations", "must be >= 1");

@@ -54,6 +54,9 @@ struct TrackingOptions {
   int local_map_keyframes = 10;            // reference keyframe + its best covisible ones
   int motion_ba_rounds = 2;  // robust solve, reject, solve again (converges in ~2 iterations each)
   int motion_ba_iterations = 10;
+  // Wall-clock cap of one motion-BA solve; 0 = none, so results never depend on the machine's
+  // load (the iteration caps bound the work anyway).
+  double motion_ba_max_time_s = 0.0;
 
   // Stage 2 (2D -> 2D) geometric check per camera.
   double stage2_threshold_deg = 0.5;  // bearing-to-epipolar-plane angle of an inlier
