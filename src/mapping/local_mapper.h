@@ -76,6 +76,7 @@ struct LocalMapperOptions {
   bool use_imu = true;
   double imu_init_min_duration_s = 2.0;
   int imu_init_min_keyframes = 10;
+  int imu_init_max_keyframes = 40;     // newest keyframes used by one initialisation attempt
   std::vector<double> imu_refine_at_s = {5.0, 15.0};
   VisualInertialInitOptions imu_init;  // T_b_c and fix_scale are set by the mapper
   double imu_refine_bias_prior_sigma = 0.01;  // around the current biases, both sensors

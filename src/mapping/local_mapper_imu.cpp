@@ -36,6 +36,10 @@ void LocalMapper::try_imu_initialization() {
     if (!kf->imu_from_previous || kf->previous == kNoKeyFrame) break;
     chain.push_back(kf->previous);
   }
+  // The newest ones only: an attempt per keyframe must not grow with the map.
+  if (!initialized && static_cast<int>(chain.size()) > options_.imu_init_max_keyframes) {
+    chain.resize(static_cast<std::size_t>(options_.imu_init_max_keyframes));
+  }
   std::reverse(chain.begin(), chain.end());
   if (static_cast<int>(chain.size()) < options_.imu_init_min_keyframes) return;
   const double chain_s = 1e-9 * static_cast<double>(map_->keyframe(chain.back())->t_ns - map_->keyframe(chain.front())->t_ns);
