@@ -69,9 +69,17 @@ ReprojectionMeasurement make_measurement(const BaObservation& ob, const BaOption
 }
 
 // Parameter values Ceres optimises in place (allocated once, never reallocated).
+// Every keyframe's blocks side by side in one vector: Ceres orders the blocks of an elimination
+// group by address (std::set<double*>), so four separately allocated vectors would order the
+// reduced camera system by wherever the allocator put them, and repeated runs in one process
+// would differ in the last bits. One allocation keeps the order (keyframe by keyframe) fixed.
+struct KeyframeParams {
+  PoseParams pose;
+  Eigen::Vector3d v, bg, ba;
+};
 struct States {
-  std::vector<PoseParams> pose;
-  std::vector<Eigen::Vector3d> v, bg, ba, P;
+  std::vector<KeyframeParams> kf;
+  std::vector<Eigen::Vector3d> P;
 };
 
 BaReport solve(BaProblem* p, std::vector<Role> kf, std::vector<Role> pt, const BaOptions& o) {
@@ -136,17 +144,14 @@ BaReport solve(BaProblem* p, std::vector<Role> kf, std::vector<Role> pt, const B
   }
 
   States s;
-  s.pose.resize(nk);
-  s.v.resize(nk);
-  s.bg.resize(nk);
-  s.ba.resize(nk);
+  s.kf.resize(nk);
   s.P.resize(np);
   for (std::size_t k = 0; k < nk; ++k) {
     const BaKeyframe& f = p->keyframes[k];
-    s.pose[k] = pose_to_params(f.T_w_b);
-    s.v[k] = f.v_w;
-    s.bg[k] = f.bias.b_g;
-    s.ba[k] = f.bias.b_a;
+    s.kf[k].pose = pose_to_params(f.T_w_b);
+    s.kf[k].v = f.v_w;
+    s.kf[k].bg = f.bias.b_g;
+    s.kf[k].ba = f.bias.b_a;
   }
   for (std::size_t i = 0; i < np; ++i) s.P[i] = p->points[i].P_w;
 
@@ -159,7 +164,7 @@ BaReport solve(BaProblem* p, std::vector<Role> kf, std::vector<Role> pt, const B
     for (std::size_t i = 0; i < no; ++i) {
       if (!report.used[i]) continue;
       const BaObservation& ob = p->observations[i];
-      const SE3 T_w_b = pose_from_params(s.pose[ob.keyframe].data());
+      const SE3 T_w_b = pose_from_params(s.kf[ob.keyframe].pose.data());
       double r[3];
       const bool ok = reprojection_residual(rig, meas[i], with_depth[i], T_w_b, s.P[ob.point], r,
                                             nullptr, nullptr);
@@ -173,7 +178,7 @@ BaReport solve(BaProblem* p, std::vector<Role> kf, std::vector<Role> pt, const B
   for (std::size_t i = 0; i < no; ++i) {
     if (!report.used[i]) continue;
     const BaObservation& ob = p->observations[i];
-    active[i] = inside_field_of_view(rig, ob.camera, pose_from_params(s.pose[ob.keyframe].data()),
+    active[i] = inside_field_of_view(rig, ob.camera, pose_from_params(s.kf[ob.keyframe].pose.data()),
                                      s.P[ob.point], o.fov_margin_rad);
     report.outlier[i] = !active[i];
   }
@@ -192,7 +197,7 @@ BaReport solve(BaProblem* p, std::vector<Role> kf, std::vector<Role> pt, const B
     popt.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(popt);
     auto pose_block = [&](int k) {
-      double* x = s.pose[k].data();
+      double* x = s.kf[k].pose.data();
       if (!problem.HasParameterBlock(x)) {
         problem.AddParameterBlock(x, kPoseParamSize, &se3_manifold);
         if (kf[k] != Role::kFree || k == report.gauge_keyframe)
@@ -225,15 +230,15 @@ BaReport solve(BaProblem* p, std::vector<Role> kf, std::vector<Role> pt, const B
     for (int e : imu_edges) {
       BaImuEdge& edge = p->imu_edges[e];
       ImuBias b_i;
-      b_i.b_g = s.bg[edge.from];
-      b_i.b_a = s.ba[edge.from];
+      b_i.b_g = s.kf[edge.from].bg;
+      b_i.b_a = s.kf[edge.from].ba;
       if (edge.preintegration.needs_reintegration(b_i)) edge.preintegration.reintegrate(b_i);
       const int a = edge.from, b = edge.to;
       const bool fa = kf[a] != Role::kFree, fb = kf[b] != Role::kFree;
       problem.AddResidualBlock(new ImuFactor(edge.preintegration, o.gravity_w), nullptr,
-                               pose_block(a), vector_block(s.v[a], fa), vector_block(s.bg[a], fa),
-                               vector_block(s.ba[a], fa), pose_block(b), vector_block(s.v[b], fb),
-                               vector_block(s.bg[b], fb), vector_block(s.ba[b], fb));
+                               pose_block(a), vector_block(s.kf[a].v, fa), vector_block(s.kf[a].bg, fa),
+                               vector_block(s.kf[a].ba, fa), pose_block(b), vector_block(s.kf[b].v, fb),
+                               vector_block(s.kf[b].bg, fb), vector_block(s.kf[b].ba, fb));
     }
     for (int e : rel_edges) {
       const BaRelativePoseEdge& edge = p->relative_pose_edges[e];
@@ -299,10 +304,10 @@ BaReport solve(BaProblem* p, std::vector<Role> kf, std::vector<Role> pt, const B
   for (std::size_t k = 0; k < nk; ++k) {
     if (kf[k] != Role::kFree) continue;
     BaKeyframe& f = p->keyframes[k];
-    f.T_w_b = pose_from_params(s.pose[k].data());
-    f.v_w = s.v[k];
-    f.bias.b_g = s.bg[k];
-    f.bias.b_a = s.ba[k];
+    f.T_w_b = pose_from_params(s.kf[k].pose.data());
+    f.v_w = s.kf[k].v;
+    f.bias.b_g = s.kf[k].bg;
+    f.bias.b_a = s.kf[k].ba;
   }
   for (std::size_t i = 0; i < np; ++i) {
     if (pt[i] == Role::kFree) p->points[i].P_w = s.P[i];
