@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <limits>
+#include <string>
 
 #include "common/error.h"
 #include "system/motion_initializer_adapter.h"
@@ -105,7 +106,12 @@ void MappingLink::poll() {
   }
   const std::optional<ImuInitializationEvent> event = mapper_->last_imu_initialization();
   std::vector<ImuInitializationEvent>& list = events_.back();
-  if (event && (list.empty() || list.back().generation != event->generation)) list.push_back(*event);
+  if (event && (list.empty() || list.back().generation != event->generation)) {
+    list.push_back(*event);
+    spdlog::info("system: IMU {} at keyframe {}: scale {:.17g}, gyro bias {:.3g} rad/s, accel bias {:.3g} m/s^2",
+                 event->generation == 1 ? "initialised" : "refined", event->newest_keyframe, event->scale,
+                 event->bias.b_g.norm(), event->bias.b_a.norm());
+  }
 }
 
 bool MappingLink::imu_initialized() const { return mapper_ && mapper_->imu_initialized(); }

@@ -54,6 +54,9 @@ nlohmann::json to_json(const RunStats& stats) {
   nlohmann::json status = nlohmann::json::object();
   for (const auto& [name, count] : stats.status_counts) status[name] = count;
   j["status_counts"] = status;
+  nlohmann::json reasons = nlohmann::json::object();
+  for (const auto& [name, count] : stats.keyframe_reasons) reasons[name] = count;
+  j["keyframe_reasons"] = reasons;
   return j;
 }
 

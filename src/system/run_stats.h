@@ -43,6 +43,7 @@ struct RunStats {
   std::vector<Series> tracked_features;
   std::vector<Series> tracked_points;
   std::map<std::string, std::size_t> status_counts;  // frames per tracking status
+  std::map<std::string, std::size_t> keyframe_reasons;  // keyframes inserted, by the policy rule that fired
 
   double frames_per_second() const { return wall_s > 0.0 ? static_cast<double>(frames) / wall_s : 0.0; }
 };
@@ -51,7 +52,7 @@ struct RunStats {
 // maps, keyframes, keyframes_created, points, wall_s, frames_per_second,
 // stages.<name>.{count,mean_ms,median_ms,p95_ms,max_ms,total_ms} for every stage_names() entry,
 // ms_per_frame (= stages.frame), tracked_features[] and tracked_points[] of
-// {camera, mean, median, p95, min, max}, status_counts.<status>.
+// {camera, mean, median, p95, min, max}, status_counts.<status>, keyframe_reasons.<rule>.
 nlohmann::json to_json(const RunStats& stats);
 
 // The summary printed at the end of `geoflow run`: frames, keyframes, points, losses, ms/frame.

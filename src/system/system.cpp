@@ -203,7 +203,10 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
     made_keyframe = report.inserted;
     mapping_ms = report.mapping_ms;
     local_ba_ms = report.local_ba_ms;
-    if (made_keyframe) ++stats.keyframes_created;
+    if (made_keyframe) {
+      ++stats.keyframes_created;
+      ++stats.keyframe_reasons[keyframe_reason_name(result.keyframe.reason)];
+    }
   }
   record.keyframe = made_keyframe;
   if (mapping->imu_initialized() && !tracker->imu_initialized()) tracker->set_imu_initialized(true);
@@ -338,6 +341,9 @@ ProgressSnapshot System::progress() const {
   p.points = s.shown_points;
   return p;
 }
+
+const Map& System::current_map() const { return *impl_->maps.back(); }
+std::size_t System::num_maps() const { return impl_->maps.size(); }
 
 const SensorSetup& System::setup() const { return impl_->setup; }
 const SystemConfig& System::config() const { return impl_->config; }

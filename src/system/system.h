@@ -15,6 +15,7 @@
 #include "io/config.h"
 #include "io/dataset_reader.h"
 #include "io/trajectory.h"
+#include "map/map.h"
 #include "system/progress_reporter.h"
 #include "system/run_stats.h"
 #include "system/sensor_setup.h"
@@ -71,6 +72,10 @@ class System {
   Trajectory body_trajectory() const;
 
   RunStats stats() const;
+  // The map being built now (the last one after a tracking loss). Lock its update_mutex() while
+  // local mapping may run (realtime mode, before finish()).
+  const Map& current_map() const;
+  std::size_t num_maps() const;
   ProgressSnapshot progress() const;
   const SensorSetup& setup() const;
   const SystemConfig& config() const;

@@ -157,6 +157,17 @@ TEST_F(RunCommandTest, TinyRunWritesTrajectoryAndStats) {
   EXPECT_GT(j["tracked_features"][0]["median"].get<double>(), 0.0);
 }
 
+TEST_F(RunCommandTest, DeterministicRunsWriteIdenticalFiles) {
+  const std::string a = path("det_a.txt"), b = path("det_b.txt");
+  for (const std::string& out : {a, b}) {
+    const Result r = geoflow("run --dataset '" + tiny_dataset() + "' --deterministic --quiet --out '" + out + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  const std::string ta = read_file(a), tb = read_file(b);
+  EXPECT_GT(ta.size(), 1000u);
+  EXPECT_TRUE(ta == tb) << "two --deterministic runs wrote different trajectories";
+}
+
 TEST_F(RunCommandTest, CameraCountAndNoImuSelectTheMode) {
   std::ofstream(path("mono.yaml")) << "dataset:\n  camera_count: 1\n";
   const Result r = geoflow("run --dataset '" + tiny_dataset() + "' --config '" + path("mono.yaml") +

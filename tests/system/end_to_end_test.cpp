@@ -49,8 +49,7 @@ void expect_initialised_within(const PipelineRun& r, double seconds) {
   EXPECT_GE(r.report->matched_fraction, 0.99);  // every pose has a ground-truth partner
 }
 
-// DISABLED_: failing at the end of the session that wrote it (issue 5 still open; see its note).
-TEST(EndToEnd, DISABLED_Rig3FisheyeNoLossAndCentimetreAte) {
+TEST(EndToEnd, Rig3FisheyeNoLossAndCentimetreAte) {
   const PipelineRun r = run(sequence("room-rig3-fisheye", 15), "sim_room_rig3_fisheye.yaml");
   EXPECT_EQ(r.mode, "3-camera-inertial");
   expect_initialised_within(r, 2.5);
@@ -61,8 +60,7 @@ TEST(EndToEnd, DISABLED_Rig3FisheyeNoLossAndCentimetreAte) {
   EXPECT_GT(r.stats.keyframes, 5u);
 }
 
-// DISABLED_: failing at the end of the session that wrote it (issue 5 still open; see its note).
-TEST(EndToEnd, DISABLED_MonocularInertialScaleFromTheImu) {
+TEST(EndToEnd, MonocularInertialScaleFromTheImu) {
   const PipelineRun r = run(sequence("room-mono", 20), "sim_room_mono.yaml");
   EXPECT_EQ(r.mode, "monocular-inertial");
   expect_initialised_within(r, 3.0);
@@ -87,8 +85,7 @@ TEST(EndToEnd, FiveCameraInertial) {
   EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.03);
 }
 
-// DISABLED_: failing at the end of the session that wrote it (issue 5 still open; see its note).
-TEST(EndToEnd, DISABLED_BlackoutOfOneCameraKeepsTracking) {
+TEST(EndToEnd, BlackoutOfOneCameraKeepsTracking) {
   const PipelineRun r = run(sequence("room-rig3-blackout", 15), "sim_room_rig3_blackout.yaml");
   expect_initialised_within(r, 2.5);
   EXPECT_EQ(r.stats.tracking_losses, 0u);
@@ -151,8 +148,7 @@ std::string file_text(const std::string& path) {
   return s.str();
 }
 
-// DISABLED_: failing at the end of the session that wrote it (issue 5 still open; see its note).
-TEST(EndToEnd, DISABLED_DeterministicRunsAreBitIdentical) {
+TEST(EndToEnd, DeterministicRunsAreBitIdentical) {
   const std::string dataset = sequence("room-rig3-fisheye", 15);
   PipelineRunOptions o;
   o.config_file = "sim_room_rig3_fisheye.yaml";
