@@ -29,14 +29,22 @@ struct FrameRecord {
 struct MapFrameOfReference {
   const Map* map = nullptr;
   std::vector<ImuInitializationEvent> imu_events;  // oldest first
-  SE3 T_out_w;                                     // the map's world frame in the output frame
+  // Where the map sits in the output frame: fixed (T_out_w; the first map) or tied to the
+  // output trajectory, the first pose of record `tie_record` being `tie_pose` in the output
+  // frame (a map started after a loss continues the trajectory). The tie is re-derived from
+  // that record's final pose, so it follows the map through its IMU initialisations.
+  SE3 T_out_w;
+  bool tied = false;
+  std::size_t tie_record = 0;  // index into the records
+  SE3 tie_pose;
 };
 
 // Final body poses of `records` (those with a pose). A frame follows its reference keyframe
 // (T_w_kf_now * T_ref_b, the relative translation measured at camera 0 and scaled by every IMU
 // initialisation after the frame) while the keyframe is still good; otherwise it takes the
 // correction of the nearest earlier frame of the same map that had one, applied to its tracked
-// pose carried through the later IMU initialisations. Takes each map's update mutex.
+// pose carried through the later IMU initialisations; then each map's output transform applies.
+// Takes each map's update mutex.
 Trajectory refine_frame_poses(const std::vector<FrameRecord>& records, const std::vector<MapFrameOfReference>& maps,
                               const SE3& T_b_c0);
 

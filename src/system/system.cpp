@@ -7,6 +7,7 @@
 
 #include "common/error.h"
 #include "features/orb/orb_frontend.h"
+#include "imu/imu_propagation.h"
 #include "map/map.h"
 #include "system/frame_record.h"
 #include "system/mapping_link.h"
@@ -71,7 +72,13 @@ struct System::Impl {
   bool deterministic = true;
   std::unique_ptr<FeatureFrontend> frontend;
   std::vector<std::unique_ptr<Map>> maps;  // the current one is the last
-  std::vector<SE3> maps_to_output;         // each map's world frame in the first map's
+  std::vector<SE3> maps_to_output;         // each map's world frame in the first map's (as tracked)
+  struct MapTie {
+    bool tied = false;
+    std::size_t record = 0;
+    SE3 pose;  // that record's pose in the output frame
+  };
+  std::vector<MapTie> ties;                // per map: how a map after a loss joins the trajectory
   std::unique_ptr<MappingLink> mapping;
   std::unique_ptr<Tracker> tracker;
 
@@ -82,6 +89,17 @@ struct System::Impl {
   bool need_map_alignment = false;  // a new map's first pose is to be tied to the last output pose
   SE3 last_output_pose;
   bool has_last_output_pose = false;
+  // The last IMU-initialised state in the output frame (gravity -z) and the IMU since, to carry
+  // the trajectory across frames without a map after a loss.
+  struct Coast {
+    bool valid = false;
+    int64_t t_ns = 0;
+    NavState state;
+    ImuBias bias;
+    ImuSamples imu;  // samples after t_ns
+  } coast;
+  // The output pose at t_ns: the coast state propagated there when possible, else the last pose.
+  SE3 output_pose_at(int64_t t_ns) const;
   Stopwatch clock;
   bool started = false;
   bool finished = false;
@@ -111,6 +129,7 @@ System::System(const SystemSensors& sensors, const SystemConfig& config) : impl_
   s.maps.push_back(std::make_unique<Map>());
   s.maps.back()->set_rig(s.rig);
   s.maps_to_output.push_back(SE3());
+  s.ties.emplace_back();
 
   MappingLinkOptions link;
   link.config = config;
@@ -137,11 +156,27 @@ System::~System() {
   if (impl_ && impl_->mapping) impl_->mapping->stop();
 }
 
+SE3 System::Impl::output_pose_at(int64_t t_ns) const {
+  if (!coast.valid || coast.imu.empty() || t_ns <= coast.t_ns) return last_output_pose;
+  try {
+    const Eigen::Vector3d g_w(0.0, 0.0, -config.imu.gravity_magnitude);
+    ImuSamples samples;
+    samples.reserve(coast.imu.size() + 1);
+    samples.push_back(coast.imu.front());
+    samples.front().t_ns = coast.t_ns;  // the rate at the start stands for the first interval
+    samples.insert(samples.end(), coast.imu.begin(), coast.imu.end());
+    return propagate_imu(coast.state, coast.t_ns, coast.bias, samples, t_ns, g_w).T_w_b;
+  } catch (const Error&) {
+    return last_output_pose;  // a gap in the IMU
+  }
+}
+
 void System::Impl::start_new_map() {
   mapping->stop();
   maps.push_back(std::make_unique<Map>());
   maps.back()->set_rig(rig);
   maps_to_output.push_back(maps_to_output.back());
+  ties.emplace_back();
   mapping->switch_map(map());
   tracker->start_new_map(map());
   need_map_alignment = has_last_output_pose;
@@ -216,14 +251,32 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   if (result.state == TrackingState::kTracking) was_tracking = true;
   if (result.state == TrackingState::kLost) was_tracking = false;
 
+  if (coast.valid) {
+    for (const ImuSample& sample : in->imu) {
+      if (sample.t_ns > coast.t_ns && (coast.imu.empty() || sample.t_ns > coast.imu.back().t_ns)) coast.imu.push_back(sample);
+    }
+  }
   if (has_pose && need_map_alignment) {
-    // Tie the new map to the trajectory so far: its first pose continues the last output pose.
-    maps_to_output.back() = last_output_pose * record.T_w_b.inverse();
+    // Tie the new map to the trajectory so far: its first pose continues the last output pose,
+    // carried to this frame's time on the IMU.
+    const SE3 tie = output_pose_at(input.t_ns);
+    maps_to_output.back() = tie * record.T_w_b.inverse();
+    ties.back().tied = true;
+    ties.back().record = records.size();  // this record, pushed below
+    ties.back().pose = tie;
     need_map_alignment = false;
   }
   if (has_pose) {
     last_output_pose = maps_to_output.back() * record.T_w_b;
     has_last_output_pose = true;
+    if (setup.use_imu && tracker->imu_initialized()) {
+      coast.valid = true;
+      coast.t_ns = input.t_ns;
+      coast.state.T_w_b = last_output_pose;
+      coast.state.v_w = maps_to_output.back().rotation() * result.frame.v_w;
+      coast.bias = result.frame.bias;
+      coast.imu.clear();
+    }
   }
   records.push_back(record);
 
@@ -285,6 +338,9 @@ Trajectory System::body_trajectory() const {
     maps[m].map = s.maps[m].get();
     if (m < events.size()) maps[m].imu_events = events[m];
     maps[m].T_out_w = s.maps_to_output[m];
+    maps[m].tied = s.ties[m].tied;
+    maps[m].tie_record = s.ties[m].record;
+    maps[m].tie_pose = s.ties[m].pose;
   }
   return refine_frame_poses(s.records, maps, s.rig->T_b_c(0));
 }

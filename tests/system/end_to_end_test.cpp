@@ -10,7 +10,10 @@
 #include <sstream>
 #include <string>
 
+#include <opencv2/core.hpp>
+
 #include "io/trajectory.h"
+#include "sim/sequence_presets.h"
 #include "system/pipeline_runner.h"
 #include "system/sim_sequences.h"
 
@@ -139,6 +142,38 @@ TEST(EndToEnd, RealtimeModeTracksToo) {
   ASSERT_TRUE(r.report);
   EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.05);
   EXPECT_GT(r.stats.stage_ms.at("local_mapping").size(), 0u);
+}
+
+// Every camera black for 2.5 s: the pose coasts on the IMU, then a new map starts once the
+// images come back; no crash, no reset loop, and the trajectory goes on.
+TEST(EndToEnd, TotalBlackoutCoastsThenStartsANewMap) {
+  PipelineRunOptions o;
+  o.config_file = "sim_room_stereo.yaml";
+  const int64_t t0 = kSimEpochNs + 5'000'000'000LL, t1 = kSimEpochNs + 7'500'000'000LL;
+  o.modify_frame = [&](MultiFrame* f) {
+    if (f->t_ns < t0 || f->t_ns >= t1) return;
+    for (cv::Mat& im : f->images) im = cv::Mat::zeros(im.size(), im.type());
+  };
+  const PipelineRun r = test::run_pipeline(sequence("room-stereo", 15), o);
+  std::printf("%s\n", test::describe_run(r).c_str());
+  EXPECT_EQ(r.stats.tracking_losses, 1u);
+  EXPECT_EQ(r.stats.maps, 2u);
+  EXPECT_GT(r.stats.status_counts.at("lost"), 0u);
+  // Poses continue after the blackout (the new map is tied to the trajectory so far).
+  ASSERT_FALSE(r.trajectory.empty());
+  EXPECT_GT(r.trajectory.back().t_ns, t1 + 5'000'000'000LL);
+  std::size_t after = 0;
+  for (const StampedPose& p : r.trajectory) after += p.t_ns >= t1 ? 1 : 0;
+  EXPECT_GT(after, 120u);  // most of the 7.5 s after it
+  // Poses of consecutive frames never jump (no teleport within a map), and the new map joins
+  // the old trajectory where the IMU carried it: the whole trajectory stays within 10 cm.
+  for (std::size_t i = 1; i < r.trajectory.size(); ++i) {
+    if (r.trajectory[i].t_ns - r.trajectory[i - 1].t_ns > 60'000'000) continue;  // the gap without a map
+    const double step = (r.trajectory[i].T_w_b.translation() - r.trajectory[i - 1].T_w_b.translation()).norm();
+    EXPECT_LT(step, 0.1) << "jump at " << r.trajectory[i].t_ns;
+  }
+  ASSERT_TRUE(r.report);
+  EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.10);
 }
 
 std::string file_text(const std::string& path) {

@@ -2,6 +2,7 @@
 // derived from the rig, every frame) and scores the trajectory against the dataset's ground truth.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -30,6 +31,8 @@ struct PipelineRunOptions {
   bool deterministic = true;
   bool use_imu = true;
   std::size_t max_frames = 0;  // 0 = all
+  // Applied to every frame before the system sees it (e.g. to black out cameras).
+  std::function<void(MultiFrame*)> modify_frame;
 };
 
 inline PipelineRun run_pipeline(const std::string& dataset, const PipelineRunOptions& options) {
@@ -49,6 +52,7 @@ inline PipelineRun run_pipeline(const std::string& dataset, const PipelineRunOpt
   while ((options.max_frames == 0 || n < options.max_frames) && reader->next(&frame)) {
     frame.images.resize(sensors.rig.size());
     if (!frame.depth.empty()) frame.depth.resize(sensors.rig.size());
+    if (options.modify_frame) options.modify_frame(&frame);
     system.process(frame);
     ++n;
   }
