@@ -67,6 +67,7 @@ struct TrackingConfig {
   double descriptor_ratio = 0.8;       // best / second-best distance ratio
   int min_tracked_per_camera = 15;     // below this a camera is considered lost
   int min_tracked_total = 30;          // below this (all cameras) tracking is lost
+  int max_tracks_per_camera = 180;     // flow tracks kept per camera (new ones detected below 70 %)
 };
 
 struct MappingConfig {

@@ -140,6 +140,7 @@ System::System(const SystemSensors& sensors, const SystemConfig& config) : impl_
 
   TrackingOptions tracking = tracking_options_from_config(config);
   tracking.use_imu = s.setup.use_imu;
+  tracking.max_tracks_per_camera = config.tracking.max_tracks_per_camera;
   if (s.deterministic) tracking.threads = 1;  // one thread: nothing depends on scheduling
   s.tracker = std::make_unique<Tracker>(*s.rig, *s.frontend, tracking, s.noise, s.map(), s.mapping->initializer());
 
