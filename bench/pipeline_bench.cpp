@@ -2,8 +2,9 @@
 // percentile tracking time per multi-frame for 1 (room-mono), 3 (room-rig3-fisheye) and 5
 // (rig5-pinhole) cameras on one core (deterministic mode, one thread), and frames per second of
 // the whole run (tracking + local mapping) in deterministic and realtime mode.
-// Sequences are rendered once into $GEOFLOW_BENCH_DATA (default: <build>/bench_data);
-// $GEOFLOW_BENCH_SECONDS sets their length (default 10 s).
+// Sequences are read from $GEOFLOW_BENCH_DATA/<preset> (default folder: <build>/bench_data),
+// rendered there first when missing; $GEOFLOW_BENCH_SECONDS (default 10) is how many seconds
+// of each are run (and rendered).
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -42,7 +43,7 @@ std::string bench_sequence(const std::string& preset) {
   const char* env = std::getenv("GEOFLOW_BENCH_DATA");
   const fs::path root = env != nullptr ? fs::path(env) : fs::path(GEOFLOW_BINARY_DIR) / "bench_data";
   const double seconds = bench_seconds();
-  const fs::path dir = root / (preset + "_" + std::to_string(static_cast<int>(seconds)) + "s");
+  const fs::path dir = root / preset;
   if (complete(dir)) return dir.string();
   fs::create_directories(root);
   SequenceOptions options;
@@ -68,6 +69,7 @@ void run_sequence(benchmark::State& state, const std::string& preset, bool deter
   SystemConfig config = load_system_config(std::string(GEOFLOW_SOURCE_DIR) + "/configs/sim_" + preset_file(preset));
   config.run.mode = deterministic ? "deterministic" : "realtime";
   config.run.threads = deterministic ? 1 : 0;
+  config.dataset.end_s = bench_seconds();
   RunStats stats;
   for (auto _ : state) {
     std::unique_ptr<DatasetReader> reader = open_dataset("euroc", dataset, config.reader_options());
