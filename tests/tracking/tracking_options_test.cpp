@@ -41,6 +41,7 @@ TEST(TrackingOptions, TakenFromTheSystemConfiguration) {
   c.tracking.klt_window = 15;
   c.tracking.search_radius_px = 9.0;
   c.tracking.min_tracked_total = 42;
+  c.tracking.max_tracks_per_camera = 250;
   c.mapping.keyframe_parallax_px = 17.0;
   c.mapping.keyframe_max_interval_s = 0.25;
   c.mapping.local_window_size = 7;
@@ -50,6 +51,7 @@ TEST(TrackingOptions, TakenFromTheSystemConfiguration) {
   EXPECT_EQ(o.klt_window, 15);
   EXPECT_EQ(o.search_radius_px, 9.0);
   EXPECT_EQ(o.min_tracked_total, 42);
+  EXPECT_EQ(o.max_tracks_per_camera, 250);
   EXPECT_EQ(o.keyframe.parallax_px, 17.0);
   EXPECT_EQ(o.keyframe.max_interval_s, 0.25);
   EXPECT_EQ(o.local_map_keyframes, 7);
