@@ -68,6 +68,10 @@ struct LocalMapperOptions {
   int redundant_min_observers = 3;
   int protected_newest_keyframes = 2;
   double max_imu_keyframe_gap_s = 0.5;
+  // Monocular-inertial maps keep every keyframe until the IMU has given the scale and all
+  // imu_refine_at_s refinements ran: culling the slow start's redundant keyframes (merging their
+  // short pre-integrations) left the scale 6 % off on the 20 s room-mono test, 1.3 % without.
+  bool cull_before_scale_refined = false;
 
   // Visual-inertial initialisation (scale for non-metric maps, gravity, velocities, biases):
   // once the keyframes span imu_init_min_duration_s with at least imu_init_min_keyframes.
