@@ -68,6 +68,19 @@ MapPointId Map::add_point(std::unique_ptr<MapPoint> point) {
   return id;
 }
 
+void Map::set_next_ids(KeyFrameId next_keyframe, MapPointId next_point) {
+  const KeyFrameId min_keyframe = keyframes_.empty() ? 0 : keyframes_.rbegin()->first + 1;
+  const MapPointId min_point = points_.empty() ? 0 : points_.rbegin()->first + 1;
+  if (next_keyframe < min_keyframe || next_point < min_point) {
+    throw Error("Map::set_next_ids: next ids (" + std::to_string(next_keyframe) + ", " +
+                std::to_string(next_point) + ") must be at least (" +
+                std::to_string(min_keyframe) + ", " + std::to_string(min_point) +
+                "), above every id in the map");
+  }
+  next_keyframe_id_ = next_keyframe;
+  next_point_id_ = next_point;
+}
+
 KeyFrame* Map::keyframe(KeyFrameId id) {
   auto it = keyframes_.find(id);
   return it == keyframes_.end() ? nullptr : it->second.get();

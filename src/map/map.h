@@ -87,6 +87,13 @@ class Map {
   KeyFrameId newest_keyframe() const;             // kNoKeyFrame when empty
   KeyFrameId oldest_keyframe() const;             // the first good one; kNoKeyFrame when empty
 
+  // The ids the next add_keyframe / add_point will assign. Map persistence restores them so ids
+  // made after a load never repeat a saved one; set_next_ids throws Error when an id would
+  // not be above every id already in the map.
+  KeyFrameId next_keyframe_id() const { return next_keyframe_id_; }
+  MapPointId next_point_id() const { return next_point_id_; }
+  void set_next_ids(KeyFrameId next_keyframe, MapPointId next_point);
+
   const std::map<KeyFrameId, std::unique_ptr<KeyFrame>>& all_keyframes() const { return keyframes_; }
   const std::map<MapPointId, std::unique_ptr<MapPoint>>& all_points() const { return points_; }
 

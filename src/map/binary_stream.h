@@ -1,0 +1,116 @@
+// Little-endian byte encoding for the map file: an appending writer, a bounds-checked reader that
+// reports every short or bad read as an InputError naming the file and byte offset, and CRC-32.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace geoflow {
+
+// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320, as zlib's crc32 and PNG). Hand-written:
+// a 256-entry table is a few lines, and the map module need not link zlib for it.
+uint32_t crc32(const uint8_t* data, std::size_t size, uint32_t crc = 0);
+
+// Appends little-endian values to a byte buffer.
+class ByteWriter {
+ public:
+  void u8(uint8_t v) { buffer_.push_back(v); }
+  void u32(uint32_t v) { put_le(v, 4); }
+  void u64(uint64_t v) { put_le(v, 8); }
+  void i32(int32_t v) { put_le(static_cast<uint32_t>(v), 4); }
+  void i64(int64_t v) { put_le(static_cast<uint64_t>(v), 8); }
+  void f32(float v) {
+    uint32_t bits;
+    std::memcpy(&bits, &v, 4);
+    put_le(bits, 4);
+  }
+  void f64(double v) {
+    uint64_t bits;
+    std::memcpy(&bits, &v, 8);
+    put_le(bits, 8);
+  }
+  void bytes(const void* data, std::size_t size);
+  // u32 length, then the bytes.
+  void string(const std::string& s);
+  // Overwrites 4 bytes at `offset` (for lengths and checksums known only later).
+  void patch_u32(std::size_t offset, uint32_t v);
+  void patch_u64(std::size_t offset, uint64_t v);
+
+  std::size_t size() const { return buffer_.size(); }
+  const std::vector<uint8_t>& buffer() const { return buffer_; }
+  std::vector<uint8_t>& buffer() { return buffer_; }
+
+ private:
+  void put_le(uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) buffer_.push_back(static_cast<uint8_t>(v >> (8 * i)));
+  }
+  std::vector<uint8_t> buffer_;
+};
+
+// Reads little-endian values from [data, data + size). `base_offset` is the position of data[0]
+// in the file, so errors give file offsets. Every read checks the bytes remaining first.
+class ByteReader {
+ public:
+  ByteReader(const uint8_t* data, std::size_t size, std::string file, std::string context,
+             std::size_t base_offset = 0)
+      : data_(data), size_(size), file_(std::move(file)), context_(std::move(context)),
+        base_(base_offset) {}
+
+  uint8_t u8() { return static_cast<uint8_t>(get_le(1)); }
+  uint32_t u32() { return static_cast<uint32_t>(get_le(4)); }
+  uint64_t u64() { return get_le(8); }
+  int32_t i32() { return static_cast<int32_t>(static_cast<uint32_t>(get_le(4))); }
+  int64_t i64() { return static_cast<int64_t>(get_le(8)); }
+  float f32() {
+    const uint32_t bits = static_cast<uint32_t>(get_le(4));
+    float v;
+    std::memcpy(&v, &bits, 4);
+    return v;
+  }
+  double f64() {
+    const uint64_t bits = get_le(8);
+    double v;
+    std::memcpy(&v, &bits, 8);
+    return v;
+  }
+  bool flag();  // one byte, 0 or 1 (anything else is an error)
+  void bytes(void* out, std::size_t size);
+  std::string string(std::size_t max_size = 1u << 20);
+  // A u32 element count, refused when count * min_element_bytes exceeds the bytes left (so a
+  // corrupt count can never make the caller allocate more than the file holds).
+  std::size_t count(std::size_t min_element_bytes, const char* what);
+
+  std::size_t remaining() const { return size_ - pos_; }
+  std::size_t position() const { return pos_; }        // within this reader
+  std::size_t file_offset() const { return base_ + pos_; }
+  const uint8_t* current() const { return data_ + pos_; }
+  void skip(std::size_t n);
+  void set_context(std::string context) { context_ = std::move(context); }
+  const std::string& file() const { return file_; }
+
+  // Throws InputError(file, "<context>: <message> (at byte N)").
+  [[noreturn]] void fail(const std::string& message) const;
+
+ private:
+  uint64_t get_le(int n) {
+    if (remaining() < static_cast<std::size_t>(n)) short_read(static_cast<std::size_t>(n));
+    uint64_t v = 0;
+    for (int i = 0; i < n; ++i) v |= static_cast<uint64_t>(data_[pos_ + static_cast<std::size_t>(i)]) << (8 * i);
+    pos_ += static_cast<std::size_t>(n);
+    return v;
+  }
+  [[noreturn]] void short_read(std::size_t wanted) const;
+
+  const uint8_t* data_;
+  std::size_t size_;
+  std::size_t pos_ = 0;
+  std::string file_;
+  std::string context_;
+  std::size_t base_;
+};
+
+}  // namespace geoflow

@@ -1,0 +1,535 @@
+#include "map/map_io.h"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <utility>
+#include <vector>
+
+#include "common/error.h"
+#include "map/binary_stream.h"
+#include "map/map_io_records.h"
+#include "map/rig_fingerprint.h"
+
+namespace geoflow {
+namespace {
+
+// "GFMAP", a NUL (not a text file), CR LF (catches text-mode newline conversion).
+constexpr uint8_t kMagic[8] = {'G', 'F', 'M', 'A', 'P', 0x00, 0x0D, 0x0A};
+constexpr std::size_t kHeaderBytes = 52;         // up to and including the header CRC
+constexpr std::size_t kSectionHeaderBytes = 16;  // tag, u64 length, u32 CRC
+
+struct SectionKind {
+  const char* tag;
+  const char* name;
+};
+constexpr SectionKind kSections[] = {
+    {"META", "metadata"}, {"RIG ", "rig calibration"}, {"KFRM", "keyframes"}, {"MPTS", "map points"}};
+constexpr std::size_t kNumSections = sizeof(kSections) / sizeof(kSections[0]);
+
+// ---- rig calibration record (to say what differs when the fingerprint does not match) ----
+
+struct CameraRecord {
+  std::string name, type;
+  int width = 0, height = 0;
+  std::vector<double> intrinsics, distortion;
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+};
+
+std::vector<CameraRecord> rig_records(const Rig& rig) {
+  std::vector<CameraRecord> out;
+  for (std::size_t k = 0; k < rig.size(); ++k) {
+    CameraRecord r;
+    r.name = rig.camera(k).name;
+    r.type = rig.model(k).type_name();
+    r.width = rig.model(k).width();
+    r.height = rig.model(k).height();
+    r.intrinsics = rig.model(k).intrinsics();
+    r.distortion = rig.model(k).distortion();
+    r.q = rig.T_b_c(k).quaternion();
+    r.t = rig.T_b_c(k).translation();
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+void write_rig(ByteWriter& out, const Rig& rig) {
+  out.u32(static_cast<uint32_t>(rig.size()));
+  for (const CameraRecord& r : rig_records(rig)) {
+    out.string(r.name);
+    out.string(r.type);
+    out.i32(r.width);
+    out.i32(r.height);
+    out.u32(static_cast<uint32_t>(r.intrinsics.size()));
+    for (double v : r.intrinsics) out.f64(v);
+    out.u32(static_cast<uint32_t>(r.distortion.size()));
+    for (double v : r.distortion) out.f64(v);
+    for (int i = 0; i < 4; ++i) out.f64(r.q.coeffs()[i]);
+    for (int i = 0; i < 3; ++i) out.f64(r.t(i));
+  }
+}
+
+std::vector<CameraRecord> read_rig(ByteReader& in) {
+  std::vector<CameraRecord> out(in.count(64, "rig cameras"));
+  for (CameraRecord& r : out) {
+    r.name = in.string(4096);
+    r.type = in.string(4096);
+    r.width = in.i32();
+    r.height = in.i32();
+    r.intrinsics.resize(in.count(8, "intrinsics"));
+    for (double& v : r.intrinsics) v = in.f64();
+    r.distortion.resize(in.count(8, "distortion coefficients"));
+    for (double& v : r.distortion) v = in.f64();
+    for (int i = 0; i < 4; ++i) r.q.coeffs()[i] = in.f64();
+    for (int i = 0; i < 3; ++i) r.t(i) = in.f64();
+  }
+  return out;
+}
+
+std::string number(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+std::string describe_cameras(const std::vector<CameraRecord>& cams) {
+  std::string s = std::to_string(cams.size()) + (cams.size() == 1 ? " camera" : " cameras");
+  for (std::size_t k = 0; k < cams.size(); ++k) {
+    s += (k == 0 ? ": " : ", ") + cams[k].name + " " + cams[k].type + " " +
+         std::to_string(cams[k].width) + "x" + std::to_string(cams[k].height);
+  }
+  return s;
+}
+
+bool same_quantised(double a, double b) { return std::llround(a * 1e9) == std::llround(b * 1e9); }
+
+std::string first_difference(const std::vector<CameraRecord>& file, const std::vector<CameraRecord>& rig) {
+  if (file.size() != rig.size()) return "the number of cameras differs";
+  auto values = [](const char* what, const std::vector<double>& a, const std::vector<double>& b) {
+    if (a.size() != b.size()) return std::string(what) + " have different lengths";
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      if (!same_quantised(a[i], b[i])) {
+        return std::string(what) + "[" + std::to_string(i) + "] is " + number(a[i]) + " in the map, " +
+               number(b[i]) + " in the rig";
+      }
+    }
+    return std::string();
+  };
+  for (std::size_t k = 0; k < file.size(); ++k) {
+    const CameraRecord &a = file[k], &b = rig[k];
+    const std::string cam = "camera " + std::to_string(k) + " (" + b.name + "): ";
+    if (a.type != b.type) return cam + "model " + a.type + " in the map, " + b.type + " in the rig";
+    if (a.width != b.width || a.height != b.height) return cam + "the image size differs";
+    std::string d = values("intrinsics", a.intrinsics, b.intrinsics);
+    if (d.empty()) d = values("distortion", a.distortion, b.distortion);
+    if (!d.empty()) return cam + d;
+    const Eigen::Matrix3d Ra = a.q.normalized().toRotationMatrix(), Rb = b.q.normalized().toRotationMatrix();
+    for (int i = 0; i < 9; ++i) {
+      if (!same_quantised(Ra.data()[i], Rb.data()[i])) return cam + "the rotation of T_b_c differs";
+    }
+    for (int i = 0; i < 3; ++i) {
+      if (!same_quantised(a.t(i), b.t(i))) {
+        return cam + "the translation of T_b_c differs (" + number(a.t(i)) + " vs " + number(b.t(i)) + ")";
+      }
+    }
+  }
+  return "the calibration fingerprints differ";
+}
+
+// ---- framing ----
+
+std::size_t begin_section(ByteWriter& out, const char* tag) {
+  const std::size_t start = out.size();
+  out.bytes(tag, 4);
+  out.u64(0);  // payload length, patched by end_section
+  out.u32(0);  // payload CRC-32, patched by end_section
+  return start;
+}
+
+void end_section(ByteWriter& out, std::size_t start) {
+  const std::size_t payload = start + kSectionHeaderBytes;
+  const std::size_t length = out.size() - payload;
+  out.patch_u64(start + 4, length);
+  out.patch_u32(start + 12, crc32(out.buffer().data() + payload, length));
+}
+
+struct Section {
+  std::size_t offset = 0;  // of the payload in the file
+  std::size_t length = 0;
+  bool present = false;
+};
+
+std::vector<uint8_t> read_file(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(path, "no such map file");
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path, "is a directory, not a map file");
+  std::ifstream file(path, std::ios::binary | std::ios::ate);
+  if (!file) throw InputError(path, std::string("cannot open the map file: ") + std::strerror(errno));
+  const std::streamoff size = file.tellg();
+  if (size < 0) throw InputError(path, "cannot read the map file's size");
+  std::vector<uint8_t> data(static_cast<std::size_t>(size));
+  file.seekg(0);
+  if (size > 0 && !file.read(reinterpret_cast<char*>(data.data()), size)) {
+    throw InputError(path, "cannot read the map file");
+  }
+  return data;
+}
+
+void write_file_atomically(const std::string& path, const std::vector<uint8_t>& bytes) {
+  const std::string tmp = path + ".tmp";
+  auto fail = [&](const std::string& what) {
+    const std::string reason = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw Error("save_map: cannot " + what + " " + (what == "rename" ? tmp + " to " + path : tmp) +
+                ": " + reason);
+  };
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (f == nullptr) {
+    throw Error("save_map: cannot write the map to " + path + " (opening " + tmp +
+                "): " + std::strerror(errno));
+  }
+  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() &&
+                       std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
+  const int write_errno = errno;
+  if (std::fclose(f) != 0 || !written) {
+    if (!written) errno = write_errno;
+    fail("write");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) fail("rename");
+}
+
+// The links to save: each good point's observations of good keyframes whose keypoint names the
+// point back (the first per keyframe camera), and the same links seen from the keyframes.
+struct SavedLinks {
+  std::map<KeyFrameId, std::vector<std::vector<MapPointId>>> keyframe_points;
+  std::map<MapPointId, std::vector<PointObservation>> point_observations;
+};
+
+SavedLinks links_to_save(const Map& map) {
+  SavedLinks links;
+  for (const auto& [id, kf] : map.all_keyframes()) {
+    if (kf->bad) continue;
+    auto& cams = links.keyframe_points[id];
+    for (const KeyFrameCamera& cam : kf->cameras) cams.emplace_back(cam.features.keypoints.size(), kNoMapPoint);
+  }
+  for (const auto& [pid, p] : map.all_points()) {
+    if (p->bad) continue;
+    std::vector<PointObservation>& saved = links.point_observations[pid];
+    std::set<std::pair<KeyFrameId, int>> seen;
+    for (const PointObservation& o : p->observations) {
+      auto it = links.keyframe_points.find(o.keyframe);
+      if (it == links.keyframe_points.end()) continue;
+      const KeyFrame& kf = *map.keyframe(o.keyframe);
+      if (o.camera < 0 || o.camera >= static_cast<int>(kf.cameras.size())) continue;
+      const KeyFrameCamera& cam = kf.cameras[static_cast<std::size_t>(o.camera)];
+      const std::size_t kp = static_cast<std::size_t>(o.keypoint);
+      if (o.keypoint < 0 || kp >= cam.features.keypoints.size() || kp >= cam.point_ids.size() ||
+          cam.point_ids[kp] != pid || !seen.insert({o.keyframe, o.camera}).second) {
+        continue;
+      }
+      saved.push_back(o);
+      it->second[static_cast<std::size_t>(o.camera)][kp] = pid;
+    }
+  }
+  return links;
+}
+
+}  // namespace
+
+void save_map(const std::string& path, const Map& map, const Rig& rig) {
+  if (rig.size() == 0) throw Error("save_map: the rig has no cameras (saving " + path + ")");
+  for (const auto& [id, kf] : map.all_keyframes()) {
+    if (!kf->bad && kf->cameras.size() != rig.size()) {
+      throw Error("save_map: keyframe " + std::to_string(id) + " has " +
+                  std::to_string(kf->cameras.size()) + " cameras but the rig has " +
+                  std::to_string(rig.size()) + " (saving " + path + ")");
+    }
+  }
+  const SavedLinks links = links_to_save(map);
+
+  ByteWriter out;
+  out.buffer().reserve(1 << 20);
+  out.bytes(kMagic, sizeof(kMagic));
+  out.u32(kMapFormatVersion);
+  out.u32(0);  // flags, none defined
+  out.u64(rig_fingerprint(rig));
+  out.u32(static_cast<uint32_t>(rig.size()));
+  out.u32(static_cast<uint32_t>(kNumSections));
+  out.u64(links.keyframe_points.size());
+  out.u64(links.point_observations.size());
+  out.u32(crc32(out.buffer().data(), out.size()));
+
+  std::size_t start = begin_section(out, kSections[0].tag);
+  out.i64(map.next_keyframe_id());
+  out.i64(map.next_point_id());
+  end_section(out, start);
+
+  start = begin_section(out, kSections[1].tag);
+  write_rig(out, rig);
+  end_section(out, start);
+
+  start = begin_section(out, kSections[2].tag);
+  out.u64(links.keyframe_points.size());
+  for (const auto& [id, point_ids] : links.keyframe_points) {
+    map_io::write_keyframe(out, *map.keyframe(id), point_ids);
+  }
+  end_section(out, start);
+
+  start = begin_section(out, kSections[3].tag);
+  out.u64(links.point_observations.size());
+  for (const auto& [pid, observations] : links.point_observations) {
+    map_io::write_point(out, *map.point(pid), observations);
+  }
+  end_section(out, start);
+
+  write_file_atomically(path, out.buffer());
+}
+
+namespace {
+
+std::unique_ptr<Map> decode_map(const std::string& path, const std::vector<uint8_t>& data,
+                                const Rig& rig) {
+  ByteReader header(data.data(), data.size(), path, "map header");
+  uint8_t magic[8] = {};
+  const std::size_t magic_bytes = std::min<std::size_t>(data.size(), 8);
+  std::memcpy(magic, data.data(), magic_bytes);
+  if (std::memcmp(magic, kMagic, magic_bytes) != 0) {
+    throw InputError(path, "not a geoflow map file (bad magic bytes)");
+  }
+  header.skip(8);
+  const uint32_t version = header.u32();
+  if (version > kMapFormatVersion) {
+    throw InputError(path, "written by a newer geoflow: format version " + std::to_string(version) +
+                               ", this build reads up to " + std::to_string(kMapFormatVersion));
+  }
+  if (version == 0) header.fail("format version 0 does not exist");
+  const uint32_t flags = header.u32();
+  const uint64_t fingerprint = header.u64();
+  const std::size_t num_cameras = header.u32();
+  const std::size_t num_sections = header.u32();
+  const uint64_t num_keyframes = header.u64();
+  const uint64_t num_points = header.u64();
+  const uint32_t header_crc = header.u32();
+  if (crc32(data.data(), kHeaderBytes - 4) != header_crc) {
+    throw InputError(path, "the map header's checksum does not match: the file is corrupt");
+  }
+  if (flags != 0) header.fail("unknown header flags " + std::to_string(flags));
+
+  // Sections: check every frame and checksum before decoding anything.
+  Section sections[kNumSections];
+  ByteReader frames(data.data() + kHeaderBytes, data.size() - kHeaderBytes, path, "map sections",
+                    kHeaderBytes);
+  if (num_sections > frames.remaining() / kSectionHeaderBytes) {
+    header.fail("the header lists " + std::to_string(num_sections) + " sections, more than fit in the file");
+  }
+  for (std::size_t s = 0; s < num_sections; ++s) {
+    char tag[5] = {};
+    frames.bytes(tag, 4);
+    const uint64_t length = frames.u64();
+    const uint32_t crc = frames.u32();
+    std::size_t kind = kNumSections;
+    for (std::size_t k = 0; k < kNumSections; ++k) {
+      if (std::memcmp(tag, kSections[k].tag, 4) == 0) kind = k;
+    }
+    const std::string label = "section " + std::to_string(s) + " ('" + std::string(tag, 4) + "'" +
+                              (kind < kNumSections ? std::string(", ") + kSections[kind].name : "") + ")";
+    frames.set_context(label);
+    if (kind == kNumSections) frames.fail("unknown section tag");
+    if (sections[kind].present) frames.fail("the section appears twice");
+    if (length > frames.remaining()) {
+      frames.fail("the file is truncated: the section has " + std::to_string(length) + " bytes, " +
+                  std::to_string(frames.remaining()) + " are left");
+    }
+    sections[kind] = {frames.file_offset(), static_cast<std::size_t>(length), true};
+    if (crc32(frames.current(), static_cast<std::size_t>(length)) != crc) {
+      throw InputError(path, "checksum mismatch in " + label + ": the file is corrupt");
+    }
+    frames.skip(static_cast<std::size_t>(length));
+  }
+  if (frames.remaining() != 0) {
+    frames.set_context("map sections");
+    frames.fail(std::to_string(frames.remaining()) + " unexpected bytes after the last section");
+  }
+  for (std::size_t k = 0; k < kNumSections; ++k) {
+    if (!sections[k].present) {
+      throw InputError(path, std::string("the ") + kSections[k].name + " section ('" +
+                                 kSections[k].tag + "') is missing");
+    }
+  }
+  auto section_reader = [&](std::size_t k) {
+    return ByteReader(data.data() + sections[k].offset, sections[k].length, path,
+                      kSections[k].name + std::string(" section"), sections[k].offset);
+  };
+  auto expect_end = [](ByteReader& in) {
+    if (in.remaining() != 0) {
+      in.set_context("section end");
+      in.fail(std::to_string(in.remaining()) + " unexpected bytes at the end of the section");
+    }
+  };
+
+  // The rig first: a map is only usable with the calibration it was built with.
+  ByteReader rig_in = section_reader(1);
+  const std::vector<CameraRecord> file_cameras = read_rig(rig_in);
+  expect_end(rig_in);
+  if (fingerprint != rig_fingerprint(rig) || num_cameras != rig.size()) {
+    const std::vector<CameraRecord> rig_cameras = rig_records(rig);
+    throw InputError(path, "map was built with a different calibration (" + describe_cameras(file_cameras) +
+                               ") than the given rig (" + describe_cameras(rig_cameras) +
+                               "): " + first_difference(file_cameras, rig_cameras));
+  }
+
+  ByteReader meta = section_reader(0);
+  const KeyFrameId next_keyframe_id = meta.i64();
+  const MapPointId next_point_id = meta.i64();
+  expect_end(meta);
+
+  ByteReader kf_in = section_reader(2);
+  if (kf_in.u64() != num_keyframes) kf_in.fail("the keyframe count differs from the header's");
+  std::vector<std::unique_ptr<KeyFrame>> keyframes;
+  for (uint64_t k = 0; k < num_keyframes; ++k) {
+    keyframes.push_back(map_io::read_keyframe(kf_in, num_cameras));
+    if (keyframes.back()->id < 0 || (k > 0 && keyframes.back()->id <= keyframes[k - 1]->id)) {
+      kf_in.fail("keyframe ids must be non-negative and increasing");
+    }
+  }
+  expect_end(kf_in);
+
+  ByteReader pt_in = section_reader(3);
+  if (pt_in.u64() != num_points) pt_in.fail("the map point count differs from the header's");
+  std::vector<std::unique_ptr<MapPoint>> points;
+  for (uint64_t k = 0; k < num_points; ++k) {
+    points.push_back(map_io::read_point(pt_in));
+    if (points.back()->id < 0 || (k > 0 && points.back()->id <= points[k - 1]->id)) {
+      pt_in.fail("map point ids must be non-negative and increasing");
+    }
+  }
+  expect_end(pt_in);
+
+  // Assemble. Ids are kept: the counter is set to each saved id before it is added.
+  auto inconsistent = [&](const std::string& what) {
+    throw InputError(path, "inconsistent map: " + what);
+  };
+  if ((!keyframes.empty() && next_keyframe_id <= keyframes.back()->id) ||
+      (!points.empty() && next_point_id <= points.back()->id) || next_keyframe_id < 0 ||
+      next_point_id < 0) {
+    inconsistent("the next-id counters are not above every saved id");
+  }
+  auto map = std::make_unique<Map>();
+  map->set_rig(std::make_shared<const Rig>(rig));
+  std::map<MapPointId, std::vector<PointObservation>> observations;
+  for (std::unique_ptr<MapPoint>& p : points) {
+    const MapPointId id = p->id;
+    observations[id] = std::move(p->observations);
+    p->observations.clear();
+    const MapPoint saved = *p;
+    map->set_next_ids(map->next_keyframe_id(), id);
+    if (map->add_point(std::move(p)) != id) inconsistent("map point " + std::to_string(id) + " got another id");
+    // The statistics as saved, whatever add_point made of them.
+    MapPoint& q = *map->point(id);
+    q.descriptor = saved.descriptor;
+    q.normal_w = saved.normal_w;
+    q.min_distance = saved.min_distance;
+    q.max_distance = saved.max_distance;
+    q.first_keyframe = saved.first_keyframe;
+    q.visible = saved.visible;
+    q.found = saved.found;
+  }
+  std::map<KeyFrameId, std::pair<KeyFrameId, KeyFrameId>> chain;
+  std::vector<std::vector<std::vector<MapPointId>>> point_ids;
+  for (std::unique_ptr<KeyFrame>& kf : keyframes) {
+    const KeyFrameId id = kf->id;
+    chain[id] = {kf->previous, kf->next};
+    point_ids.emplace_back();
+    for (KeyFrameCamera& cam : kf->cameras) {
+      point_ids.back().push_back(cam.point_ids);
+      std::fill(cam.point_ids.begin(), cam.point_ids.end(), kNoMapPoint);
+    }
+    map->set_next_ids(id, map->next_point_id());
+    if (map->add_keyframe(std::move(kf)) != id) inconsistent("keyframe " + std::to_string(id) + " got another id");
+  }
+  // previous/next as saved, after checking they pair up.
+  for (const auto& [id, link] : chain) {
+    const auto [previous, next] = link;
+    if ((previous != kNoKeyFrame && (!chain.count(previous) || chain.at(previous).second != id)) ||
+        (next != kNoKeyFrame && (!chain.count(next) || chain.at(next).first != id))) {
+      inconsistent("keyframe " + std::to_string(id) + "'s previous/next links do not pair up");
+    }
+  }
+  for (const auto& [id, link] : chain) {
+    KeyFrame& kf = *map->keyframe(id);
+    kf.previous = link.first;
+    kf.next = link.second;
+  }
+  // Observation links, checked in both directions, then set directly (the saved point
+  // statistics are kept rather than recomputed).
+  std::size_t keyframe_links = 0, point_links = 0;
+  std::size_t k = 0;
+  for (const auto& [id, link] : chain) {
+    KeyFrame& kf = *map->keyframe(id);
+    for (std::size_t c = 0; c < kf.cameras.size(); ++c) {
+      for (std::size_t i = 0; i < point_ids[k][c].size(); ++i) {
+        const MapPointId pid = point_ids[k][c][i];
+        if (pid == kNoMapPoint) continue;
+        if (map->point(pid) == nullptr) {
+          inconsistent("keyframe " + std::to_string(id) + " refers to unknown map point " + std::to_string(pid));
+        }
+        kf.cameras[c].point_ids[i] = pid;
+        ++keyframe_links;
+      }
+    }
+    ++k;
+  }
+  for (auto& [pid, obs] : observations) {
+    std::set<std::pair<KeyFrameId, int>> seen;
+    for (const PointObservation& o : obs) {
+      const KeyFrame* kf = map->keyframe(o.keyframe);
+      const std::string name = "map point " + std::to_string(pid) + "'s observation by keyframe " +
+                               std::to_string(o.keyframe);
+      if (kf == nullptr) inconsistent(name + ": no such keyframe");
+      if (o.camera < 0 || o.camera >= static_cast<int>(kf->cameras.size()) || o.keypoint < 0 ||
+          o.keypoint >= static_cast<int>(kf->cameras[static_cast<std::size_t>(o.camera)].size())) {
+        inconsistent(name + ": no camera " + std::to_string(o.camera) + " keypoint " + std::to_string(o.keypoint));
+      }
+      if (kf->cameras[static_cast<std::size_t>(o.camera)].point_ids[static_cast<std::size_t>(o.keypoint)] != pid) {
+        inconsistent(name + ": the keypoint does not name the point");
+      }
+      if (!seen.insert({o.keyframe, o.camera}).second) inconsistent(name + ": seen twice by one camera");
+      ++point_links;
+    }
+    map->point(pid)->observations = std::move(obs);
+  }
+  if (keyframe_links != point_links) {
+    inconsistent(std::to_string(keyframe_links) + " keypoints name map points but the points list " +
+                 std::to_string(point_links) + " observations");
+  }
+  map->set_next_ids(next_keyframe_id, next_point_id);
+  return map;
+}
+
+}  // namespace
+
+std::unique_ptr<Map> load_map(const std::string& path, const Rig& rig) {
+  const std::vector<uint8_t> data = read_file(path);
+  try {
+    return decode_map(path, data, rig);
+  } catch (const InputError&) {
+    throw;
+  } catch (const Error& e) {
+    // A value the map or the pre-integration refused, in a file whose checksums matched.
+    throw InputError(path, std::string("invalid map content: ") + e.what());
+  } catch (const cv::Exception& e) {
+    throw InputError(path, std::string("invalid matrix in the map: ") + e.what());
+  }
+}
+
+}  // namespace geoflow
