@@ -1,0 +1,88 @@
+// Geometric verification of a place candidate for loop closure and relocalization: descriptor
+// matches pooled over all query cameras, multi-camera PnP RANSAC, motion-only BA, guided
+// matching by projection of the candidate's local map, BA again, and the inlier test gamma.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "backend/ba_types.h"
+#include "camera/rig.h"
+#include "features/frontend.h"
+#include "geometry/se3.h"
+#include "loop/multi_camera_pnp.h"
+#include "map/map.h"
+
+namespace geoflow {
+
+struct LoopVerifierOptions {
+  int min_inliers = 40;      // gamma: accepted when the final inliers, all cameras, reach it
+  int min_bow_matches = 15;  // fewer descriptor matches: rejected before PnP
+  // The candidate's local map: it and up to local_keyframes - 1 of its best covisible keyframes.
+  int local_keyframes = 10;
+  // Matching within shared vocabulary nodes: best distance <= the front-end's strict threshold
+  // and < bow_ratio x the second best; ORB-SLAM's rotation-histogram check per camera pair.
+  double bow_ratio = 0.75;
+  bool check_orientation = true;
+  // Guided matching: windows of this radius (pixels) around the projections of the local map
+  // points, distance <= the front-end's loose threshold, window ratio test.
+  double projection_radius_px = 8.0;
+  double projection_ratio = 0.9;
+  // Points seen more than this far off their mean viewing direction are not searched for
+  // (ORB-SLAM: 60 deg).
+  double max_view_angle_rad = 60.0 * 3.14159265358979323846 / 180.0;
+  MultiCameraPnpOptions pnp;
+  BaOptions ba;  // motion-only BA (its scale_factor is replaced by the query features' own)
+};
+
+// Keypoint `keypoint` of query camera `camera` is map point `point`.
+struct LoopMatch {
+  int camera = 0;
+  int keypoint = 0;
+  MapPointId point = kNoMapPoint;
+};
+
+struct LoopVerification {
+  bool accepted = false;
+  KeyFrameId candidate = kNoKeyFrame;
+  SE3 T_w_b;                            // the query body pose in the map (when PnP succeeded)
+  int num_inliers = 0;                  // after the final BA
+  std::vector<int> inliers_per_camera;  // one per query camera
+  std::vector<LoopMatch> matches;       // the final inliers, by camera then keypoint
+  int num_descriptor_matches = 0;       // BoW-guided matches before PnP
+  int num_pnp_inliers = 0;
+  int num_projection_matches = 0;       // added by guided matching
+  double seconds = 0.0;                 // wall time of the verification
+  std::string reason;                   // why it was rejected (empty when accepted)
+};
+
+class LoopVerifier {
+ public:
+  // The front-end supplies the descriptor distance, its thresholds and the window matcher; the
+  // rig must be the query's. Both must outlive the verifier. Throws Error for an empty rig or
+  // options out of range.
+  LoopVerifier(const FeatureFrontend& frontend, const Rig& rig,
+               const LoopVerifierOptions& options = LoopVerifierOptions());
+
+  const LoopVerifierOptions& options() const { return options_; }
+
+  // Loop closure: keyframe `query` of the map against keyframe `candidate` (its local map
+  // excludes the query). Throws Error for unknown keyframes or a camera count unlike the rig's.
+  LoopVerification verify_keyframe(const Map& map, KeyFrameId query, KeyFrameId candidate) const;
+
+  // Relocalization: a frame's per-camera features (one per rig camera; each camera with
+  // features needs its vocabulary direct index, global.bow_features, e.g. from
+  // transform_and_unify) against keyframe `candidate`.
+  LoopVerification verify_frame(const Map& map, const std::vector<FeatureSet>& query_cameras,
+                                KeyFrameId candidate) const;
+
+ private:
+  LoopVerification verify(const Map& map, const std::vector<const FeatureSet*>& query,
+                          KeyFrameId candidate, KeyFrameId exclude) const;
+
+  const FeatureFrontend& frontend_;
+  const Rig& rig_;
+  LoopVerifierOptions options_;
+};
+
+}  // namespace geoflow
