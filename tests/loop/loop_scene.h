@@ -101,7 +101,10 @@ class FisheyeViews {
   }
 
   // Where camera k's pixels unproject, eroded so that no ORB patch reaches the image circle.
-  cv::Mat mask(std::size_t camera) const {
+  const cv::Mat& mask(std::size_t camera) const {
+    if (masks_.empty()) masks_.resize(spec_.rig.size());
+    cv::Mat& cached = masks_.at(camera);
+    if (!cached.empty()) return cached;
     const CameraModel& m = spec_.rig.model(camera);
     cv::Mat mask(m.height(), m.width(), CV_8UC1);
     for (int y = 0; y < m.height(); ++y) {
@@ -111,7 +114,8 @@ class FisheyeViews {
       }
     }
     cv::erode(mask, mask, cv::Mat(), cv::Point(-1, -1), 10);
-    return mask;
+    cached = mask;
+    return cached;
   }
 
  private:
@@ -143,6 +147,7 @@ class FisheyeViews {
   SequenceSpec spec_;
   mutable std::unique_ptr<SceneTextures> textures_;
   mutable std::unique_ptr<RigRenderer> renderer_;
+  mutable std::vector<cv::Mat> masks_;
 };
 
 inline OrbFrontend make_orb() {

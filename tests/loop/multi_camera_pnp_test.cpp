@@ -84,9 +84,17 @@ TEST(MultiCameraPnp, ExactPoseWithoutNoiseDespite30PercentOutliers) {
 
   MultiCameraPnpOptions o;
   o.seed = 3;
-  const auto t0 = std::chrono::steady_clock::now();
   const MultiCameraPnpResult r = solve_multi_camera_pnp(s.scenario.rig, s.correspondences, o);
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  // Mean time over a few solves with other seeds (reported, not asserted).
+  constexpr int kRuns = 20;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < kRuns; ++i) {
+    MultiCameraPnpOptions oi = o;
+    oi.seed = 100 + static_cast<uint64_t>(i);
+    EXPECT_TRUE(solve_multi_camera_pnp(s.scenario.rig, s.correspondences, oi).success);
+  }
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / kRuns;
   ASSERT_TRUE(r.success) << r.message;
   EXPECT_FALSE(r.central);
   EXPECT_LT(position_error(r.T_w_b, s.T_w_b), 1e-6);
@@ -99,7 +107,7 @@ TEST(MultiCameraPnp, ExactPoseWithoutNoiseDespite30PercentOutliers) {
     sum += r.inliers_per_camera[static_cast<std::size_t>(k)];
   }
   EXPECT_EQ(sum, r.num_inliers);
-  std::printf("multi-camera PnP: %zu correspondences (%d outliers), %d hypotheses, %.2f ms\n",
+  std::printf("multi-camera PnP: %zu correspondences (%d outliers), %d hypotheses, %.2f ms per solve\n",
               s.correspondences.size(), outliers, r.iterations, ms);
 }
 

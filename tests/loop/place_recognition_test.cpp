@@ -107,7 +107,9 @@ TEST(PlaceRecognition, RevisitRanksFirstWithTheUnifiedVector) {
     EXPECT_NE(c.keyframe, s.revisit[1]);
   }
   // The raw ranking agrees: among the keyframes of other passes the true place scores best.
+  const auto t1 = std::chrono::steady_clock::now();
   const auto ranked = db.rank(s.map->keyframe(s.revisit[2])->unified_descriptor);
+  const double rank_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
   double true_score = 0.0, best_other = 0.0;
   for (const PlaceCandidate& c : ranked) {
     if (c.keyframe == s.mapped[kRevisited]) true_score = c.score;
@@ -116,9 +118,9 @@ TEST(PlaceRecognition, RevisitRanksFirstWithTheUnifiedVector) {
   EXPECT_GT(true_score, best_other);
   const auto ref = database(s, PlaceRetrieval::kReferenceCamera).detect_loop_candidates(*s.map, s.revisit[2]);
   std::printf("unified: %zu candidates, best %lld (score %.3f, group %.3f), true %.3f vs best other %.3f; "
-              "query %.2f ms over %zu keyframes; camera 0 alone: best %lld\n",
+              "query %.2f ms (raw ranking %.2f ms) over %zu keyframes; camera 0 alone: best %lld\n",
               cs.size(), static_cast<long long>(cs[0].keyframe), cs[0].score, cs[0].group_score, true_score,
-              best_other, ms, db.size(), ref.empty() ? -1LL : static_cast<long long>(ref[0].keyframe));
+              best_other, ms, rank_ms, db.size(), ref.empty() ? -1LL : static_cast<long long>(ref[0].keyframe));
 }
 
 TEST(PlaceRecognition, BlackCameraZeroUnifiedStillFindsThePlaceReferenceCameraDoesNot) {
