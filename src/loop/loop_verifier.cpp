@@ -253,6 +253,17 @@ LoopVerification LoopVerifier::verify(const Map& map, const std::vector<const Fe
       WindowQuery w;
       w.predicted_uv = uv.cast<float>();
       w.radius = static_cast<float>(options_.projection_radius_px);
+      // ORB-SLAM's scale prediction: the pyramid level at which the point should appear at
+      // this range; only keypoints of that level +- 1 are searched. The window is not widened
+      // with the level as in ORB-SLAM: after PnP + BA the prediction is within a pixel or two,
+      // and wider windows only admitted more wrong matches here (85 % vs 92 % kept by BA).
+      if (mp->max_distance > 0.0 && q.scale_factor > 1.0f && q.levels > 1) {
+        const double level =
+            std::ceil(std::log(mp->max_distance / range) / std::log(static_cast<double>(q.scale_factor)));
+        const int predicted = std::clamp(static_cast<int>(level), 0, q.levels - 1);
+        w.min_octave = std::max(0, predicted - 1);
+        w.max_octave = predicted + 1;
+      }
       windows.push_back(w);
       window_points.push_back(pid);
       rows.push_back(mp->descriptor);

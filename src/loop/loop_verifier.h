@@ -25,7 +25,8 @@ struct LoopVerifierOptions {
   double bow_ratio = 0.75;
   bool check_orientation = true;
   // Guided matching: windows of this radius (pixels) around the projections of the local map
-  // points, distance <= the front-end's loose threshold, window ratio test.
+  // points, on the pyramid level predicted from the point's distance range +- 1, distance <=
+  // the front-end's loose threshold, window ratio test.
   double projection_radius_px = 8.0;
   double projection_ratio = 0.9;
   // Points seen more than this far off their mean viewing direction are not searched for
