@@ -46,13 +46,15 @@ std::vector<LoopMatch> unique_matches(std::vector<RawMatch> raw) {
 
 }  // namespace
 
-LoopVerifier::LoopVerifier(const FeatureFrontend& frontend, const Rig& rig, const LoopVerifierOptions& options)
+LoopVerifier::LoopVerifier(const FeatureFrontend& frontend, const Rig& rig,
+                           const LoopVerifierOptions& options)
     : frontend_(frontend), rig_(rig), options_(options) {
   if (rig.size() == 0) throw Error("loop verifier: empty rig");
   if (options.min_inliers < 1 || options.local_keyframes < 1 || !(options.bow_ratio > 0.0) ||
       !(options.projection_radius_px > 0.0)) {
-    throw Error("loop verifier: min_inliers and local_keyframes must be >= 1, bow_ratio and "
-                "projection_radius_px > 0");
+    throw Error(
+        "loop verifier: min_inliers and local_keyframes must be >= 1, bow_ratio and "
+        "projection_radius_px > 0");
   }
 }
 
@@ -169,10 +171,12 @@ LoopVerification LoopVerifier::verify(const Map& map, const std::vector<const Fe
   std::vector<PnpCorrespondence> correspondences;
   std::vector<LoopMatch> pnp_matches;
   for (const LoopMatch& m : matches) {
-    const Keypoint& kp = query[static_cast<std::size_t>(m.camera)]->keypoints[static_cast<std::size_t>(m.keypoint)];
+    const Keypoint& kp =
+        query[static_cast<std::size_t>(m.camera)]->keypoints[static_cast<std::size_t>(m.keypoint)];
     PnpCorrespondence c;
     c.camera = m.camera;
-    if (!rig_.model(static_cast<std::size_t>(m.camera)).unproject(kp.uv.cast<double>(), &c.bearing_c)) continue;
+    if (!rig_.model(static_cast<std::size_t>(m.camera)).unproject(kp.uv.cast<double>(), &c.bearing_c))
+      continue;
     c.bearing_c.normalize();
     c.P_w = map.point(m.point)->P_w;
     correspondences.push_back(c);
@@ -201,7 +205,8 @@ LoopVerification LoopVerifier::verify(const Map& map, const std::vector<const Fe
     problem.rig = &rig_;
     problem.frame.T_w_b = T_w_b;
     for (const LoopMatch& m : *ms) {
-      const Keypoint& kp = query[static_cast<std::size_t>(m.camera)]->keypoints[static_cast<std::size_t>(m.keypoint)];
+      const Keypoint& kp =
+          query[static_cast<std::size_t>(m.camera)]->keypoints[static_cast<std::size_t>(m.keypoint)];
       MotionOnlyObservation ob;
       ob.camera = m.camera;
       ob.P_w = map.point(m.point)->P_w;
@@ -247,7 +252,8 @@ LoopVerification LoopVerifier::verify(const Map& map, const std::vector<const Fe
       const double range = ray.norm();
       if (!(range > 0.0)) continue;
       if (mp->normal_w.squaredNorm() > 0.0 && ray.dot(mp->normal_w) / range < min_view_cos) continue;
-      if (mp->max_distance > 0.0 && (range < 0.8 * mp->min_distance || range > 1.2 * mp->max_distance)) continue;
+      if (mp->max_distance > 0.0 && (range < 0.8 * mp->min_distance || range > 1.2 * mp->max_distance))
+        continue;
       Eigen::Vector2d uv;
       if (!rig_.project(i, T_w_b, mp->P_w, &uv) || !rig_.model(i).in_image(uv)) continue;
       WindowQuery w;

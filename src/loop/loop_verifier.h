@@ -52,9 +52,9 @@ struct LoopVerification {
   std::vector<LoopMatch> matches;       // the final inliers, by camera then keypoint
   int num_descriptor_matches = 0;       // BoW-guided matches before PnP
   int num_pnp_inliers = 0;
-  int num_projection_matches = 0;       // added by guided matching
-  double seconds = 0.0;                 // wall time of the verification
-  std::string reason;                   // why it was rejected (empty when accepted)
+  int num_projection_matches = 0;  // added by guided matching
+  double seconds = 0.0;            // wall time of the verification
+  std::string reason;              // why it was rejected (empty when accepted)
 };
 
 class LoopVerifier {
@@ -78,8 +78,8 @@ class LoopVerifier {
                                 KeyFrameId candidate) const;
 
  private:
-  LoopVerification verify(const Map& map, const std::vector<const FeatureSet*>& query,
-                          KeyFrameId candidate, KeyFrameId exclude) const;
+  LoopVerification verify(const Map& map, const std::vector<const FeatureSet*>& query, KeyFrameId candidate,
+                          KeyFrameId exclude) const;
 
   const FeatureFrontend& frontend_;
   const Rig& rig_;

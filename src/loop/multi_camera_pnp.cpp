@@ -12,8 +12,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <random>
 #include <set>
@@ -92,8 +92,8 @@ MultiCameraPnpResult solve_multi_camera_pnp(const std::vector<SE3>& T_b_c,
   result.inlier.assign(cs.size(), false);
   result.inliers_per_camera.assign(T_b_c.size(), 0);
   if (static_cast<int>(cs.size()) < kSampleSize) {
-    result.message = "too few correspondences (" + std::to_string(cs.size()) + " < " +
-                     std::to_string(kSampleSize) + ")";
+    result.message =
+        "too few correspondences (" + std::to_string(cs.size()) + " < " + std::to_string(kSampleSize) + ")";
     return result;
   }
 

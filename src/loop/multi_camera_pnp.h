@@ -35,12 +35,12 @@ struct MultiCameraPnpOptions {
 struct MultiCameraPnpResult {
   bool success = false;
   SE3 T_w_b;
-  std::vector<bool> inlier;            // per correspondence
-  std::vector<int> inliers_per_camera; // rig.size() entries
+  std::vector<bool> inlier;             // per correspondence
+  std::vector<int> inliers_per_camera;  // rig.size() entries
   int num_inliers = 0;
-  int iterations = 0;                  // RANSAC hypotheses drawn
-  bool central = false;                // all correspondences in one camera: central P3P (Kneip)
-  std::string message;                 // why it failed
+  int iterations = 0;    // RANSAC hypotheses drawn
+  bool central = false;  // all correspondences in one camera: central P3P (Kneip)
+  std::string message;   // why it failed
 };
 
 // Solves T_w_b from correspondences of any cameras of the rig (extrinsics T_b_c[k] fixed).

@@ -159,7 +159,8 @@ std::vector<PlaceCandidate> PlaceDatabase::grouped_candidates(
     PlaceCandidate group = c;
     group.group_score = c.score;
     const auto connected = map.covisible_keyframes(id, o.connected_min_shared);
-    const std::size_t n = std::min<std::size_t>(connected.size(), static_cast<std::size_t>(std::max(0, o.group_size)));
+    const std::size_t n =
+        std::min<std::size_t>(connected.size(), static_cast<std::size_t>(std::max(0, o.group_size)));
     for (std::size_t i = 0; i < n; ++i) {
       auto it = scored.find(connected[i].first);
       if (it == scored.end()) continue;
@@ -226,7 +227,8 @@ std::vector<PlaceCandidate> PlaceDatabase::detect_loop_candidates(const Map& map
 std::vector<PlaceCandidate> PlaceDatabase::relocalization_candidates(const Map& map,
                                                                      const GlobalDescriptor& query,
                                                                      const PlaceQueryOptions& o) const {
-  return grouped_candidates(map, query, [](const KeyFrame&) { return false; }, 0.0, o);
+  return grouped_candidates(
+      map, query, [](const KeyFrame&) { return false; }, 0.0, o);
 }
 
 }  // namespace geoflow

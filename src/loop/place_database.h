@@ -87,8 +87,8 @@ class PlaceDatabase {
   // that were scored too, and the best keyframe of every group above group_score_ratio of the
   // best group is returned, best group first. Keyframes unknown to or bad in the map are
   // ignored. Throws Error for an unknown query keyframe.
-  std::vector<PlaceCandidate> detect_loop_candidates(const Map& map, KeyFrameId query,
-                                                     const PlaceQueryOptions& options = PlaceQueryOptions()) const;
+  std::vector<PlaceCandidate> detect_loop_candidates(
+      const Map& map, KeyFrameId query, const PlaceQueryOptions& options = PlaceQueryOptions()) const;
 
   // Relocalization candidates for a frame's query vector (see query_descriptor): the same
   // scoring without exclusions or bar.

@@ -38,9 +38,9 @@ constexpr double kViewScale = 0.5;
 constexpr int kDirectLevelsUp = 2;
 
 inline SE3 body_pose(double x, double y, double z, double yaw, double pitch = 0.0) {
-  const Eigen::Matrix3d R = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-                             Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()))
-                                .toRotationMatrix();
+  const Eigen::Matrix3d R =
+      (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()))
+          .toRotationMatrix();
   return SE3(R, Eigen::Vector3d(x, y, z));
 }
 
@@ -52,7 +52,8 @@ inline std::filesystem::path loop_cache_dir() {
 
 // Writes via a per-process temporary and a rename, so parallel test processes never read a
 // half-written file.
-inline void write_atomically(const std::filesystem::path& path, const std::function<void(const std::string&)>& write) {
+inline void write_atomically(const std::filesystem::path& path,
+                             const std::function<void(const std::string&)>& write) {
   const std::string tmp = path.string() + ".tmp" + std::to_string(::getpid());
   write(tmp);
   std::filesystem::rename(tmp, path);
@@ -92,10 +93,14 @@ class FisheyeViews {
     const RenderedView r = renderer().render(camera, T_w_b, lighting, noise_seed, true, DepthKind::kRange);
     v.image = r.image;
     v.range = r.depth_m;
-    write_atomically(png, [&](const std::string& tmp) { cv::imwrite(tmp + ".png", v.image); std::filesystem::rename(tmp + ".png", tmp); });
+    write_atomically(png, [&](const std::string& tmp) {
+      cv::imwrite(tmp + ".png", v.image);
+      std::filesystem::rename(tmp + ".png", tmp);
+    });
     write_atomically(raw, [&](const std::string& tmp) {
       std::ofstream out(tmp, std::ios::binary);
-      out.write(reinterpret_cast<const char*>(v.range.ptr<float>()), static_cast<std::streamsize>(v.range.total() * sizeof(float)));
+      out.write(reinterpret_cast<const char*>(v.range.ptr<float>()),
+                static_cast<std::streamsize>(v.range.total() * sizeof(float)));
     });
     return v;
   }
@@ -158,12 +163,13 @@ inline OrbFrontend make_orb() {
 }
 
 // Per-camera ORB features of one multi-frame (camera `black_camera` rendered black, -1: none).
-inline std::vector<FeatureSet> extract_views(const FisheyeViews& views, const OrbFrontend& orb, const SE3& T_w_b,
-                                             int black_camera, uint64_t noise_seed,
+inline std::vector<FeatureSet> extract_views(const FisheyeViews& views, const OrbFrontend& orb,
+                                             const SE3& T_w_b, int black_camera, uint64_t noise_seed,
                                              std::vector<FisheyeViews::View>* rendered = nullptr) {
   std::vector<FeatureSet> out(views.rig().size());
   for (std::size_t k = 0; k < views.rig().size(); ++k) {
-    const FisheyeViews::View v = views.view(k, T_w_b, static_cast<int>(k) == black_camera, noise_seed * 10 + k);
+    const FisheyeViews::View v =
+        views.view(k, T_w_b, static_cast<int>(k) == black_camera, noise_seed * 10 + k);
     orb.extract(v.image, views.mask(k), &out[k]);
     if (rendered) rendered->push_back(v);
   }
@@ -180,7 +186,8 @@ inline const Vocabulary& test_vocabulary() {
     std::vector<std::vector<BinaryDescriptor>> images;
     for (int i = 0; i < 24; ++i) {
       const double a = 2.0 * kPi * i / 24;
-      const SE3 pose = body_pose(2.0 * std::cos(a), 1.2 * std::sin(a), 1.3 + 0.1 * (i % 3), a + (i % 2 ? 0.8 : -0.5));
+      const SE3 pose =
+          body_pose(2.0 * std::cos(a), 1.2 * std::sin(a), 1.3 + 0.1 * (i % 3), a + (i % 2 ? 0.8 : -0.5));
       for (const FeatureSet& f : extract_views(training, orb, pose, -1, 5000 + static_cast<uint64_t>(i))) {
         images.push_back(binary_descriptors_from_mat(f.descriptors));
       }
@@ -198,7 +205,7 @@ inline const Vocabulary& test_vocabulary() {
 }
 
 struct PassPose {
-  SE3 T_w_b;      // in the rendered world
+  SE3 T_w_b;  // in the rendered world
   int64_t t_ns = 0;
 };
 
@@ -219,7 +226,8 @@ inline std::vector<KeyFrameId> add_pass(Map* map, const FisheyeViews& views, con
     auto kf = std::make_unique<KeyFrame>();
     kf->t_ns = poses[n].t_ns;
     kf->T_w_b = T_map_world * poses[n].T_w_b;
-    const std::vector<KeyFrameId> previous(ids.end() - std::min<std::ptrdiff_t>(2, static_cast<std::ptrdiff_t>(ids.size())), ids.end());
+    const std::vector<KeyFrameId> previous(
+        ids.end() - std::min<std::ptrdiff_t>(2, static_cast<std::ptrdiff_t>(ids.size())), ids.end());
     const std::vector<MapPointId> recent = map->points_seen_by(previous);
     std::vector<std::vector<Eigen::Vector3d>> new_points(rig.size());
     for (std::size_t k = 0; k < rig.size(); ++k) {
@@ -240,7 +248,8 @@ inline std::vector<KeyFrameId> add_pass(Map* map, const FisheyeViews& views, con
         double best_d = 51.0;
         for (int i : grid.query(uv.cast<float>(), 3.0f)) {
           if (taken.count(i)) continue;
-          const double d = descriptor_distance(DescriptorKind::kBinary256, p->descriptor, cam.features.descriptors.row(i));
+          const double d =
+              descriptor_distance(DescriptorKind::kBinary256, p->descriptor, cam.features.descriptors.row(i));
           if (d < best_d) {
             best_d = d;
             best = i;

@@ -1,6 +1,8 @@
 // LoopVerifier input checks on a small hand-made map: unknown keyframes, a query whose camera
 // count differs from the rig, untransformed relocalization frames, bad options, and a candidate
 // without enough descriptor matches rejected with a reason and a time.
+#include "loop/loop_verifier.h"
+
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -8,7 +10,6 @@
 
 #include "common/error.h"
 #include "features/orb/orb_frontend.h"
-#include "loop/loop_verifier.h"
 #include "sim/rig_presets.h"
 
 namespace geoflow {

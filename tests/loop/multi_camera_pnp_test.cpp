@@ -1,6 +1,8 @@
 // Multi-camera PnP on feature-level simulator observations of a three-fisheye rig: exact pose
 // without noise, millimetres with 1 px noise, 30 % outliers, a camera without correspondences,
 // the central (one camera) case, determinism for a seed and clean failures.
+#include "loop/multi_camera_pnp.h"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -9,7 +11,6 @@
 #include <vector>
 
 #include "common/error.h"
-#include "loop/multi_camera_pnp.h"
 #include "sim/feature_sim.h"
 #include "sim/rig_presets.h"
 
@@ -50,7 +51,8 @@ PnpScene make_scene(double noise_px, double outlier_fraction, uint64_t seed, std
     const FeatureObservation& ob = *first[i];
     PnpCorrespondence c;
     c.camera = ob.camera;
-    if (!scene.scenario.rig.model(static_cast<std::size_t>(ob.camera)).unproject(ob.uv, &c.bearing_c)) continue;
+    if (!scene.scenario.rig.model(static_cast<std::size_t>(ob.camera)).unproject(ob.uv, &c.bearing_c))
+      continue;
     c.bearing_c.normalize();
     c.P_w = scene.scenario.landmarks_w[static_cast<std::size_t>(ob.landmark)];
     scene.correspondences.push_back(c);

@@ -2,6 +2,8 @@
 // query's connected keyframes and recent ones excluded, the neighbour score bar, the shared-word
 // filter, cumulative covisibility scoring), relocalization candidates, the reference-camera
 // mode, dense vectors, and the consistency check over consecutive queries.
+#include "loop/place_database.h"
+
 #include <gtest/gtest.h>
 
 #include <initializer_list>
@@ -11,7 +13,6 @@
 
 #include "common/error.h"
 #include "loop/loop_consistency.h"
-#include "loop/place_database.h"
 
 namespace geoflow {
 namespace {
@@ -29,15 +30,14 @@ class PlaceMap {
   explicit PlaceMap(const BowVector& k6) {
     std::mt19937_64 rng(1);
     const BowVector q = {{1, 0.25}, {2, 0.25}, {3, 0.25}, {4, 0.25}};
-    const std::vector<BowVector> vectors = {
-        {{1, 0.25}, {2, 0.25}, {3, 0.25}, {9, 0.25}},
-        {{1, 0.25}, {2, 0.25}, {10, 0.25}, {11, 0.25}},
-        {{1, 0.25}, {2, 0.25}, {3, 0.25}, {12, 0.25}},
-        {{1, 0.3}, {2, 0.25}, {3, 0.25}, {4, 0.2}},
-        {{1, 0.25}, {13, 0.75}},
-        q,
-        k6,
-        q};
+    const std::vector<BowVector> vectors = {{{1, 0.25}, {2, 0.25}, {3, 0.25}, {9, 0.25}},
+                                            {{1, 0.25}, {2, 0.25}, {10, 0.25}, {11, 0.25}},
+                                            {{1, 0.25}, {2, 0.25}, {3, 0.25}, {12, 0.25}},
+                                            {{1, 0.3}, {2, 0.25}, {3, 0.25}, {4, 0.2}},
+                                            {{1, 0.25}, {13, 0.75}},
+                                            q,
+                                            k6,
+                                            q};
     const std::vector<int> group = {0, 0, 0, 1, 1, 2, 2, 2};
     std::vector<std::vector<MapPointId>> points(3);
     for (int g = 0; g < 3; ++g) {
@@ -56,7 +56,8 @@ class PlaceMap {
       cam.features.keypoints.resize(20);
       cam.features.descriptors = cv::Mat(20, 32, CV_8U);
       for (int r = 0; r < 20; ++r)
-        for (int c = 0; c < 32; ++c) cam.features.descriptors.at<uint8_t>(r, c) = static_cast<uint8_t>(byte(rng));
+        for (int c = 0; c < 32; ++c)
+          cam.features.descriptors.at<uint8_t>(r, c) = static_cast<uint8_t>(byte(rng));
       cam.resize_associations();
       cam.point_ids = points[static_cast<std::size_t>(group[k])];
       kf->unified_descriptor.bow = vectors[k];
@@ -161,7 +162,8 @@ TEST(PlaceDatabase, RelocalizationCandidatesHaveNoExclusions) {
   EXPECT_EQ(db.relocalization_candidates(m.map, m.map.keyframe(7)->unified_descriptor, one).size(), 1u);
   // A keyframe culled from the map is never returned.
   ASSERT_TRUE(m.map.erase_keyframe(5));
-  for (const PlaceCandidate& c : db.relocalization_candidates(m.map, m.map.keyframe(7)->unified_descriptor, options()))
+  for (const PlaceCandidate& c :
+       db.relocalization_candidates(m.map, m.map.keyframe(7)->unified_descriptor, options()))
     EXPECT_NE(c.keyframe, 5);
 }
 
@@ -220,7 +222,7 @@ TEST(LoopConsistency, AcceptsAfterConsecutiveQueriesInTheSameArea) {
   LoopConsistency consistency(3);
   auto c = [](KeyFrameId id) { return std::vector<PlaceCandidate>{PlaceCandidate{id, 0.5, 0.5, 1}}; };
   EXPECT_TRUE(consistency.update(m.map, c(0)).empty());
-  EXPECT_TRUE(consistency.update(m.map, c(2)).empty());  // same group {0, 1, 2}: count 2
+  EXPECT_TRUE(consistency.update(m.map, c(2)).empty());   // same group {0, 1, 2}: count 2
   const auto accepted = consistency.update(m.map, c(1));  // count 3
   ASSERT_EQ(accepted.size(), 1u);
   EXPECT_EQ(accepted[0].keyframe, 1);

@@ -17,12 +17,12 @@
 namespace geoflow {
 namespace {
 
-using test::PassPose;
 using test::body_pose;
 using test::kPi;
+using test::PassPose;
 
 constexpr int64_t kSecond = 1000000000;
-constexpr int kMapped = 16;   // keyframes of the first pass, around the room
+constexpr int kMapped = 16;    // keyframes of the first pass, around the room
 constexpr int kRevisited = 5;  // the revisit's last keyframe is at this one's place
 
 // Pass A: 16 keyframes, 0.7 m apart on an ellipse through the room, looking along it.
@@ -109,18 +109,22 @@ TEST(PlaceRecognition, RevisitRanksFirstWithTheUnifiedVector) {
   // The raw ranking agrees: among the keyframes of other passes the true place scores best.
   const auto t1 = std::chrono::steady_clock::now();
   const auto ranked = db.rank(s.map->keyframe(s.revisit[2])->unified_descriptor);
-  const double rank_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+  const double rank_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
   double true_score = 0.0, best_other = 0.0;
   for (const PlaceCandidate& c : ranked) {
-    if (c.keyframe == s.mapped[kRevisited]) true_score = c.score;
-    else if (c.keyframe < s.revisit[0] || c.keyframe > s.revisit[2]) best_other = std::max(best_other, c.score);
+    if (c.keyframe == s.mapped[kRevisited])
+      true_score = c.score;
+    else if (c.keyframe < s.revisit[0] || c.keyframe > s.revisit[2])
+      best_other = std::max(best_other, c.score);
   }
   EXPECT_GT(true_score, best_other);
   const auto ref = database(s, PlaceRetrieval::kReferenceCamera).detect_loop_candidates(*s.map, s.revisit[2]);
-  std::printf("unified: %zu candidates, best %lld (score %.3f, group %.3f), true %.3f vs best other %.3f; "
-              "query %.2f ms (raw ranking %.2f ms) over %zu keyframes; camera 0 alone: best %lld\n",
-              cs.size(), static_cast<long long>(cs[0].keyframe), cs[0].score, cs[0].group_score, true_score,
-              best_other, ms, rank_ms, db.size(), ref.empty() ? -1LL : static_cast<long long>(ref[0].keyframe));
+  std::printf(
+      "unified: %zu candidates, best %lld (score %.3f, group %.3f), true %.3f vs best other %.3f; "
+      "query %.2f ms (raw ranking %.2f ms) over %zu keyframes; camera 0 alone: best %lld\n",
+      cs.size(), static_cast<long long>(cs[0].keyframe), cs[0].score, cs[0].group_score, true_score,
+      best_other, ms, rank_ms, db.size(), ref.empty() ? -1LL : static_cast<long long>(ref[0].keyframe));
 }
 
 TEST(PlaceRecognition, BlackCameraZeroUnifiedStillFindsThePlaceReferenceCameraDoesNot) {
@@ -165,11 +169,12 @@ TEST(LoopVerification, AcceptsTheTrueCandidateAndRejectsAnotherRoom) {
       ++close;
   }
   EXPECT_GT(close, static_cast<int>(0.9 * ok.num_inliers));
-  std::printf("true candidate: %d descriptor matches, %d PnP inliers, +%d by projection, %d inliers "
-              "(%d/%d/%d), error %.1f mm, %.1f ms\n",
-              ok.num_descriptor_matches, ok.num_pnp_inliers, ok.num_projection_matches, ok.num_inliers,
-              ok.inliers_per_camera[0], ok.inliers_per_camera[1], ok.inliers_per_camera[2],
-              1e3 * position_error(ok.T_w_b, truth), 1e3 * ok.seconds);
+  std::printf(
+      "true candidate: %d descriptor matches, %d PnP inliers, +%d by projection, %d inliers "
+      "(%d/%d/%d), error %.1f mm, %.1f ms\n",
+      ok.num_descriptor_matches, ok.num_pnp_inliers, ok.num_projection_matches, ok.num_inliers,
+      ok.inliers_per_camera[0], ok.inliers_per_camera[1], ok.inliers_per_camera[2],
+      1e3 * position_error(ok.T_w_b, truth), 1e3 * ok.seconds);
 
   const LoopVerification wrong = verifier.verify_keyframe(*s.map, s.revisit[2], s.other_room[1]);
   EXPECT_FALSE(wrong.accepted);
@@ -185,7 +190,8 @@ TEST(LoopVerification, AcceptsTheTrueCandidateAndRejectsAnotherRoom) {
   EXPECT_LT(wrong2.num_inliers, no_gate.min_inliers);
   // The far side of the same room (ground-truth points, but seen from ~4 m away and turned
   // ~180 deg): informational only.
-  const LoopVerification far = verifier.verify_keyframe(*s.map, s.revisit[2], s.mapped[(kRevisited + 8) % kMapped]);
+  const LoopVerification far =
+      verifier.verify_keyframe(*s.map, s.revisit[2], s.mapped[(kRevisited + 8) % kMapped]);
   std::printf("far side of the room: %s (%s), %d descriptor matches, %d inliers\n",
               far.accepted ? "accepted" : "rejected", far.reason.c_str(), far.num_descriptor_matches,
               far.num_inliers);
@@ -212,7 +218,8 @@ TEST(Relocalization, FrameFindsAndVerifiesItsPlace) {
   const double a = 2.0 * kPi * 10 / kMapped;
   const SE3 truth = body_pose(2.3 * std::cos(a), 1.4 * std::sin(a), 1.35, a + 0.5 * kPi - 8.0 * kPi / 180.0);
   std::vector<FeatureSet> cameras = test::extract_views(room, orb, truth, -1, 900);
-  const GlobalDescriptor unified = transform_and_unify(test::test_vocabulary(), &cameras, test::kDirectLevelsUp);
+  const GlobalDescriptor unified =
+      transform_and_unify(test::test_vocabulary(), &cameras, test::kDirectLevelsUp);
   const PlaceDatabase db = database(s, PlaceRetrieval::kUnified);
   const auto cs = db.relocalization_candidates(*s.map, db.query_descriptor(cameras, unified));
   ASSERT_FALSE(cs.empty());
@@ -221,8 +228,8 @@ TEST(Relocalization, FrameFindsAndVerifiesItsPlace) {
   const LoopVerification v = verifier.verify_frame(*s.map, cameras, cs[0].keyframe);
   EXPECT_TRUE(v.accepted) << v.reason;
   EXPECT_LT(position_error(v.T_w_b, truth), 0.05);
-  std::printf("relocalization: %zu candidates, %d inliers, error %.1f mm, %.1f ms\n", cs.size(), v.num_inliers,
-              1e3 * position_error(v.T_w_b, truth), 1e3 * v.seconds);
+  std::printf("relocalization: %zu candidates, %d inliers, error %.1f mm, %.1f ms\n", cs.size(),
+              v.num_inliers, 1e3 * position_error(v.T_w_b, truth), 1e3 * v.seconds);
   // A frame whose cameras were never transformed is refused.
   std::vector<FeatureSet> raw = test::extract_views(room, orb, truth, -1, 900);
   EXPECT_THROW(verifier.verify_frame(*s.map, raw, cs[0].keyframe), Error);

@@ -1,5 +1,7 @@
 // The unified descriptor A({v_k}): known sums of sparse BoW vectors under L1 and L2 scoring,
 // dense pooling, black cameras contributing nothing, and a keyframe transformed by a vocabulary.
+#include "loop/unified_descriptor.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +11,6 @@
 
 #include "common/error.h"
 #include "features/orb/vocabulary_training.h"
-#include "loop/unified_descriptor.h"
 
 namespace geoflow {
 namespace {
