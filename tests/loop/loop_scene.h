@@ -34,8 +34,8 @@ namespace geoflow::test {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kViewScale = 0.5;
-// Vocabulary: k = 10, L = 4; the direct index 2 levels above the words (100 nodes).
-constexpr int kDirectLevelsUp = 2;
+// Vocabulary: k = 10, L = 5; the direct index 3 levels above the words (level 2, 100 nodes).
+constexpr int kDirectLevelsUp = 3;
 
 inline SE3 body_pose(double x, double y, double z, double yaw, double pitch = 0.0) {
   const Eigen::Matrix3d R =
@@ -176,10 +176,10 @@ inline std::vector<FeatureSet> extract_views(const FisheyeViews& views, const Or
   return out;
 }
 
-// k = 10, L = 4 vocabulary from 24 multi-frames of another room (seed 101), cached.
+// k = 10, L = 5 vocabulary from 24 multi-frames of another room (seed 101), cached.
 inline const Vocabulary& test_vocabulary() {
   static const Vocabulary* vocabulary = [] {
-    const std::filesystem::path path = loop_cache_dir() / "vocabulary_room101_k10_L4_v1.bin";
+    const std::filesystem::path path = loop_cache_dir() / "vocabulary_room101_k10_L5_v1.bin";
     if (std::filesystem::exists(path)) return new Vocabulary(load_vocabulary_binary(path.string()));
     const FisheyeViews training(101);
     const OrbFrontend orb = make_orb();
@@ -194,7 +194,7 @@ inline const Vocabulary& test_vocabulary() {
     }
     VocabularyTrainingOptions o;
     o.branching = 10;
-    o.levels = 4;
+    o.levels = 5;
     o.seed = 5;
     o.threads = 2;
     auto* v = new Vocabulary(train_vocabulary(images, o).vocabulary);

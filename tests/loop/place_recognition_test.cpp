@@ -4,12 +4,14 @@
 // 5 cm) and rejects a keyframe of another room; a frame relocalises against the map.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
 #include <vector>
 
 #include "common/error.h"
+#include "loop/loop_consistency.h"
 #include "loop/loop_verifier.h"
 #include "loop/place_database.h"
 #include "loop_scene.h"
@@ -138,6 +140,34 @@ TEST(PlaceRecognition, BlackCameraZeroUnifiedStillFindsThePlaceReferenceCameraDo
   EXPECT_TRUE(reference.empty() || reference[0].keyframe != s.mapped[kRevisited]);
   std::printf("camera 0 black: unified best %lld (score %.3f); reference camera: %zu candidates\n",
               static_cast<long long>(unified[0].keyframe), unified[0].score, reference.size());
+}
+
+TEST(PlaceRecognition, ConsecutiveRevisitKeyframesAreConsistent) {
+  // The revisit's keyframes, queried in order, find places 3, 4, 5 of the first pass: one area,
+  // so the consistency check accepts it at the third query and not before.
+  const Scene& s = scene();
+  const PlaceDatabase db = database(s, PlaceRetrieval::kUnified);
+  PlaceQueryOptions o;
+  o.exclude_recent_ns = 10 * kSecond;
+  LoopConsistency consistency(3);
+  for (int j = 0; j < 3; ++j) {
+    const auto cs = db.detect_loop_candidates(*s.map, s.revisit[static_cast<std::size_t>(j)], o);
+    ASSERT_FALSE(cs.empty()) << "revisit keyframe " << j;
+    EXPECT_EQ(cs[0].keyframe, s.mapped[static_cast<std::size_t>(kRevisited - 2 + j)]) << "revisit keyframe " << j;
+    const auto accepted = consistency.update(*s.map, cs);
+    if (j < 2) {
+      EXPECT_TRUE(accepted.empty()) << j;
+    } else {
+      ASSERT_FALSE(accepted.empty());
+      EXPECT_EQ(accepted[0].keyframe, s.mapped[kRevisited]);
+    }
+  }
+  // The other room's keyframes never reach the check.
+  for (KeyFrameId id : s.other_room) {
+    for (const PlaceCandidate& c : db.detect_loop_candidates(*s.map, id, o)) {
+      EXPECT_TRUE(std::find(s.other_room.begin(), s.other_room.end(), c.keyframe) == s.other_room.end());
+    }
+  }
 }
 
 TEST(LoopVerification, AcceptsTheTrueCandidateAndRejectsAnotherRoom) {
