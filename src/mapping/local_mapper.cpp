@@ -260,9 +260,9 @@ int LocalMapper::cull_recent_points() {
 
 int LocalMapper::cull_keyframes(KeyFrameId id) {
   if (!options_.cull_keyframes) return 0;
-  if (options_.use_imu && !options_.cull_before_scale_refined) {
-    const bool scale_pending = !metric() || (scale_from_imu_ && imu_refinements_done_ < options_.imu_refine_at_s.size());
-    if (scale_pending) return 0;
+  if (options_.use_imu) {
+    const std::size_t refinements = std::min(options_.cull_after_refinements, options_.imu_refine_at_s.size());
+    if (!metric() || (scale_from_imu_ && imu_refinements_done_ < refinements)) return 0;
   }
   std::set<KeyFrameId> protected_ids;
   KeyFrameId k = map_->newest_keyframe();

@@ -68,10 +68,11 @@ struct LocalMapperOptions {
   int redundant_min_observers = 3;
   int protected_newest_keyframes = 2;
   double max_imu_keyframe_gap_s = 0.5;
-  // Monocular-inertial maps keep every keyframe until the IMU has given the scale and all
-  // imu_refine_at_s refinements ran: culling the slow start's redundant keyframes (merging their
-  // short pre-integrations) left the scale 6 % off on the 20 s room-mono test, 1.3 % without.
-  bool cull_before_scale_refined = false;
+  // Monocular-inertial maps keep every keyframe until the IMU has given the scale and the first
+  // cull_after_refinements refinements ran: culling the slow start's redundant keyframes (merging
+  // their short pre-integrations) left the scale 6 % off on the 20 s room-mono test, 1.3 % without;
+  // on the 60 s run, culling after all refinements gave 4.5 cm ATE 7-DoF, after two 4.9 cm.
+  std::size_t cull_after_refinements = 8;
 
   // Visual-inertial initialisation (scale for non-metric maps, gravity, velocities, biases):
   // once the keyframes span imu_init_min_duration_s with at least imu_init_min_keyframes.
@@ -81,7 +82,9 @@ struct LocalMapperOptions {
   double imu_init_min_duration_s = 2.0;
   int imu_init_min_keyframes = 10;
   int imu_init_max_keyframes = 40;     // newest keyframes used by one initialisation attempt
-  std::vector<double> imu_refine_at_s = {5.0, 15.0};
+  // ORB-SLAM3's schedule: 5 and 15 s, then every 10 s up to 75 s (its monocular scale
+  // refinement); on the 60 s room-mono run the scale error went from 2.1 % to 0.6 %.
+  std::vector<double> imu_refine_at_s = {5.0, 15.0, 25.0, 35.0, 45.0, 55.0, 65.0, 75.0};
   VisualInertialInitOptions imu_init;  // T_b_c and fix_scale are set by the mapper
   double imu_refine_bias_prior_sigma = 0.01;  // around the current biases, both sensors
   int global_ba_iterations = 20;       // the full VI-BA after (re-)initialisation
