@@ -1,34 +1,56 @@
 #include "map/binary_stream.h"
 
 #include <array>
+#include <stdexcept>
 
 #include "common/error.h"
 
 namespace geoflow {
 namespace {
 
-std::array<uint32_t, 256> make_crc_table() {
-  std::array<uint32_t, 256> table{};
+// Slicing-by-8 tables: table[0] is the byte-at-a-time table, table[k][n] the CRC of byte n
+// followed by k zero bytes, so eight bytes are folded in per step (map files are large).
+using CrcTables = std::array<std::array<uint32_t, 256>, 8>;
+
+CrcTables make_crc_tables() {
+  CrcTables t{};
   for (uint32_t n = 0; n < 256; ++n) {
     uint32_t c = n;
     for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    table[n] = c;
+    t[0][n] = c;
   }
-  return table;
+  for (std::size_t k = 1; k < 8; ++k) {
+    for (uint32_t n = 0; n < 256; ++n) t[k][n] = (t[k - 1][n] >> 8) ^ t[0][t[k - 1][n] & 0xFFu];
+  }
+  return t;
+}
+
+uint32_t load_le32(const uint8_t* p) {
+  return static_cast<uint32_t>(p[0]) | static_cast<uint32_t>(p[1]) << 8 |
+         static_cast<uint32_t>(p[2]) << 16 | static_cast<uint32_t>(p[3]) << 24;
 }
 
 }  // namespace
 
 uint32_t crc32(const uint8_t* data, std::size_t size, uint32_t crc) {
-  static const std::array<uint32_t, 256> table = make_crc_table();  // immutable after init
+  static const CrcTables t = make_crc_tables();  // immutable after initialisation
   crc = ~crc;
-  for (std::size_t i = 0; i < size; ++i) crc = table[(crc ^ data[i]) & 0xFFu] ^ (crc >> 8);
+  for (; size >= 8; size -= 8, data += 8) {
+    const uint32_t lo = load_le32(data) ^ crc;
+    const uint32_t hi = load_le32(data + 4);
+    crc = t[7][lo & 0xFFu] ^ t[6][(lo >> 8) & 0xFFu] ^ t[5][(lo >> 16) & 0xFFu] ^ t[4][lo >> 24] ^
+          t[3][hi & 0xFFu] ^ t[2][(hi >> 8) & 0xFFu] ^ t[1][(hi >> 16) & 0xFFu] ^ t[0][hi >> 24];
+  }
+  for (; size > 0; --size, ++data) crc = t[0][(crc ^ *data) & 0xFFu] ^ (crc >> 8);
   return ~crc;
 }
 
-void ByteWriter::bytes(const void* data, std::size_t size) {
-  const uint8_t* p = static_cast<const uint8_t*>(data);
-  buffer_.insert(buffer_.end(), p, p + size);
+void ByteWriter::reserve(std::size_t capacity) {
+  if (capacity <= capacity_) return;
+  std::unique_ptr<uint8_t[]> bigger(new uint8_t[capacity]);
+  if (size_ > 0) std::memcpy(bigger.get(), data_.get(), size_);
+  data_ = std::move(bigger);
+  capacity_ = capacity;
 }
 
 void ByteWriter::string(const std::string& s) {
@@ -37,11 +59,13 @@ void ByteWriter::string(const std::string& s) {
 }
 
 void ByteWriter::patch_u32(std::size_t offset, uint32_t v) {
-  for (int i = 0; i < 4; ++i) buffer_.at(offset + static_cast<std::size_t>(i)) = static_cast<uint8_t>(v >> (8 * i));
+  if (offset + 4 > size_) throw std::out_of_range("ByteWriter::patch_u32 past the end");
+  for (int i = 0; i < 4; ++i) data_[offset + static_cast<std::size_t>(i)] = static_cast<uint8_t>(v >> (8 * i));
 }
 
 void ByteWriter::patch_u64(std::size_t offset, uint64_t v) {
-  for (int i = 0; i < 8; ++i) buffer_.at(offset + static_cast<std::size_t>(i)) = static_cast<uint8_t>(v >> (8 * i));
+  if (offset + 8 > size_) throw std::out_of_range("ByteWriter::patch_u64 past the end");
+  for (int i = 0; i < 8; ++i) data_[offset + static_cast<std::size_t>(i)] = static_cast<uint8_t>(v >> (8 * i));
 }
 
 bool ByteReader::flag() {

@@ -4,21 +4,25 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <algorithm>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 namespace geoflow {
 
-// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320, as zlib's crc32 and PNG). Hand-written:
-// a 256-entry table is a few lines, and the map module need not link zlib for it.
+// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320, as zlib's crc32 and PNG), continuing
+// from `crc`. Hand-written (slicing-by-8 tables, a few lines) so the map module need not link
+// zlib for it.
 uint32_t crc32(const uint8_t* data, std::size_t size, uint32_t crc = 0);
 
-// Appends little-endian values to a byte buffer.
+// Appends little-endian values to a byte buffer. The buffer is managed here rather than in a
+// std::vector so that an append is a capacity check and a memcpy (no zero-filling first).
 class ByteWriter {
  public:
-  void u8(uint8_t v) { buffer_.push_back(v); }
+  void u8(uint8_t v) { put_le(v, 1); }
   void u32(uint32_t v) { put_le(v, 4); }
   void u64(uint64_t v) { put_le(v, 8); }
   void i32(int32_t v) { put_le(static_cast<uint32_t>(v), 4); }
@@ -33,22 +37,40 @@ class ByteWriter {
     std::memcpy(&bits, &v, 8);
     put_le(bits, 8);
   }
-  void bytes(const void* data, std::size_t size);
+  void bytes(const void* data, std::size_t size) {
+    reserve_more(size);
+    if (size > 0) std::memcpy(data_.get() + size_, data, size);
+    size_ += size;
+  }
   // u32 length, then the bytes.
   void string(const std::string& s);
-  // Overwrites 4 bytes at `offset` (for lengths and checksums known only later).
+  // Overwrites 4 or 8 bytes at `offset` (for lengths and checksums known only later).
   void patch_u32(std::size_t offset, uint32_t v);
   void patch_u64(std::size_t offset, uint64_t v);
+  // Makes room for `capacity` bytes in all without further reallocation.
+  void reserve(std::size_t capacity);
 
-  std::size_t size() const { return buffer_.size(); }
-  const std::vector<uint8_t>& buffer() const { return buffer_; }
-  std::vector<uint8_t>& buffer() { return buffer_; }
+  std::size_t size() const { return size_; }
+  const uint8_t* data() const { return data_.get(); }
 
  private:
-  void put_le(uint64_t v, int n) {
-    for (int i = 0; i < n; ++i) buffer_.push_back(static_cast<uint8_t>(v >> (8 * i)));
+  void reserve_more(std::size_t n) {
+    if (capacity_ - size_ < n) reserve(std::max(2 * capacity_, size_ + n));
   }
-  std::vector<uint8_t> buffer_;
+  void put_le(uint64_t v, int n) {
+    reserve_more(static_cast<std::size_t>(n));
+    uint8_t* out = data_.get() + size_;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    std::memcpy(out, &v, static_cast<std::size_t>(n));  // low bytes first
+#else
+    for (int i = 0; i < n; ++i) out[i] = static_cast<uint8_t>(v >> (8 * i));
+#endif
+    size_ += static_cast<std::size_t>(n);
+  }
+
+  std::unique_ptr<uint8_t[]> data_;
+  std::size_t size_ = 0;
+  std::size_t capacity_ = 0;
 };
 
 // Reads little-endian values from [data, data + size). `base_offset` is the position of data[0]
@@ -99,7 +121,11 @@ class ByteReader {
   uint64_t get_le(int n) {
     if (remaining() < static_cast<std::size_t>(n)) short_read(static_cast<std::size_t>(n));
     uint64_t v = 0;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    std::memcpy(&v, data_ + pos_, static_cast<std::size_t>(n));
+#else
     for (int i = 0; i < n; ++i) v |= static_cast<uint64_t>(data_[pos_ + static_cast<std::size_t>(i)]) << (8 * i);
+#endif
     pos_ += static_cast<std::size_t>(n);
     return v;
   }

@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <set>
+#include <algorithm>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -160,7 +160,7 @@ void end_section(ByteWriter& out, std::size_t start) {
   const std::size_t payload = start + kSectionHeaderBytes;
   const std::size_t length = out.size() - payload;
   out.patch_u64(start + 4, length);
-  out.patch_u32(start + 12, crc32(out.buffer().data() + payload, length));
+  out.patch_u32(start + 12, crc32(out.data() + payload, length));
 }
 
 struct Section {
@@ -169,23 +169,33 @@ struct Section {
   bool present = false;
 };
 
-std::vector<uint8_t> read_file(const std::string& path) {
+// The whole file. A plain buffer rather than a vector: no zero-filling of a large map first.
+struct FileBytes {
+  std::unique_ptr<uint8_t[]> data;
+  std::size_t size = 0;
+};
+
+FileBytes read_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(path, "no such map file");
   if (std::filesystem::is_directory(path, ec)) throw InputError(path, "is a directory, not a map file");
-  std::ifstream file(path, std::ios::binary | std::ios::ate);
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
   if (!file) throw InputError(path, std::string("cannot open the map file: ") + std::strerror(errno));
-  const std::streamoff size = file.tellg();
-  if (size < 0) throw InputError(path, "cannot read the map file's size");
-  std::vector<uint8_t> data(static_cast<std::size_t>(size));
-  file.seekg(0);
-  if (size > 0 && !file.read(reinterpret_cast<char*>(data.data()), size)) {
-    throw InputError(path, "cannot read the map file");
+  FileBytes bytes;
+  if (std::fseek(file.get(), 0, SEEK_END) != 0) throw InputError(path, "cannot read the map file's size");
+  const long size = std::ftell(file.get());
+  if (size < 0 || std::fseek(file.get(), 0, SEEK_SET) != 0) {
+    throw InputError(path, "cannot read the map file's size");
   }
-  return data;
+  bytes.size = static_cast<std::size_t>(size);
+  bytes.data.reset(new uint8_t[bytes.size > 0 ? bytes.size : 1]);
+  if (std::fread(bytes.data.get(), 1, bytes.size, file.get()) != bytes.size) {
+    throw InputError(path, std::string("cannot read the map file: ") + std::strerror(errno));
+  }
+  return bytes;
 }
 
-void write_file_atomically(const std::string& path, const std::vector<uint8_t>& bytes) {
+void write_file_atomically(const std::string& path, const uint8_t* bytes, std::size_t size) {
   const std::string tmp = path + ".tmp";
   auto fail = [&](const std::string& what) {
     const std::string reason = std::strerror(errno);
@@ -198,7 +208,7 @@ void write_file_atomically(const std::string& path, const std::vector<uint8_t>& 
     throw Error("save_map: cannot write the map to " + path + " (opening " + tmp +
                 "): " + std::strerror(errno));
   }
-  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() &&
+  const bool written = std::fwrite(bytes, 1, size, f) == size &&
                        std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
   const int write_errno = errno;
   if (std::fclose(f) != 0 || !written) {
@@ -219,13 +229,14 @@ SavedLinks links_to_save(const Map& map) {
   SavedLinks links;
   for (const auto& [id, kf] : map.all_keyframes()) {
     if (kf->bad) continue;
-    auto& cams = links.keyframe_points[id];
+    auto& cams = links.keyframe_points.emplace_hint(links.keyframe_points.end(), id,
+                                                    std::vector<std::vector<MapPointId>>())->second;
     for (const KeyFrameCamera& cam : kf->cameras) cams.emplace_back(cam.features.keypoints.size(), kNoMapPoint);
   }
   for (const auto& [pid, p] : map.all_points()) {
     if (p->bad) continue;
-    std::vector<PointObservation>& saved = links.point_observations[pid];
-    std::set<std::pair<KeyFrameId, int>> seen;
+    std::vector<PointObservation>& saved = links.point_observations.emplace_hint(
+        links.point_observations.end(), pid, std::vector<PointObservation>())->second;
     for (const PointObservation& o : p->observations) {
       auto it = links.keyframe_points.find(o.keyframe);
       if (it == links.keyframe_points.end()) continue;
@@ -234,9 +245,12 @@ SavedLinks links_to_save(const Map& map) {
       const KeyFrameCamera& cam = kf.cameras[static_cast<std::size_t>(o.camera)];
       const std::size_t kp = static_cast<std::size_t>(o.keypoint);
       if (o.keypoint < 0 || kp >= cam.features.keypoints.size() || kp >= cam.point_ids.size() ||
-          cam.point_ids[kp] != pid || !seen.insert({o.keyframe, o.camera}).second) {
+          cam.point_ids[kp] != pid) {
         continue;
       }
+      bool seen = false;  // by another keypoint of this keyframe camera
+      for (const PointObservation& s : saved) seen = seen || (s.keyframe == o.keyframe && s.camera == o.camera);
+      if (seen) continue;
       saved.push_back(o);
       it->second[static_cast<std::size_t>(o.camera)][kp] = pid;
     }
@@ -257,8 +271,23 @@ void save_map(const std::string& path, const Map& map, const Rig& rig) {
   }
   const SavedLinks links = links_to_save(map);
 
+  // Reserve about the final size: keypoints (~76 bytes with their side arrays and descriptor),
+  // bag-of-words entries, IMU steps and points, so the buffer is not regrown and copied.
+  std::size_t estimate = 1 << 16;
+  for (const auto& [id, kf] : map.all_keyframes()) {
+    if (kf->bad) continue;
+    estimate += 512;
+    for (const KeyFrameCamera& cam : kf->cameras) {
+      estimate += 128 + cam.features.keypoints.size() * 44 + cam.features.descriptors.total() * cam.features.descriptors.elemSize() +
+                  cam.features.global.bow.size() * 24 + cam.features.global.dense.size() * 4;
+    }
+    if (kf->imu_from_previous) estimate += 256 + kf->imu_from_previous->steps().size() * 56;
+  }
+  for (const auto& [pid, p] : map.all_points()) {
+    if (!p->bad) estimate += 128 + p->observations.size() * 16 + p->descriptor.total() * p->descriptor.elemSize();
+  }
   ByteWriter out;
-  out.buffer().reserve(1 << 20);
+  out.reserve(estimate);
   out.bytes(kMagic, sizeof(kMagic));
   out.u32(kMapFormatVersion);
   out.u32(0);  // flags, none defined
@@ -267,7 +296,7 @@ void save_map(const std::string& path, const Map& map, const Rig& rig) {
   out.u32(static_cast<uint32_t>(kNumSections));
   out.u64(links.keyframe_points.size());
   out.u64(links.point_observations.size());
-  out.u32(crc32(out.buffer().data(), out.size()));
+  out.u32(crc32(out.data(), out.size()));
 
   std::size_t start = begin_section(out, kSections[0].tag);
   out.i64(map.next_keyframe_id());
@@ -292,17 +321,17 @@ void save_map(const std::string& path, const Map& map, const Rig& rig) {
   }
   end_section(out, start);
 
-  write_file_atomically(path, out.buffer());
+  write_file_atomically(path, out.data(), out.size());
 }
 
 namespace {
 
-std::unique_ptr<Map> decode_map(const std::string& path, const std::vector<uint8_t>& data,
-                                const Rig& rig) {
-  ByteReader header(data.data(), data.size(), path, "map header");
+std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, const Rig& rig) {
+  const uint8_t* data = file.data.get();
+  ByteReader header(data, file.size, path, "map header");
   uint8_t magic[8] = {};
-  const std::size_t magic_bytes = std::min<std::size_t>(data.size(), 8);
-  std::memcpy(magic, data.data(), magic_bytes);
+  const std::size_t magic_bytes = std::min<std::size_t>(file.size, 8);
+  std::memcpy(magic, data, magic_bytes);
   if (std::memcmp(magic, kMagic, magic_bytes) != 0) {
     throw InputError(path, "not a geoflow map file (bad magic bytes)");
   }
@@ -320,15 +349,14 @@ std::unique_ptr<Map> decode_map(const std::string& path, const std::vector<uint8
   const uint64_t num_keyframes = header.u64();
   const uint64_t num_points = header.u64();
   const uint32_t header_crc = header.u32();
-  if (crc32(data.data(), kHeaderBytes - 4) != header_crc) {
+  if (crc32(data, kHeaderBytes - 4) != header_crc) {
     throw InputError(path, "the map header's checksum does not match: the file is corrupt");
   }
   if (flags != 0) header.fail("unknown header flags " + std::to_string(flags));
 
   // Sections: check every frame and checksum before decoding anything.
   Section sections[kNumSections];
-  ByteReader frames(data.data() + kHeaderBytes, data.size() - kHeaderBytes, path, "map sections",
-                    kHeaderBytes);
+  ByteReader frames(data + kHeaderBytes, file.size - kHeaderBytes, path, "map sections", kHeaderBytes);
   if (num_sections > frames.remaining() / kSectionHeaderBytes) {
     header.fail("the header lists " + std::to_string(num_sections) + " sections, more than fit in the file");
   }
@@ -367,7 +395,7 @@ std::unique_ptr<Map> decode_map(const std::string& path, const std::vector<uint8
     }
   }
   auto section_reader = [&](std::size_t k) {
-    return ByteReader(data.data() + sections[k].offset, sections[k].length, path,
+    return ByteReader(data + sections[k].offset, sections[k].length, path,
                       kSections[k].name + std::string(" section"), sections[k].offset);
   };
   auto expect_end = [](ByteReader& in) {
@@ -426,10 +454,13 @@ std::unique_ptr<Map> decode_map(const std::string& path, const std::vector<uint8
   }
   auto map = std::make_unique<Map>();
   map->set_rig(std::make_shared<const Rig>(rig));
-  std::map<MapPointId, std::vector<PointObservation>> observations;
-  for (std::unique_ptr<MapPoint>& p : points) {
+  std::vector<std::vector<PointObservation>> observations(points.size());
+  std::vector<MapPointId> point_order(points.size());
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    std::unique_ptr<MapPoint>& p = points[k];
     const MapPointId id = p->id;
-    observations[id] = std::move(p->observations);
+    point_order[k] = id;
+    observations[k] = std::move(p->observations);
     p->observations.clear();
     const MapPoint saved = *p;
     map->set_next_ids(map->next_keyframe_id(), id);
@@ -444,66 +475,79 @@ std::unique_ptr<Map> decode_map(const std::string& path, const std::vector<uint8
     q.visible = saved.visible;
     q.found = saved.found;
   }
-  std::map<KeyFrameId, std::pair<KeyFrameId, KeyFrameId>> chain;
-  std::vector<std::vector<std::vector<MapPointId>>> point_ids;
-  for (std::unique_ptr<KeyFrame>& kf : keyframes) {
+  struct SavedChain {
+    KeyFrameId id, previous, next;
+  };
+  std::vector<SavedChain> chain;
+  std::vector<std::vector<std::vector<MapPointId>>> point_ids(keyframes.size());
+  for (std::size_t k = 0; k < keyframes.size(); ++k) {
+    std::unique_ptr<KeyFrame>& kf = keyframes[k];
     const KeyFrameId id = kf->id;
-    chain[id] = {kf->previous, kf->next};
-    point_ids.emplace_back();
+    chain.push_back({id, kf->previous, kf->next});
     for (KeyFrameCamera& cam : kf->cameras) {
-      point_ids.back().push_back(cam.point_ids);
-      std::fill(cam.point_ids.begin(), cam.point_ids.end(), kNoMapPoint);
+      point_ids[k].push_back(std::move(cam.point_ids));
+      cam.point_ids.assign(cam.features.keypoints.size(), kNoMapPoint);
     }
     map->set_next_ids(id, map->next_point_id());
     if (map->add_keyframe(std::move(kf)) != id) inconsistent("keyframe " + std::to_string(id) + " got another id");
   }
-  // previous/next as saved, after checking they pair up.
-  for (const auto& [id, link] : chain) {
-    const auto [previous, next] = link;
-    if ((previous != kNoKeyFrame && (!chain.count(previous) || chain.at(previous).second != id)) ||
-        (next != kNoKeyFrame && (!chain.count(next) || chain.at(next).first != id))) {
-      inconsistent("keyframe " + std::to_string(id) + "'s previous/next links do not pair up");
+  // previous/next as saved, after checking they pair up (ids are sorted: binary search).
+  auto saved_link = [&](KeyFrameId id) -> const SavedChain* {
+    auto it = std::lower_bound(chain.begin(), chain.end(), id,
+                               [](const SavedChain& c, KeyFrameId v) { return c.id < v; });
+    return it != chain.end() && it->id == id ? &*it : nullptr;
+  };
+  for (const SavedChain& c : chain) {
+    const SavedChain* previous = c.previous == kNoKeyFrame ? nullptr : saved_link(c.previous);
+    const SavedChain* next = c.next == kNoKeyFrame ? nullptr : saved_link(c.next);
+    if ((c.previous != kNoKeyFrame && (previous == nullptr || previous->next != c.id)) ||
+        (c.next != kNoKeyFrame && (next == nullptr || next->previous != c.id))) {
+      inconsistent("keyframe " + std::to_string(c.id) + "'s previous/next links do not pair up");
     }
   }
-  for (const auto& [id, link] : chain) {
-    KeyFrame& kf = *map->keyframe(id);
-    kf.previous = link.first;
-    kf.next = link.second;
+  for (const SavedChain& c : chain) {
+    KeyFrame& kf = *map->keyframe(c.id);
+    kf.previous = c.previous;
+    kf.next = c.next;
   }
   // Observation links, checked in both directions, then set directly (the saved point
   // statistics are kept rather than recomputed).
   std::size_t keyframe_links = 0, point_links = 0;
-  std::size_t k = 0;
-  for (const auto& [id, link] : chain) {
-    KeyFrame& kf = *map->keyframe(id);
+  for (std::size_t k = 0; k < chain.size(); ++k) {
+    KeyFrame& kf = *map->keyframe(chain[k].id);
     for (std::size_t c = 0; c < kf.cameras.size(); ++c) {
       for (std::size_t i = 0; i < point_ids[k][c].size(); ++i) {
         const MapPointId pid = point_ids[k][c][i];
         if (pid == kNoMapPoint) continue;
-        if (map->point(pid) == nullptr) {
-          inconsistent("keyframe " + std::to_string(id) + " refers to unknown map point " + std::to_string(pid));
+        if (!std::binary_search(point_order.begin(), point_order.end(), pid)) {
+          inconsistent("keyframe " + std::to_string(chain[k].id) + " refers to unknown map point " +
+                       std::to_string(pid));
         }
         kf.cameras[c].point_ids[i] = pid;
         ++keyframe_links;
       }
     }
-    ++k;
   }
-  for (auto& [pid, obs] : observations) {
-    std::set<std::pair<KeyFrameId, int>> seen;
-    for (const PointObservation& o : obs) {
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const MapPointId pid = point_order[k];
+    std::vector<PointObservation>& obs = observations[k];
+    for (std::size_t j = 0; j < obs.size(); ++j) {
+      const PointObservation& o = obs[j];
       const KeyFrame* kf = map->keyframe(o.keyframe);
-      const std::string name = "map point " + std::to_string(pid) + "'s observation by keyframe " +
-                               std::to_string(o.keyframe);
-      if (kf == nullptr) inconsistent(name + ": no such keyframe");
+      auto name = [&] {
+        return "map point " + std::to_string(pid) + "'s observation by keyframe " + std::to_string(o.keyframe);
+      };
+      if (kf == nullptr) inconsistent(name() + ": no such keyframe");
       if (o.camera < 0 || o.camera >= static_cast<int>(kf->cameras.size()) || o.keypoint < 0 ||
           o.keypoint >= static_cast<int>(kf->cameras[static_cast<std::size_t>(o.camera)].size())) {
-        inconsistent(name + ": no camera " + std::to_string(o.camera) + " keypoint " + std::to_string(o.keypoint));
+        inconsistent(name() + ": no camera " + std::to_string(o.camera) + " keypoint " + std::to_string(o.keypoint));
       }
       if (kf->cameras[static_cast<std::size_t>(o.camera)].point_ids[static_cast<std::size_t>(o.keypoint)] != pid) {
-        inconsistent(name + ": the keypoint does not name the point");
+        inconsistent(name() + ": the keypoint does not name the point");
       }
-      if (!seen.insert({o.keyframe, o.camera}).second) inconsistent(name + ": seen twice by one camera");
+      for (std::size_t e = 0; e < j; ++e) {
+        if (obs[e].keyframe == o.keyframe && obs[e].camera == o.camera) inconsistent(name() + ": seen twice by one camera");
+      }
       ++point_links;
     }
     map->point(pid)->observations = std::move(obs);
@@ -519,7 +563,7 @@ std::unique_ptr<Map> decode_map(const std::string& path, const std::vector<uint8
 }  // namespace
 
 std::unique_ptr<Map> load_map(const std::string& path, const Rig& rig) {
-  const std::vector<uint8_t> data = read_file(path);
+  const FileBytes data = read_file(path);
   try {
     return decode_map(path, data, rig);
   } catch (const InputError&) {

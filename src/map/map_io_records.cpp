@@ -190,20 +190,24 @@ void write_global_descriptor(ByteWriter& out, const GlobalDescriptor& g) {
 GlobalDescriptor read_global_descriptor(ByteReader& in) {
   GlobalDescriptor g;
   const std::size_t n_bow = in.count(12, "bag-of-words entries");
+  // Written in increasing id order: each entry goes at the end of the tree (no search).
   for (std::size_t k = 0; k < n_bow; ++k) {
     const uint32_t word = in.u32();
     const double weight = in.f64();
-    if (!g.bow.emplace(word, weight).second) in.fail("bag-of-words word " + std::to_string(word) + " repeats");
+    if (!g.bow.empty() && word <= g.bow.rbegin()->first) {
+      in.fail("bag-of-words word ids do not increase (" + std::to_string(word) + ")");
+    }
+    g.bow.emplace_hint(g.bow.end(), word, weight);
   }
   const std::size_t n_nodes = in.count(8, "bag-of-words feature nodes");
   for (std::size_t k = 0; k < n_nodes; ++k) {
     const uint32_t node = in.u32();
-    const std::size_t n = in.count(4, "bag-of-words feature indices");
-    std::vector<int> indices(n);
-    for (int& i : indices) i = in.i32();
-    if (!g.bow_features.emplace(node, std::move(indices)).second) {
-      in.fail("bag-of-words feature node " + std::to_string(node) + " repeats");
+    if (!g.bow_features.empty() && node <= g.bow_features.rbegin()->first) {
+      in.fail("bag-of-words feature node ids do not increase (" + std::to_string(node) + ")");
     }
+    const std::size_t n = in.count(4, "bag-of-words feature indices");
+    std::vector<int>& indices = g.bow_features.emplace_hint(g.bow_features.end(), node, n)->second;
+    for (int& i : indices) i = in.i32();
   }
   const std::size_t n_dense = in.count(4, "dense descriptor values");
   g.dense.resize(static_cast<Eigen::Index>(n_dense));

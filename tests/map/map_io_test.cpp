@@ -684,5 +684,25 @@ TEST(Crc32, KnownAnswer) {
   EXPECT_EQ(crc32(reinterpret_cast<const uint8_t*>(s.data()) + 4, 5, part), 0xCBF43926u);
 }
 
+TEST(Crc32, MatchesTheBitwiseDefinitionAtAnyLengthAndSplit) {
+  // The eight-bytes-at-a-time tables against the definition, one bit at a time.
+  auto bitwise = [](const uint8_t* data, std::size_t n) {
+    uint32_t crc = 0xFFFFFFFFu;
+    for (std::size_t i = 0; i < n; ++i) {
+      crc ^= data[i];
+      for (int k = 0; k < 8; ++k) crc = (crc & 1u) ? (crc >> 1) ^ 0xEDB88320u : crc >> 1;
+    }
+    return ~crc;
+  };
+  std::mt19937_64 rng(11);
+  std::vector<uint8_t> data(1000);
+  for (uint8_t& b : data) b = static_cast<uint8_t>(rng());
+  for (std::size_t n : {0, 1, 7, 8, 9, 15, 16, 17, 63, 64, 999, 1000}) {
+    EXPECT_EQ(crc32(data.data(), n), bitwise(data.data(), n)) << n;
+    const std::size_t split = n / 3;
+    EXPECT_EQ(crc32(data.data() + split, n - split, crc32(data.data(), split)), bitwise(data.data(), n)) << n;
+  }
+}
+
 }  // namespace
 }  // namespace geoflow
