@@ -1,6 +1,9 @@
 #include "map/binary_stream.h"
 
+#include <unistd.h>
+
 #include <array>
+#include <cerrno>
 #include <stdexcept>
 
 #include "common/error.h"
@@ -45,8 +48,13 @@ uint32_t crc32(const uint8_t* data, std::size_t size, uint32_t crc) {
   return ~crc;
 }
 
-void ByteWriter::reserve(std::size_t capacity) {
-  if (capacity <= capacity_) return;
+ByteWriter::ByteWriter(int fd, std::string name, std::size_t chunk)
+    : fd_(fd), name_(std::move(name)), chunk_(std::max<std::size_t>(chunk, 64)) {
+  grow(chunk_ + 64);
+}
+
+void ByteWriter::grow(std::size_t capacity) {
+  capacity = std::max(capacity, 2 * capacity_);
   std::unique_ptr<uint8_t[]> bigger(new uint8_t[capacity]);
   if (size_ > 0) std::memcpy(bigger.get(), data_.get(), size_);
   data_ = std::move(bigger);
@@ -58,14 +66,58 @@ void ByteWriter::string(const std::string& s) {
   bytes(s.data(), s.size());
 }
 
+void ByteWriter::flush() {
+  if (fd_ < 0 || size_ == 0) return;
+  if (crc_active_) {
+    const std::size_t from = crc_start_ > flushed_ ? crc_start_ - flushed_ : 0;
+    crc_ = crc32(data_.get() + from, size_ - from, crc_);
+  }
+  std::size_t done = 0;
+  while (done < size_) {
+    const ssize_t n = ::write(fd_, data_.get() + done, size_ - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw Error("cannot write " + name_ + ": " + std::strerror(n < 0 ? errno : EIO));
+    done += static_cast<std::size_t>(n);
+  }
+  flushed_ += size_;
+  size_ = 0;
+}
+
+void ByteWriter::begin_crc() {
+  crc_active_ = true;
+  crc_start_ = size();
+  crc_ = 0;
+}
+
+uint32_t ByteWriter::end_crc() {
+  const std::size_t from = crc_start_ > flushed_ ? crc_start_ - flushed_ : 0;
+  crc_ = crc32(data_.get() + from, size_ - from, crc_);
+  crc_active_ = false;
+  return crc_;
+}
+
+void ByteWriter::patch(std::size_t offset, const uint8_t* bytes, std::size_t n) {
+  if (offset + n > size()) throw std::out_of_range("ByteWriter::patch past the end");
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t at = offset + i;
+    if (at >= flushed_) {
+      data_[at - flushed_] = bytes[i];
+    } else if (::pwrite(fd_, bytes + i, 1, static_cast<off_t>(at)) != 1) {
+      throw Error("cannot write " + name_ + ": " + std::strerror(errno));
+    }
+  }
+}
+
 void ByteWriter::patch_u32(std::size_t offset, uint32_t v) {
-  if (offset + 4 > size_) throw std::out_of_range("ByteWriter::patch_u32 past the end");
-  for (int i = 0; i < 4; ++i) data_[offset + static_cast<std::size_t>(i)] = static_cast<uint8_t>(v >> (8 * i));
+  uint8_t b[4];
+  for (int i = 0; i < 4; ++i) b[i] = static_cast<uint8_t>(v >> (8 * i));
+  patch(offset, b, 4);
 }
 
 void ByteWriter::patch_u64(std::size_t offset, uint64_t v) {
-  if (offset + 8 > size_) throw std::out_of_range("ByteWriter::patch_u64 past the end");
-  for (int i = 0; i < 8; ++i) data_[offset + static_cast<std::size_t>(i)] = static_cast<uint8_t>(v >> (8 * i));
+  uint8_t b[8];
+  for (int i = 0; i < 8; ++i) b[i] = static_cast<uint8_t>(v >> (8 * i));
+  patch(offset, b, 8);
 }
 
 bool ByteReader::flag() {

@@ -18,10 +18,18 @@ namespace geoflow {
 // zlib for it.
 uint32_t crc32(const uint8_t* data, std::size_t size, uint32_t crc = 0);
 
-// Appends little-endian values to a byte buffer. The buffer is managed here rather than in a
-// std::vector so that an append is a capacity check and a memcpy (no zero-filling first).
+// Appends little-endian values to a byte buffer, kept in memory or streamed to a file
+// descriptor in chunks (a large map is never held whole: first-touching a buffer of the file's
+// size costs more than encoding it). An append is a capacity check and a memcpy.
 class ByteWriter {
  public:
+  ByteWriter() = default;  // everything stays in memory (data())
+  // Streams to the open file descriptor `fd` (not closed here) whenever about `chunk` bytes are
+  // buffered; `name` is the file's name for error messages. Write failures throw Error.
+  ByteWriter(int fd, std::string name, std::size_t chunk = std::size_t{1} << 20);
+  ByteWriter(const ByteWriter&) = delete;
+  ByteWriter& operator=(const ByteWriter&) = delete;
+
   void u8(uint8_t v) { put_le(v, 1); }
   void u32(uint32_t v) { put_le(v, 4); }
   void u64(uint64_t v) { put_le(v, 8); }
@@ -41,22 +49,29 @@ class ByteWriter {
     reserve_more(size);
     if (size > 0) std::memcpy(data_.get() + size_, data, size);
     size_ += size;
+    if (size_ >= chunk_) flush();
   }
   // u32 length, then the bytes.
   void string(const std::string& s);
-  // Overwrites 4 or 8 bytes at `offset` (for lengths and checksums known only later).
+  // Overwrites 4 or 8 bytes at stream offset `offset` (for lengths and checksums known only
+  // later), in the buffer or, when already streamed, in the file.
   void patch_u32(std::size_t offset, uint32_t v);
   void patch_u64(std::size_t offset, uint64_t v);
-  // Makes room for `capacity` bytes in all without further reallocation.
-  void reserve(std::size_t capacity);
+  // CRC-32 of the bytes appended between begin_crc() and end_crc() (one at a time).
+  void begin_crc();
+  uint32_t end_crc();
+  // Writes the buffered bytes to the file (nothing in memory mode).
+  void flush();
 
-  std::size_t size() const { return size_; }
-  const uint8_t* data() const { return data_.get(); }
+  std::size_t size() const { return flushed_ + size_; }  // bytes appended so far
+  const uint8_t* data() const { return data_.get(); }    // memory mode: all of them
 
  private:
   void reserve_more(std::size_t n) {
-    if (capacity_ - size_ < n) reserve(std::max(2 * capacity_, size_ + n));
+    if (capacity_ - size_ < n) grow(size_ + n);
   }
+  void grow(std::size_t capacity);
+  void patch(std::size_t offset, const uint8_t* bytes, std::size_t n);
   void put_le(uint64_t v, int n) {
     reserve_more(static_cast<std::size_t>(n));
     uint8_t* out = data_.get() + size_;
@@ -66,11 +81,19 @@ class ByteWriter {
     for (int i = 0; i < n; ++i) out[i] = static_cast<uint8_t>(v >> (8 * i));
 #endif
     size_ += static_cast<std::size_t>(n);
+    if (size_ >= chunk_) flush();
   }
 
   std::unique_ptr<uint8_t[]> data_;
-  std::size_t size_ = 0;
+  std::size_t size_ = 0;      // bytes in data_
   std::size_t capacity_ = 0;
+  std::size_t flushed_ = 0;   // bytes already written to the file
+  int fd_ = -1;
+  std::string name_;
+  std::size_t chunk_ = static_cast<std::size_t>(-1);
+  bool crc_active_ = false;
+  std::size_t crc_start_ = 0;  // stream offset where the running CRC starts
+  uint32_t crc_ = 0;
 };
 
 // Reads little-endian values from [data, data + size). `base_offset` is the position of data[0]

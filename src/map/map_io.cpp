@@ -1,5 +1,8 @@
 #include "map/map_io.h"
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -7,7 +10,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <algorithm>
 #include <sstream>
@@ -153,70 +155,73 @@ std::size_t begin_section(ByteWriter& out, const char* tag) {
   out.bytes(tag, 4);
   out.u64(0);  // payload length, patched by end_section
   out.u32(0);  // payload CRC-32, patched by end_section
+  out.begin_crc();
   return start;
 }
-
 void end_section(ByteWriter& out, std::size_t start) {
-  const std::size_t payload = start + kSectionHeaderBytes;
-  const std::size_t length = out.size() - payload;
-  out.patch_u64(start + 4, length);
-  out.patch_u32(start + 12, crc32(out.data() + payload, length));
+  const uint32_t crc = out.end_crc();
+  out.patch_u64(start + 4, out.size() - (start + kSectionHeaderBytes));
+  out.patch_u32(start + 12, crc);
 }
-
 struct Section {
   std::size_t offset = 0;  // of the payload in the file
   std::size_t length = 0;
   bool present = false;
 };
 
-// The whole file. A plain buffer rather than a vector: no zero-filling of a large map first.
-struct FileBytes {
-  std::unique_ptr<uint8_t[]> data;
-  std::size_t size = 0;
+// The whole file, mapped read-only (MAP_POPULATE: the kernel fills the pages in one go, far
+// cheaper than faulting them in one by one), or read into a buffer where mapping fails.
+class FileBytes {
+ public:
+  explicit FileBytes(const std::string& path) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw InputError(path, "no such map file");
+    if (std::filesystem::is_directory(path, ec)) throw InputError(path, "is a directory, not a map file");
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw InputError(path, std::string("cannot open the map file: ") + std::strerror(errno));
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || st.st_size < 0) {
+      ::close(fd);
+      throw InputError(path, "cannot read the map file's size");
+    }
+    size_ = static_cast<std::size_t>(st.st_size);
+    if (size_ > 0) {
+      void* mapped = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+      if (mapped != MAP_FAILED) {
+        mapped_ = static_cast<uint8_t*>(mapped);
+      } else {
+        buffer_.reset(new uint8_t[size_]);
+        std::size_t done = 0;
+        while (done < size_) {
+          const ssize_t n = ::read(fd, buffer_.get() + done, size_ - done);
+          if (n < 0 && errno == EINTR) continue;
+          if (n <= 0) {
+            ::close(fd);
+            throw InputError(path, std::string("cannot read the map file: ") + std::strerror(n < 0 ? errno : EIO));
+          }
+          done += static_cast<std::size_t>(n);
+        }
+      }
+    }
+    ::close(fd);
+  }
+  ~FileBytes() {
+    if (mapped_ != nullptr) ::munmap(mapped_, size_);
+  }
+  FileBytes(const FileBytes&) = delete;
+  FileBytes& operator=(const FileBytes&) = delete;
+
+  const uint8_t* data() const {
+    static const uint8_t empty = 0;
+    return mapped_ != nullptr ? mapped_ : buffer_ ? buffer_.get() : &empty;
+  }
+  std::size_t size() const { return size_; }
+
+ private:
+  uint8_t* mapped_ = nullptr;
+  std::unique_ptr<uint8_t[]> buffer_;
+  std::size_t size_ = 0;
 };
-
-FileBytes read_file(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw InputError(path, "no such map file");
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path, "is a directory, not a map file");
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!file) throw InputError(path, std::string("cannot open the map file: ") + std::strerror(errno));
-  FileBytes bytes;
-  if (std::fseek(file.get(), 0, SEEK_END) != 0) throw InputError(path, "cannot read the map file's size");
-  const long size = std::ftell(file.get());
-  if (size < 0 || std::fseek(file.get(), 0, SEEK_SET) != 0) {
-    throw InputError(path, "cannot read the map file's size");
-  }
-  bytes.size = static_cast<std::size_t>(size);
-  bytes.data.reset(new uint8_t[bytes.size > 0 ? bytes.size : 1]);
-  if (std::fread(bytes.data.get(), 1, bytes.size, file.get()) != bytes.size) {
-    throw InputError(path, std::string("cannot read the map file: ") + std::strerror(errno));
-  }
-  return bytes;
-}
-
-void write_file_atomically(const std::string& path, const uint8_t* bytes, std::size_t size) {
-  const std::string tmp = path + ".tmp";
-  auto fail = [&](const std::string& what) {
-    const std::string reason = std::strerror(errno);
-    std::remove(tmp.c_str());
-    throw Error("save_map: cannot " + what + " " + (what == "rename" ? tmp + " to " + path : tmp) +
-                ": " + reason);
-  };
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (f == nullptr) {
-    throw Error("save_map: cannot write the map to " + path + " (opening " + tmp +
-                "): " + std::strerror(errno));
-  }
-  const bool written = std::fwrite(bytes, 1, size, f) == size &&
-                       std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
-  const int write_errno = errno;
-  if (std::fclose(f) != 0 || !written) {
-    if (!written) errno = write_errno;
-    fail("write");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) fail("rename");
-}
 
 // The links to save: each good point's observations of good keyframes whose keypoint names the
 // point back (the first per keyframe camera), and the same links seen from the keyframes.
@@ -258,36 +263,10 @@ SavedLinks links_to_save(const Map& map) {
   return links;
 }
 
-}  // namespace
-
-void save_map(const std::string& path, const Map& map, const Rig& rig) {
-  if (rig.size() == 0) throw Error("save_map: the rig has no cameras (saving " + path + ")");
-  for (const auto& [id, kf] : map.all_keyframes()) {
-    if (!kf->bad && kf->cameras.size() != rig.size()) {
-      throw Error("save_map: keyframe " + std::to_string(id) + " has " +
-                  std::to_string(kf->cameras.size()) + " cameras but the rig has " +
-                  std::to_string(rig.size()) + " (saving " + path + ")");
-    }
-  }
-  const SavedLinks links = links_to_save(map);
-
-  // Reserve about the final size: keypoints (~76 bytes with their side arrays and descriptor),
-  // bag-of-words entries, IMU steps and points, so the buffer is not regrown and copied.
-  std::size_t estimate = 1 << 16;
-  for (const auto& [id, kf] : map.all_keyframes()) {
-    if (kf->bad) continue;
-    estimate += 512;
-    for (const KeyFrameCamera& cam : kf->cameras) {
-      estimate += 128 + cam.features.keypoints.size() * 44 + cam.features.descriptors.total() * cam.features.descriptors.elemSize() +
-                  cam.features.global.bow.size() * 24 + cam.features.global.dense.size() * 4;
-    }
-    if (kf->imu_from_previous) estimate += 256 + kf->imu_from_previous->steps().size() * 56;
-  }
-  for (const auto& [pid, p] : map.all_points()) {
-    if (!p->bad) estimate += 128 + p->observations.size() * 16 + p->descriptor.total() * p->descriptor.elemSize();
-  }
-  ByteWriter out;
-  out.reserve(estimate);
+void write_map_file(int fd, const std::string& name, const Map& map, const Rig& rig,
+                    const SavedLinks& links) {
+  ByteWriter out(fd, name);
+  out.begin_crc();
   out.bytes(kMagic, sizeof(kMagic));
   out.u32(kMapFormatVersion);
   out.u32(0);  // flags, none defined
@@ -296,7 +275,7 @@ void save_map(const std::string& path, const Map& map, const Rig& rig) {
   out.u32(static_cast<uint32_t>(kNumSections));
   out.u64(links.keyframe_points.size());
   out.u64(links.point_observations.size());
-  out.u32(crc32(out.data(), out.size()));
+  out.u32(out.end_crc());
 
   std::size_t start = begin_section(out, kSections[0].tag);
   out.i64(map.next_keyframe_id());
@@ -320,17 +299,57 @@ void save_map(const std::string& path, const Map& map, const Rig& rig) {
     map_io::write_point(out, *map.point(pid), observations);
   }
   end_section(out, start);
+  out.flush();
+}
 
-  write_file_atomically(path, out.data(), out.size());
+}  // namespace
+
+void save_map(const std::string& path, const Map& map, const Rig& rig) {
+  if (rig.size() == 0) throw Error("save_map: the rig has no cameras (saving " + path + ")");
+  for (const auto& [id, kf] : map.all_keyframes()) {
+    if (!kf->bad && kf->cameras.size() != rig.size()) {
+      throw Error("save_map: keyframe " + std::to_string(id) + " has " +
+                  std::to_string(kf->cameras.size()) + " cameras but the rig has " +
+                  std::to_string(rig.size()) + " (saving " + path + ")");
+    }
+  }
+  const SavedLinks links = links_to_save(map);
+
+  // Streamed to path.tmp, flushed to disk and renamed: `path` is either the old file or the
+  // complete new one, whatever happens meanwhile.
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw Error("save_map: cannot write the map to " + path + " (opening " + tmp + "): " +
+                std::strerror(errno));
+  }
+  try {
+    write_map_file(fd, tmp, map, rig, links);
+    if (::fsync(fd) != 0) throw Error("cannot flush " + tmp + " to disk: " + std::strerror(errno));
+  } catch (const std::exception& e) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw Error(std::string("save_map: ") + e.what() + " (saving " + path + ")");
+  }
+  if (::close(fd) != 0) {
+    const std::string reason = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    throw Error("save_map: cannot write " + tmp + ": " + reason + " (saving " + path + ")");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string reason = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    throw Error("save_map: cannot rename " + tmp + " to " + path + ": " + reason);
+  }
 }
 
 namespace {
 
 std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, const Rig& rig) {
-  const uint8_t* data = file.data.get();
-  ByteReader header(data, file.size, path, "map header");
+  const uint8_t* data = file.data();
+  ByteReader header(data, file.size(), path, "map header");
   uint8_t magic[8] = {};
-  const std::size_t magic_bytes = std::min<std::size_t>(file.size, 8);
+  const std::size_t magic_bytes = std::min<std::size_t>(file.size(), 8);
   std::memcpy(magic, data, magic_bytes);
   if (std::memcmp(magic, kMagic, magic_bytes) != 0) {
     throw InputError(path, "not a geoflow map file (bad magic bytes)");
@@ -356,7 +375,7 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
 
   // Sections: check every frame and checksum before decoding anything.
   Section sections[kNumSections];
-  ByteReader frames(data + kHeaderBytes, file.size - kHeaderBytes, path, "map sections", kHeaderBytes);
+  ByteReader frames(data + kHeaderBytes, file.size() - kHeaderBytes, path, "map sections", kHeaderBytes);
   if (num_sections > frames.remaining() / kSectionHeaderBytes) {
     header.fail("the header lists " + std::to_string(num_sections) + " sections, more than fit in the file");
   }
@@ -456,6 +475,7 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
   map->set_rig(std::make_shared<const Rig>(rig));
   std::vector<std::vector<PointObservation>> observations(points.size());
   std::vector<MapPointId> point_order(points.size());
+  std::vector<MapPoint*> point_ptrs(points.size());
   for (std::size_t k = 0; k < points.size(); ++k) {
     std::unique_ptr<MapPoint>& p = points[k];
     const MapPointId id = p->id;
@@ -467,6 +487,7 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
     if (map->add_point(std::move(p)) != id) inconsistent("map point " + std::to_string(id) + " got another id");
     // The statistics as saved, whatever add_point made of them.
     MapPoint& q = *map->point(id);
+    point_ptrs[k] = &q;
     q.descriptor = saved.descriptor;
     q.normal_w = saved.normal_w;
     q.min_distance = saved.min_distance;
@@ -477,13 +498,14 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
   }
   struct SavedChain {
     KeyFrameId id, previous, next;
+    KeyFrame* loaded;
   };
   std::vector<SavedChain> chain;
   std::vector<std::vector<std::vector<MapPointId>>> point_ids(keyframes.size());
   for (std::size_t k = 0; k < keyframes.size(); ++k) {
     std::unique_ptr<KeyFrame>& kf = keyframes[k];
     const KeyFrameId id = kf->id;
-    chain.push_back({id, kf->previous, kf->next});
+    chain.push_back({id, kf->previous, kf->next, kf.get()});
     for (KeyFrameCamera& cam : kf->cameras) {
       point_ids[k].push_back(std::move(cam.point_ids));
       cam.point_ids.assign(cam.features.keypoints.size(), kNoMapPoint);
@@ -506,7 +528,7 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
     }
   }
   for (const SavedChain& c : chain) {
-    KeyFrame& kf = *map->keyframe(c.id);
+    KeyFrame& kf = *c.loaded;
     kf.previous = c.previous;
     kf.next = c.next;
   }
@@ -514,7 +536,7 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
   // statistics are kept rather than recomputed).
   std::size_t keyframe_links = 0, point_links = 0;
   for (std::size_t k = 0; k < chain.size(); ++k) {
-    KeyFrame& kf = *map->keyframe(chain[k].id);
+    KeyFrame& kf = *chain[k].loaded;
     for (std::size_t c = 0; c < kf.cameras.size(); ++c) {
       for (std::size_t i = 0; i < point_ids[k][c].size(); ++i) {
         const MapPointId pid = point_ids[k][c][i];
@@ -533,7 +555,8 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
     std::vector<PointObservation>& obs = observations[k];
     for (std::size_t j = 0; j < obs.size(); ++j) {
       const PointObservation& o = obs[j];
-      const KeyFrame* kf = map->keyframe(o.keyframe);
+      const SavedChain* link = saved_link(o.keyframe);
+      const KeyFrame* kf = link == nullptr ? nullptr : link->loaded;
       auto name = [&] {
         return "map point " + std::to_string(pid) + "'s observation by keyframe " + std::to_string(o.keyframe);
       };
@@ -550,7 +573,7 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
       }
       ++point_links;
     }
-    map->point(pid)->observations = std::move(obs);
+    point_ptrs[k]->observations = std::move(obs);
   }
   if (keyframe_links != point_links) {
     inconsistent(std::to_string(keyframe_links) + " keypoints name map points but the points list " +
@@ -563,7 +586,7 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
 }  // namespace
 
 std::unique_ptr<Map> load_map(const std::string& path, const Rig& rig) {
-  const FileBytes data = read_file(path);
+  const FileBytes data(path);
   try {
     return decode_map(path, data, rig);
   } catch (const InputError&) {

@@ -1,6 +1,8 @@
 #include "map/map_io.h"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -673,6 +675,45 @@ TEST(MapIoWrite, KeyframeCamerasMustMatchTheRig) {
   std::mt19937_64 rng(1);
   map.add_keyframe(make_keyframe(0, 2, 5, rng));
   EXPECT_THROW(save_map(temp_path("mismatch.gfmap"), map, rig), Error);
+}
+
+// The file writer streams in chunks and patches section headers already written; the result
+// must be the bytes an in-memory writer holds, with the same checksums.
+TEST(ByteWriter, StreamingInSmallChunksEqualsInMemory) {
+  auto fill = [](ByteWriter& out) {
+    std::vector<uint32_t> crcs;
+    for (int section = 0; section < 5; ++section) {
+      const std::size_t start = out.size();
+      out.u64(0);
+      out.begin_crc();
+      for (int i = 0; i < 37 * (section + 1); ++i) {
+        out.i64(-i * 1000003LL);
+        out.f32(static_cast<float>(i) * 0.25f);
+        out.string(std::string(static_cast<std::size_t>(i % 5), 'x'));
+      }
+      std::vector<uint8_t> block(300, static_cast<uint8_t>(section));
+      out.bytes(block.data(), block.size());  // larger than a chunk
+      crcs.push_back(out.end_crc());
+      out.patch_u64(start, out.size() - start);
+      out.patch_u32(start + 8, crcs.back());  // a patch inside the payload, bytes long gone
+    }
+    return crcs;
+  };
+  ByteWriter memory;
+  const std::vector<uint32_t> memory_crcs = fill(memory);
+  const std::string path = temp_path("stream.bin");
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  ASSERT_GE(fd, 0);
+  {
+    ByteWriter file(fd, path, 64);
+    EXPECT_EQ(fill(file), memory_crcs);
+    file.flush();
+    EXPECT_EQ(file.size(), memory.size());
+  }
+  ::close(fd);
+  const std::vector<uint8_t> streamed = read_bytes(path);
+  EXPECT_TRUE(streamed == std::vector<uint8_t>(memory.data(), memory.data() + memory.size()));
+  std::remove(path.c_str());
 }
 
 TEST(Crc32, KnownAnswer) {
