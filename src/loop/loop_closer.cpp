@@ -1,0 +1,141 @@
+#include "loop/loop_closer.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <mutex>
+
+#include "common/error.h"
+#include "loop/unified_descriptor.h"
+
+namespace geoflow {
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+const Rig& checked_rig(const std::shared_ptr<const Rig>& rig) {
+  if (!rig || rig->size() == 0) throw Error("loop closer: no rig");
+  return *rig;
+}
+
+BowScoring checked_scoring(const std::shared_ptr<const Vocabulary>& vocabulary) {
+  if (!vocabulary || vocabulary->empty()) throw Error("loop closer: empty vocabulary");
+  return vocabulary->scoring();
+}
+
+}  // namespace
+
+LoopCloser::LoopCloser(Map* map, std::shared_ptr<const Vocabulary> vocabulary, const FeatureFrontend& frontend,
+                       std::shared_ptr<const Rig> rig, const LoopCloserOptions& options)
+    : map_(map),
+      vocabulary_(std::move(vocabulary)),
+      rig_(std::move(rig)),
+      options_(options),
+      levels_up_(0),
+      verifier_(frontend, checked_rig(rig_), options.verifier),
+      database_(checked_scoring(vocabulary_), options.retrieval),
+      consistency_(options.consistency_queries, options.query.connected_min_shared) {
+  if (map_ == nullptr) throw Error("loop closer: null map");
+  if (options_.min_keyframe_gap < 0) throw Error("loop closer: min_keyframe_gap must be >= 0");
+  if (options_.max_verifications < 1) throw Error("loop closer: max_verifications must be >= 1");
+  if (options_.keyframes_after_loop < 0) throw Error("loop closer: keyframes_after_loop must be >= 0");
+  // The direct index must sit above the words (a level of the tree, not the leaves).
+  levels_up_ = std::clamp(options_.direct_index_levels_up, 0, std::max(0, vocabulary_->levels() - 1));
+}
+
+void LoopCloser::switch_map(Map* map) {
+  if (map == nullptr) throw Error("loop closer: null map");
+  map_ = map;
+  database_.clear();
+  consistency_.reset();
+  last_loop_keyframe_ = kNoKeyFrame;
+}
+
+LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
+  LoopQueryResult result;
+  result.query = id;
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<PlaceCandidate> consistent;
+  {
+    std::lock_guard<std::mutex> lock(map_->update_mutex());
+    KeyFrame* kf = map_->keyframe(id);
+    if (kf == nullptr || kf->bad) return result;
+    compute_keyframe_descriptors(*vocabulary_, kf, levels_up_);
+    const bool resting = last_loop_keyframe_ != kNoKeyFrame && id - last_loop_keyframe_ <= options_.keyframes_after_loop;
+    if (!resting && database_.size() > 0) {
+      result.queried = true;
+      std::vector<PlaceCandidate> candidates = database_.detect_loop_candidates(*map_, id, options_.query);
+      candidates.erase(std::remove_if(candidates.begin(), candidates.end(),
+                                      [&](const PlaceCandidate& c) {
+                                        return id - c.keyframe < options_.min_keyframe_gap;
+                                      }),
+                       candidates.end());
+      result.candidates = static_cast<int>(candidates.size());
+      consistent = consistency_.update(*map_, candidates);
+      result.consistent = static_cast<int>(consistent.size());
+    }
+    database_.add(*kf);
+  }
+  if (!result.queried) return result;
+  ++stats_.queries;
+  if (!consistent.empty()) ++stats_.detected;
+
+  // Verification, best candidate first; the map is read under the lock.
+  for (const PlaceCandidate& c : consistent) {
+    if (result.verified >= options_.max_verifications) break;
+    std::lock_guard<std::mutex> lock(map_->update_mutex());
+    if (map_->keyframe(c.keyframe) == nullptr || map_->keyframe(c.keyframe)->bad) continue;
+    result.verification = verifier_.verify_keyframe(*map_, id, c.keyframe);
+    ++result.verified;
+    if (result.verification.accepted) break;
+  }
+  result.query_ms = ms_since(start);
+  stats_.query_ms.push_back(result.query_ms);
+  if (consistent.empty()) return result;
+  if (!result.verification.accepted) {
+    ++stats_.rejected;
+    spdlog::info("loop: keyframe {}: {} consistent candidate(s) rejected ({})", id, consistent.size(),
+                 result.verification.reason);
+    return result;
+  }
+
+  LoopConstraint loop;
+  loop.query = id;
+  loop.candidate = result.verification.candidate;
+  loop.T_w_query = result.verification.T_w_b;
+  loop.matches = result.verification.matches;
+  LoopCorrectionOptions correction = options_.correction;
+  correction.four_dof = inertial;
+  const auto corr_start = std::chrono::steady_clock::now();
+  result.correction = correct_loop(map_, loop, correction);
+  result.correction_ms = ms_since(corr_start);
+  if (!result.correction.applied) {
+    ++stats_.rejected;
+    return result;
+  }
+  if (options_.global_ba) {
+    const auto ba_start = std::chrono::steady_clock::now();
+    result.global_ba = global_bundle_adjust_map(map_, *rig_, inertial, options_.global_ba_options);
+    result.global_ba_ms = ms_since(ba_start);
+    stats_.global_ba_ms.push_back(result.global_ba_ms);
+  }
+  result.accepted = true;
+  ++stats_.accepted;
+  stats_.correction_ms.push_back(result.correction_ms);
+  stats_.loop_queries.push_back(id);
+  stats_.loop_candidates.push_back(loop.candidate);
+  last_loop_keyframe_ = id;
+  consistency_.reset();
+  spdlog::info(
+      "loop: keyframe {} closed on keyframe {}: {} inliers, correction {:.3f} m ({} keyframes, {} fused points), "
+      "query {:.1f} ms, correction {:.1f} ms, global BA {:.1f} ms",
+      id, loop.candidate, result.verification.num_inliers, result.correction.query_correction_m,
+      result.correction.keyframes, result.correction.points_fused, result.query_ms, result.correction_ms,
+      result.global_ba_ms);
+  return result;
+}
+
+}  // namespace geoflow

@@ -1,0 +1,102 @@
+// Loop closing for new keyframes: vocabulary descriptors, place-database query, consistency
+// check, multi-camera verification of the best candidates, loop correction and global BA.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backend/ba_types.h"
+#include "camera/rig.h"
+#include "features/frontend.h"
+#include "features/orb/vocabulary.h"
+#include "loop/loop_consistency.h"
+#include "loop/loop_correction.h"
+#include "loop/loop_global_ba.h"
+#include "loop/loop_verifier.h"
+#include "loop/place_database.h"
+#include "map/map.h"
+
+namespace geoflow {
+
+struct LoopCloserOptions {
+  PlaceRetrieval retrieval = PlaceRetrieval::kUnified;
+  PlaceQueryOptions query;
+  // Candidates must be at least this many keyframes older than the query (by id) and
+  // query.exclude_recent_ns older in time.
+  int min_keyframe_gap = 30;
+  int consistency_queries = 3;   // LoopConsistency's required_queries
+  int max_verifications = 3;     // consistent candidates verified per query, best first
+  // After an accepted loop, this many keyframes are not queried (they see the loop area already).
+  int keyframes_after_loop = 10;
+  int direct_index_levels_up = kDefaultDirectIndexLevelsUp;  // clamped below the vocabulary depth
+  LoopVerifierOptions verifier;
+  LoopCorrectionOptions correction;  // four_dof is set per call from `inertial`
+  bool global_ba = true;
+  BaOptions global_ba_options;
+};
+
+// One query of LoopCloser::process_keyframe.
+struct LoopQueryResult {
+  KeyFrameId query = kNoKeyFrame;
+  bool queried = false;        // false: no map, skipped after a loop, or no descriptor
+  int candidates = 0;          // from the place database
+  int consistent = 0;          // passed the consistency check (a loop "detected" when > 0)
+  int verified = 0;            // verifications run
+  bool accepted = false;       // one verification passed and the loop was corrected
+  LoopVerification verification;  // the accepted one, else the last one run
+  LoopCorrectionReport correction;
+  MapGlobalBaReport global_ba;
+  double query_ms = 0.0;       // descriptors, database, consistency and verification
+  double correction_ms = 0.0;  // correct_loop
+  double global_ba_ms = 0.0;
+};
+
+struct LoopClosingStats {
+  int64_t queries = 0;
+  int64_t detected = 0;  // queries with a consistent candidate
+  int64_t accepted = 0;  // loops corrected
+  int64_t rejected = 0;  // detected, but no candidate passed verification
+  std::vector<double> query_ms;       // one per query
+  std::vector<double> correction_ms;  // one per accepted loop
+  std::vector<double> global_ba_ms;   // one per accepted loop with global BA
+  std::vector<KeyFrameId> loop_queries;      // accepted loops: query keyframe ...
+  std::vector<KeyFrameId> loop_candidates;  // ... and the old keyframe it closed on
+};
+
+class LoopCloser {
+ public:
+  // map, vocabulary, frontend and rig must outlive the closer. Throws Error for null map or
+  // rig, an empty vocabulary or options out of range.
+  LoopCloser(Map* map, std::shared_ptr<const Vocabulary> vocabulary, const FeatureFrontend& frontend,
+             std::shared_ptr<const Rig> rig, const LoopCloserOptions& options = LoopCloserOptions());
+
+  // Loop closing for keyframe `id` of the map (after its local mapping): computes its
+  // descriptors, queries the database, checks consistency, verifies the best candidates and,
+  // on acceptance, corrects the loop (4-DoF pose graph when `inertial`, else 6-DoF) and runs
+  // global BA (with the IMU when `inertial`); then adds the keyframe to the database. Locks the
+  // map's update mutex for each step that reads or writes it. Unknown or bad ids: not queried.
+  LoopQueryResult process_keyframe(KeyFrameId id, bool inertial);
+
+  // Continues in another (new) map: database and consistency state are cleared.
+  void switch_map(Map* map);
+
+  const LoopClosingStats& stats() const { return stats_; }
+  const LoopCloserOptions& options() const { return options_; }
+  const PlaceDatabase& database() const { return database_; }
+
+ private:
+  Map* map_;
+  std::shared_ptr<const Vocabulary> vocabulary_;
+  std::shared_ptr<const Rig> rig_;
+  LoopCloserOptions options_;
+  int levels_up_;
+  LoopVerifier verifier_;
+  PlaceDatabase database_;
+  LoopConsistency consistency_;
+  KeyFrameId last_loop_keyframe_ = kNoKeyFrame;
+  LoopClosingStats stats_;
+};
+
+}  // namespace geoflow

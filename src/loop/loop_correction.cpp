@@ -1,0 +1,166 @@
+#include "loop/loop_correction.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <set>
+#include <string>
+#include <utility>
+
+#include "common/error.h"
+
+namespace geoflow {
+namespace {
+
+// The yaw-and-translation part of a world correction C that moves `from` to `to`: a
+// visual-inertial map keeps gravity, so only the rotation about world z is applied, and the
+// translation is chosen so that the query's position lands exactly where it was verified.
+SE3 yaw_only_correction(const SE3& C, const SE3& from, const SE3& to) {
+  const Eigen::Matrix3d R = C.rotation();
+  const double yaw = std::atan2(R(1, 0) - R(0, 1), R(0, 0) + R(1, 1));
+  const Eigen::Matrix3d Rz = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return SE3(Rz, to.translation() - Rz * from.translation());
+}
+
+}  // namespace
+
+LoopCorrectionReport correct_loop(Map* map, const LoopConstraint& loop, const LoopCorrectionOptions& options) {
+  if (map == nullptr) throw Error("correct_loop: null map");
+  const auto start = std::chrono::steady_clock::now();
+  LoopCorrectionReport report;
+
+  std::vector<KeyFrameId> ids;
+  std::map<KeyFrameId, int> index;
+  std::vector<SE3> before;  // poses read for the graph
+  std::vector<PoseGraphNode> nodes;
+  std::vector<PoseGraphEdge> edges;
+  {
+    std::lock_guard<std::mutex> lock(map->update_mutex());
+    const KeyFrame* query = map->keyframe(loop.query);
+    const KeyFrame* candidate = map->keyframe(loop.candidate);
+    if (query == nullptr || query->bad || candidate == nullptr || candidate->bad) return report;
+    ids = map->keyframe_ids();
+    for (std::size_t i = 0; i < ids.size(); ++i) index[ids[i]] = static_cast<int>(i);
+    for (KeyFrameId id : ids) before.push_back(map->keyframe(id)->T_w_b);
+
+    SE3 C = loop.T_w_query * query->T_w_b.inverse();
+    if (options.four_dof) C = yaw_only_correction(C, query->T_w_b, loop.T_w_query);
+    report.query_correction_m = ((C * query->T_w_b).translation() - query->T_w_b.translation()).norm();
+
+    std::set<KeyFrameId> neighbourhood = {loop.query};
+    for (const auto& [id, shared] : map->covisible_keyframes(loop.query, options.neighbourhood_min_shared)) {
+      (void)shared;
+      if (id != loop.candidate) neighbourhood.insert(id);
+    }
+    report.neighbourhood = static_cast<int>(neighbourhood.size());
+
+    const KeyFrameId first = map->oldest_keyframe();
+    nodes.resize(ids.size());
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      const KeyFrame& kf = *map->keyframe(ids[i]);
+      nodes[i].T_w_b = neighbourhood.count(ids[i]) ? C * kf.T_w_b : kf.T_w_b;
+      nodes[i].fixed = kf.fixed || ids[i] == loop.candidate || ids[i] == first;
+    }
+
+    const Eigen::Matrix<double, 6, 6> odometry_information =
+        options.odometry_weight * Eigen::Matrix<double, 6, 6>::Identity();
+    std::set<std::pair<int, int>> linked;
+    auto add_odometry = [&](int i, int j) {
+      if (i == j || !linked.insert({std::min(i, j), std::max(i, j)}).second) return;
+      // The relative pose as it was before the loop: what tracking and local BA measured.
+      PoseGraphEdge e;
+      e.i = i;
+      e.j = j;
+      e.T_i_j = before[static_cast<std::size_t>(i)].inverse() * before[static_cast<std::size_t>(j)];
+      e.information = odometry_information;
+      edges.push_back(e);
+      ++report.odometry_edges;
+    };
+    for (std::size_t j = 0; j < ids.size(); ++j) {
+      const KeyFrame& kf = *map->keyframe(ids[j]);
+      auto prev = index.find(kf.previous);
+      if (prev != index.end()) add_odometry(prev->second, static_cast<int>(j));
+      for (const auto& [other, shared] : map->covisible_keyframes(ids[j], options.covisibility_edge_min_shared)) {
+        (void)shared;
+        auto it = index.find(other);
+        if (it != index.end()) add_odometry(it->second, static_cast<int>(j));
+      }
+    }
+    // Loop edges: the candidate to every directly corrected keyframe, as the verification put
+    // them.
+    const int c = index.at(loop.candidate);
+    for (KeyFrameId id : neighbourhood) {
+      const int j = index.at(id);
+      PoseGraphEdge e;
+      e.i = c;
+      e.j = j;
+      e.T_i_j = nodes[static_cast<std::size_t>(c)].T_w_b.inverse() * nodes[static_cast<std::size_t>(j)].T_w_b;
+      e.information = options.loop_weight * Eigen::Matrix<double, 6, 6>::Identity();
+      e.loop = true;
+      edges.push_back(e);
+      ++report.loop_edges;
+    }
+    report.keyframes = static_cast<int>(nodes.size());
+  }
+
+  report.pose_graph = options.four_dof ? optimize_pose_graph_4dof(&nodes, edges, options.pose_graph)
+                                       : optimize_pose_graph_6dof(&nodes, edges, options.pose_graph);
+
+  std::lock_guard<std::mutex> lock(map->update_mutex());
+  // Per keyframe, the world correction the graph found; applied to the current state so that a
+  // refinement made meanwhile is kept.
+  std::map<KeyFrameId, SE3> correction;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    KeyFrame* kf = map->keyframe(ids[i]);
+    if (kf == nullptr || kf->bad) continue;
+    const SE3 C = nodes[i].T_w_b * before[i].inverse();
+    correction[ids[i]] = C;
+    kf->T_w_b = C * kf->T_w_b;
+    kf->v_w = C.rotation() * kf->v_w;  // 4-DoF: the yaw change only
+    report.max_keyframe_shift_m =
+        std::max(report.max_keyframe_shift_m, (nodes[i].T_w_b.translation() - before[i].translation()).norm());
+  }
+  // Points follow the keyframe that made them (or their first observer when it is gone).
+  for (MapPointId pid : map->point_ids()) {
+    MapPoint* p = map->point(pid);
+    auto it = correction.find(p->first_keyframe);
+    if (it == correction.end()) {
+      for (const PointObservation& o : p->observations) {
+        it = correction.find(o.keyframe);
+        if (it != correction.end()) break;
+      }
+    }
+    if (it == correction.end()) continue;
+    p->P_w = it->second * p->P_w;
+    ++report.points_moved;
+  }
+  // Fusion: the query's keypoints that the verifier matched with old points take the old point.
+  KeyFrame* query = map->keyframe(loop.query);
+  for (const LoopMatch& m : loop.matches) {
+    if (m.camera < 0 || static_cast<std::size_t>(m.camera) >= query->cameras.size() || m.keypoint < 0 ||
+        static_cast<std::size_t>(m.keypoint) >= query->cameras[static_cast<std::size_t>(m.camera)].size()) {
+      throw Error("correct_loop: match names keypoint " + std::to_string(m.keypoint) + " of camera " +
+                  std::to_string(m.camera) + ", out of range of keyframe " + std::to_string(loop.query));
+    }
+    const MapPoint* old = map->point(m.point);
+    if (old == nullptr || old->bad) continue;
+    const MapPointId current =
+        query->cameras[static_cast<std::size_t>(m.camera)].point_ids[static_cast<std::size_t>(m.keypoint)];
+    if (current == m.point) continue;
+    const MapPoint* cur = current == kNoMapPoint ? nullptr : map->point(current);
+    if (cur != nullptr && !cur->bad) {
+      map->replace_point(current, m.point);
+      ++report.points_fused;
+    } else {
+      map->add_observation(m.point, loop.query, m.camera, m.keypoint);
+      ++report.observations_added;
+    }
+  }
+  report.applied = true;
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+}  // namespace geoflow

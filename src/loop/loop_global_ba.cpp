@@ -1,0 +1,118 @@
+#include "loop/loop_global_ba.h"
+
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <vector>
+
+#include "backend/bundle_adjustment.h"
+#include "common/error.h"
+
+namespace geoflow {
+
+MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_imu, const BaOptions& options) {
+  if (map == nullptr) throw Error("global_bundle_adjust_map: null map");
+  const auto start = std::chrono::steady_clock::now();
+  MapGlobalBaReport out;
+  BaProblem problem;
+  problem.rig = &rig;
+  std::vector<KeyFrameId> kf_of;
+  std::map<KeyFrameId, int> kf_index;
+  std::vector<MapPointId> point_of;
+  std::map<MapPointId, int> point_index;
+  struct Link {
+    KeyFrameId kf;
+    int camera, keypoint;
+    MapPointId point;
+  };
+  std::vector<Link> links;
+  {
+    std::lock_guard<std::mutex> lock(map->update_mutex());
+    for (KeyFrameId k : map->keyframe_ids()) {
+      const KeyFrame& kf = *map->keyframe(k);
+      BaKeyframe b;
+      b.t_ns = kf.t_ns;
+      b.T_w_b = kf.T_w_b;
+      b.v_w = kf.v_w;
+      b.bias = kf.bias;
+      b.fixed = kf.fixed;
+      kf_index[k] = static_cast<int>(problem.keyframes.size());
+      problem.keyframes.push_back(b);
+      kf_of.push_back(k);
+    }
+    for (MapPointId pid : map->point_ids()) {
+      point_index[pid] = static_cast<int>(problem.points.size());
+      BaPoint p;
+      p.P_w = map->point(pid)->P_w;
+      problem.points.push_back(p);
+      point_of.push_back(pid);
+    }
+    for (KeyFrameId k : kf_of) {
+      const KeyFrame& kf = *map->keyframe(k);
+      for (int c = 0; c < static_cast<int>(kf.cameras.size()); ++c) {
+        const KeyFrameCamera& cam = kf.cameras[static_cast<std::size_t>(c)];
+        for (int i = 0; i < static_cast<int>(cam.size()); ++i) {
+          auto it = point_index.find(cam.point_ids[static_cast<std::size_t>(i)]);
+          if (it == point_index.end()) continue;
+          const Keypoint& kp = cam.features.keypoints[static_cast<std::size_t>(i)];
+          BaObservation o;
+          o.keyframe = kf_index[k];
+          o.camera = c;
+          o.point = it->second;
+          o.uv = kp.uv.cast<double>();
+          o.octave = kp.octave;
+          o.depth = i < static_cast<int>(cam.depth.size()) ? cam.depth[static_cast<std::size_t>(i)] : 0.0;
+          problem.observations.push_back(o);
+          links.push_back({k, c, i, it->first});
+        }
+      }
+      if (with_imu && kf.imu_from_previous && kf.previous != kNoKeyFrame) {
+        auto from = kf_index.find(kf.previous);
+        if (from != kf_index.end()) problem.imu_edges.push_back({from->second, kf_index[k], *kf.imu_from_previous});
+      }
+    }
+  }
+  if (problem.observations.empty()) return out;
+
+  out.ba = global_bundle_adjustment(&problem, options);
+
+  std::lock_guard<std::mutex> lock(map->update_mutex());
+  for (std::size_t i = 0; i < kf_of.size(); ++i) {
+    KeyFrame* kf = map->keyframe(kf_of[i]);
+    if (kf == nullptr || kf->bad || kf->fixed) continue;
+    kf->T_w_b = problem.keyframes[i].T_w_b;
+    if (with_imu) {
+      kf->v_w = problem.keyframes[i].v_w;
+      kf->bias = problem.keyframes[i].bias;
+    }
+  }
+  for (const BaImuEdge& e : problem.imu_edges) {
+    KeyFrame* to = map->keyframe(kf_of[static_cast<std::size_t>(e.to)]);
+    if (to != nullptr && !to->bad && to->previous == kf_of[static_cast<std::size_t>(e.from)]) {
+      to->imu_from_previous = e.preintegration;  // re-integrated at the new bias
+    }
+  }
+  for (std::size_t i = 0; i < point_of.size(); ++i) {
+    MapPoint* p = map->point(point_of[i]);
+    if (p != nullptr && !p->bad) p->P_w = problem.points[i].P_w;
+  }
+  for (std::size_t o = 0; o < links.size() && o < out.ba.outlier.size(); ++o) {
+    if (!out.ba.outlier[o]) continue;
+    const Link& l = links[o];
+    const KeyFrame* kf = map->keyframe(l.kf);
+    if (kf == nullptr || kf->bad) continue;
+    if (kf->cameras[static_cast<std::size_t>(l.camera)].point_ids[static_cast<std::size_t>(l.keypoint)] != l.point) {
+      continue;
+    }
+    map->erase_observation(l.point, l.kf, l.camera, l.keypoint);
+    ++out.removed_observations;
+  }
+  for (MapPointId pid : point_of) {
+    const MapPoint* p = map->point(pid);
+    if (p != nullptr && !p->bad) map->update_point_statistics(pid);
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace geoflow

@@ -1,0 +1,255 @@
+// Loop correction on a hand-made map: a ring of keyframes whose odometry drifted in yaw and
+// position, closed by a verified pose of the last keyframe next to the first; after the pose
+// graph the keyframes are back near the truth, points followed their keyframes and the verifier's
+// matches were fused. Also the global BA of a map and LoopCloser's input checks.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "common/error.h"
+#include "features/orb/orb_frontend.h"
+#include "loop/loop_closer.h"
+#include "loop/loop_correction.h"
+#include "loop/loop_global_ba.h"
+#include "sim/rig_presets.h"
+
+namespace geoflow {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+SE3 yaw_pose(double yaw, const Eigen::Vector3d& t, double roll = 0.0) {
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix();
+  return SE3(R, t);
+}
+
+// A ring of n keyframes (radius r) with true and drifted poses; each keyframe makes
+// points_per_kf points in front of camera 0, seen by it and the next two keyframes.
+struct DriftedRing {
+  Rig rig = make_rig3_fisheye();
+  Map map;
+  std::vector<KeyFrameId> ids;
+  std::vector<SE3> truth;
+  std::vector<MapPointId> points;
+  std::vector<Eigen::Vector3d> points_truth;
+
+  DriftedRing(int n, double radius, double yaw_drift_per_kf, double scale_drift, int points_per_kf) {
+    for (int i = 0; i < n; ++i) {
+      const double a = 2.0 * kPi * i / n;
+      // Looking along the ring's tangent, with a little roll that the 4-DoF graph must keep.
+      truth.push_back(yaw_pose(a + kPi / 2, Eigen::Vector3d(radius * std::cos(a), radius * std::sin(a), 1.5),
+                               0.05 * std::sin(3 * a)));
+    }
+    // Drifted odometry: every step's relative pose with a yaw error and a stretched translation.
+    std::vector<SE3> est = {truth[0]};
+    for (int i = 1; i < n; ++i) {
+      SE3 rel = truth[static_cast<std::size_t>(i - 1)].inverse() * truth[static_cast<std::size_t>(i)];
+      rel.translation() *= 1.0 + scale_drift;
+      SE3 step = est.back() * rel;
+      // The yaw error about world z keeps roll and pitch (what a VI map drifts in).
+      const SE3 yaw = yaw_pose(yaw_drift_per_kf, Eigen::Vector3d::Zero());
+      step = SE3(yaw.rotation() * step.rotation(), step.translation());
+      est.push_back(step);
+    }
+    const int per_camera = points_per_kf * 3;  // keypoints for own and two previous keyframes' points
+    for (int i = 0; i < n; ++i) {
+      auto kf = std::make_unique<KeyFrame>();
+      kf->t_ns = static_cast<int64_t>(i) * 500000000;
+      kf->T_w_b = est[static_cast<std::size_t>(i)];
+      kf->v_w = kf->T_w_b.rotation() * Eigen::Vector3d(1.0, 0.0, 0.0);
+      kf->fixed = i == 0;
+      kf->cameras.resize(rig.size());
+      for (KeyFrameCamera& cam : kf->cameras) {
+        cam.features.keypoints.resize(static_cast<std::size_t>(per_camera));
+        for (int j = 0; j < per_camera; ++j) {
+          cam.features.keypoints[static_cast<std::size_t>(j)].uv = Eigen::Vector2f(10.0f + j, 20.0f);
+        }
+        cam.features.descriptors = cv::Mat::zeros(per_camera, 32, CV_8U);
+        cam.resize_associations();
+      }
+      ids.push_back(map.add_keyframe(std::move(kf)));
+    }
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < points_per_kf; ++j) {
+        // A point 2-4 m ahead of the body at truth, expressed in the keyframe, placed by the
+        // drifted pose (as triangulation from the drifted keyframes would).
+        const Eigen::Vector3d p_b(2.0 + 0.1 * j, -1.0 + 0.2 * (j % 10), -0.5 + 0.1 * (j % 7));
+        auto p = std::make_unique<MapPoint>();
+        p->P_w = est[static_cast<std::size_t>(i)] * p_b;
+        p->first_keyframe = ids[static_cast<std::size_t>(i)];
+        const MapPointId pid = map.add_point(std::move(p));
+        for (int d = 0; d < 3 && i + d < n; ++d) {
+          map.add_observation(pid, ids[static_cast<std::size_t>(i + d)], 0, d * points_per_kf + j);
+        }
+        points.push_back(pid);
+        points_truth.push_back(truth[static_cast<std::size_t>(i)] * p_b);
+      }
+    }
+  }
+
+  double max_keyframe_error() const {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      worst = std::max(worst, (map.keyframe(ids[i])->T_w_b.translation() - truth[i].translation()).norm());
+    }
+    return worst;
+  }
+  double max_point_error() const {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const MapPoint* p = map.point(points[i]);
+      if (p != nullptr && !p->bad) worst = std::max(worst, (p->P_w - points_truth[i]).norm());
+    }
+    return worst;
+  }
+};
+
+TEST(LoopCorrection, FourDofPoseGraphUndoesYawAndScaleDrift) {
+  DriftedRing ring(40, 5.0, 0.004, 0.003, 10);
+  const double kf_error_before = ring.max_keyframe_error();
+  const double point_error_before = ring.max_point_error();
+  EXPECT_GT(kf_error_before, 0.5);  // the drift is real: half a metre or more at the far side
+
+  LoopConstraint loop;
+  loop.query = ring.ids.back();
+  loop.candidate = ring.ids.front();
+  loop.T_w_query = ring.truth.back();  // what verification against the first keyframe gives
+  // Fusion: the query's keypoint 0 of camera 0 (its own point from keyframe n-3) is the first
+  // keyframe's point 0; keypoint 5 of camera 1 has no point yet and gets the first's point 1.
+  const MapPointId own = ring.map.keyframe(loop.query)->cameras[0].point_ids[0];
+  ASSERT_NE(own, kNoMapPoint);
+  loop.matches = {{0, 0, ring.points[0]}, {1, 5, ring.points[1]}};
+
+  LoopCorrectionOptions options;
+  options.four_dof = true;
+  options.covisibility_edge_min_shared = 15;
+  const Eigen::Matrix3d R_query_before = ring.map.keyframe(loop.query)->T_w_b.rotation();
+  const LoopCorrectionReport report = correct_loop(&ring.map, loop, options);
+  ASSERT_TRUE(report.applied);
+  EXPECT_EQ(report.keyframes, 40);
+  EXPECT_GE(report.odometry_edges, 39);
+  EXPECT_GE(report.loop_edges, 1);
+  EXPECT_EQ(report.neighbourhood, 2);  // the query and the predecessor sharing 20 points
+  EXPECT_GT(report.query_correction_m, 0.1);
+
+  const double kf_error_after = ring.max_keyframe_error();
+  const double point_error_after = ring.max_point_error();
+  std::printf("keyframe error %.3f -> %.3f m, point error %.3f -> %.3f m, pose graph %.1f ms\n", kf_error_before,
+              kf_error_after, point_error_before, point_error_after, report.pose_graph.solve_time_s * 1e3);
+  // Identity information spreads the residual over the ring: 78 -> 5 cm here.
+  EXPECT_LT(kf_error_after, 0.08);
+  EXPECT_LT(kf_error_after, 0.1 * kf_error_before);
+  EXPECT_LT(point_error_after, 0.08);
+  EXPECT_EQ(report.points_moved, static_cast<int>(ring.map.num_points()) + 1);  // one fused away
+  // The first keyframe (fixed) did not move; roll and pitch were kept: only yaw changed.
+  EXPECT_LT((ring.map.keyframe(ring.ids[0])->T_w_b.translation() - ring.truth[0].translation()).norm(), 1e-12);
+  const Eigen::Matrix3d dR = ring.map.keyframe(loop.query)->T_w_b.rotation() * R_query_before.transpose();
+  EXPECT_NEAR(dR(2, 2), 1.0, 1e-9);  // a rotation about world z
+  // Velocities turned with their keyframes.
+  const KeyFrame& q = *ring.map.keyframe(loop.query);
+  EXPECT_LT((q.v_w - q.T_w_b.rotation() * Eigen::Vector3d(1.0, 0.0, 0.0)).norm(), 1e-9);
+
+  // Fusion.
+  EXPECT_EQ(report.points_fused, 1);
+  EXPECT_EQ(report.observations_added, 1);
+  EXPECT_TRUE(ring.map.point(own)->bad);
+  EXPECT_EQ(q.cameras[0].point_ids[0], ring.points[0]);
+  EXPECT_EQ(q.cameras[1].point_ids[5], ring.points[1]);
+  // The first keyframe and the query are covisible now.
+  bool covisible = false;
+  for (const auto& [id, shared] : ring.map.covisible_keyframes(loop.candidate)) covisible |= id == loop.query;
+  EXPECT_TRUE(covisible);
+}
+
+TEST(LoopCorrection, SixDofForVisualOnlyMaps) {
+  DriftedRing ring(30, 4.0, 0.005, -0.003, 8);
+  LoopConstraint loop;
+  loop.query = ring.ids.back();
+  loop.candidate = ring.ids.front();
+  loop.T_w_query = ring.truth.back();
+  LoopCorrectionOptions options;
+  options.four_dof = false;
+  options.covisibility_edge_min_shared = 10;
+  const double before = ring.max_keyframe_error();
+  const LoopCorrectionReport report = correct_loop(&ring.map, loop, options);
+  ASSERT_TRUE(report.applied);
+  std::printf("6-DoF: keyframe error %.3f -> %.3f m\n", before, ring.max_keyframe_error());
+  EXPECT_GT(before, 0.3);
+  EXPECT_LT(ring.max_keyframe_error(), 0.05);
+  EXPECT_LT(ring.max_point_error(), 0.08);
+}
+
+TEST(LoopCorrection, UnknownKeyframesLeaveTheMapAlone) {
+  DriftedRing ring(5, 2.0, 0.01, 0.0, 3);
+  LoopConstraint loop;
+  loop.query = 99;
+  loop.candidate = ring.ids.front();
+  const SE3 before = ring.map.keyframe(ring.ids[2])->T_w_b;
+  EXPECT_FALSE(correct_loop(&ring.map, loop).applied);
+  loop.query = ring.ids.back();
+  loop.candidate = 77;
+  EXPECT_FALSE(correct_loop(&ring.map, loop).applied);
+  EXPECT_EQ(ring.map.keyframe(ring.ids[2])->T_w_b.translation(), before.translation());
+  loop.candidate = ring.ids.front();
+  loop.T_w_query = ring.truth.back();
+  loop.matches = {{0, 1000, ring.points[0]}};
+  EXPECT_THROW(correct_loop(&ring.map, loop), Error);
+  EXPECT_THROW(correct_loop(nullptr, loop), Error);
+}
+
+TEST(LoopGlobalBa, PullsNoisyPointsOntoTheirObservations) {
+  // Two keyframes of the rig at known poses, points seen by both with exact pixels; the points
+  // start 5 cm off and BA brings them back (keyframes held: the first fixed, the second too).
+  Rig rig = make_rig3_fisheye();
+  Map map;
+  const SE3 a = yaw_pose(0.0, Eigen::Vector3d(0, 0, 1.5)), b = yaw_pose(0.1, Eigen::Vector3d(0.5, 0.1, 1.5));
+  std::vector<Eigen::Vector3d> truth;
+  for (int i = 0; i < 30; ++i) truth.emplace_back(3.0 + 0.1 * (i % 5), -1.0 + 0.07 * i, 1.0 + 0.05 * (i % 9));
+  std::vector<KeyFrameId> ids;
+  for (const SE3& T : {a, b}) {
+    auto kf = std::make_unique<KeyFrame>();
+    kf->T_w_b = T;
+    kf->fixed = true;
+    kf->cameras.resize(rig.size());
+    for (const Eigen::Vector3d& P : truth) {
+      Eigen::Vector2d uv;
+      ASSERT_TRUE(rig.project(0, T, P, &uv));
+      Keypoint kp;
+      kp.uv = uv.cast<float>();
+      kf->cameras[0].features.keypoints.push_back(kp);
+    }
+    kf->cameras[0].features.descriptors = cv::Mat::zeros(static_cast<int>(truth.size()), 32, CV_8U);
+    for (KeyFrameCamera& c : kf->cameras) c.resize_associations();
+    ids.push_back(map.add_keyframe(std::move(kf)));
+  }
+  std::vector<MapPointId> pids;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    auto p = std::make_unique<MapPoint>();
+    p->P_w = truth[i] + Eigen::Vector3d(0.05, -0.03, 0.04);
+    const MapPointId pid = map.add_point(std::move(p));
+    map.add_observation(pid, ids[0], 0, static_cast<int>(i));
+    map.add_observation(pid, ids[1], 0, static_cast<int>(i));
+    pids.push_back(pid);
+  }
+  BaOptions options;
+  options.max_iterations = 20;
+  const MapGlobalBaReport report = global_bundle_adjust_map(&map, rig, false, options);
+  EXPECT_GT(report.ba.num_used, 50);
+  for (std::size_t i = 0; i < truth.size(); ++i) EXPECT_LT((map.point(pids[i])->P_w - truth[i]).norm(), 1e-3);
+  EXPECT_EQ(report.removed_observations, 0);
+}
+
+TEST(LoopCloser, RejectsBadInput) {
+  Map map;
+  auto rig = std::make_shared<const Rig>(make_rig3_fisheye());
+  const OrbFrontend orb;
+  EXPECT_THROW(LoopCloser(&map, nullptr, orb, rig), Error);
+  EXPECT_THROW(LoopCloser(&map, std::make_shared<const Vocabulary>(), orb, rig), Error);
+}
+
+}  // namespace
+}  // namespace geoflow
