@@ -12,13 +12,13 @@
 #include <filesystem>
 #include <map>
 #include <algorithm>
-#include <sstream>
 #include <utility>
 #include <vector>
 
 #include "common/error.h"
 #include "map/binary_stream.h"
 #include "map/map_io_records.h"
+#include "map/map_io_rig.h"
 #include "map/rig_fingerprint.h"
 
 namespace geoflow {
@@ -36,117 +36,6 @@ struct SectionKind {
 constexpr SectionKind kSections[] = {
     {"META", "metadata"}, {"RIG ", "rig calibration"}, {"KFRM", "keyframes"}, {"MPTS", "map points"}};
 constexpr std::size_t kNumSections = sizeof(kSections) / sizeof(kSections[0]);
-
-// ---- rig calibration record (to say what differs when the fingerprint does not match) ----
-
-struct CameraRecord {
-  std::string name, type;
-  int width = 0, height = 0;
-  std::vector<double> intrinsics, distortion;
-  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d t = Eigen::Vector3d::Zero();
-};
-
-std::vector<CameraRecord> rig_records(const Rig& rig) {
-  std::vector<CameraRecord> out;
-  for (std::size_t k = 0; k < rig.size(); ++k) {
-    CameraRecord r;
-    r.name = rig.camera(k).name;
-    r.type = rig.model(k).type_name();
-    r.width = rig.model(k).width();
-    r.height = rig.model(k).height();
-    r.intrinsics = rig.model(k).intrinsics();
-    r.distortion = rig.model(k).distortion();
-    r.q = rig.T_b_c(k).quaternion();
-    r.t = rig.T_b_c(k).translation();
-    out.push_back(std::move(r));
-  }
-  return out;
-}
-
-void write_rig(ByteWriter& out, const Rig& rig) {
-  out.u32(static_cast<uint32_t>(rig.size()));
-  for (const CameraRecord& r : rig_records(rig)) {
-    out.string(r.name);
-    out.string(r.type);
-    out.i32(r.width);
-    out.i32(r.height);
-    out.u32(static_cast<uint32_t>(r.intrinsics.size()));
-    for (double v : r.intrinsics) out.f64(v);
-    out.u32(static_cast<uint32_t>(r.distortion.size()));
-    for (double v : r.distortion) out.f64(v);
-    for (int i = 0; i < 4; ++i) out.f64(r.q.coeffs()[i]);
-    for (int i = 0; i < 3; ++i) out.f64(r.t(i));
-  }
-}
-
-std::vector<CameraRecord> read_rig(ByteReader& in) {
-  std::vector<CameraRecord> out(in.count(64, "rig cameras"));
-  for (CameraRecord& r : out) {
-    r.name = in.string(4096);
-    r.type = in.string(4096);
-    r.width = in.i32();
-    r.height = in.i32();
-    r.intrinsics.resize(in.count(8, "intrinsics"));
-    for (double& v : r.intrinsics) v = in.f64();
-    r.distortion.resize(in.count(8, "distortion coefficients"));
-    for (double& v : r.distortion) v = in.f64();
-    for (int i = 0; i < 4; ++i) r.q.coeffs()[i] = in.f64();
-    for (int i = 0; i < 3; ++i) r.t(i) = in.f64();
-  }
-  return out;
-}
-
-std::string number(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
-std::string describe_cameras(const std::vector<CameraRecord>& cams) {
-  std::string s = std::to_string(cams.size()) + (cams.size() == 1 ? " camera" : " cameras");
-  for (std::size_t k = 0; k < cams.size(); ++k) {
-    s += (k == 0 ? ": " : ", ") + cams[k].name + " " + cams[k].type + " " +
-         std::to_string(cams[k].width) + "x" + std::to_string(cams[k].height);
-  }
-  return s;
-}
-
-bool same_quantised(double a, double b) { return std::llround(a * 1e9) == std::llround(b * 1e9); }
-
-std::string first_difference(const std::vector<CameraRecord>& file, const std::vector<CameraRecord>& rig) {
-  if (file.size() != rig.size()) return "the number of cameras differs";
-  auto values = [](const char* what, const std::vector<double>& a, const std::vector<double>& b) {
-    if (a.size() != b.size()) return std::string(what) + " have different lengths";
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      if (!same_quantised(a[i], b[i])) {
-        return std::string(what) + "[" + std::to_string(i) + "] is " + number(a[i]) + " in the map, " +
-               number(b[i]) + " in the rig";
-      }
-    }
-    return std::string();
-  };
-  for (std::size_t k = 0; k < file.size(); ++k) {
-    const CameraRecord &a = file[k], &b = rig[k];
-    const std::string cam = "camera " + std::to_string(k) + " (" + b.name + "): ";
-    if (a.type != b.type) return cam + "model " + a.type + " in the map, " + b.type + " in the rig";
-    if (a.width != b.width || a.height != b.height) return cam + "the image size differs";
-    std::string d = values("intrinsics", a.intrinsics, b.intrinsics);
-    if (d.empty()) d = values("distortion", a.distortion, b.distortion);
-    if (!d.empty()) return cam + d;
-    const Eigen::Matrix3d Ra = a.q.normalized().toRotationMatrix(), Rb = b.q.normalized().toRotationMatrix();
-    for (int i = 0; i < 9; ++i) {
-      if (!same_quantised(Ra.data()[i], Rb.data()[i])) return cam + "the rotation of T_b_c differs";
-    }
-    for (int i = 0; i < 3; ++i) {
-      if (!same_quantised(a.t(i), b.t(i))) {
-        return cam + "the translation of T_b_c differs (" + number(a.t(i)) + " vs " + number(b.t(i)) + ")";
-      }
-    }
-  }
-  return "the calibration fingerprints differ";
-}
 
 // ---- framing ----
 
@@ -283,7 +172,7 @@ void write_map_file(int fd, const std::string& name, const Map& map, const Rig& 
   end_section(out, start);
 
   start = begin_section(out, kSections[1].tag);
-  write_rig(out, rig);
+  map_io::write_rig(out, rig);
   end_section(out, start);
 
   start = begin_section(out, kSections[2].tag);
@@ -426,13 +315,13 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
 
   // The rig first: a map is only usable with the calibration it was built with.
   ByteReader rig_in = section_reader(1);
-  const std::vector<CameraRecord> file_cameras = read_rig(rig_in);
+  const std::vector<map_io::CameraRecord> file_cameras = map_io::read_rig(rig_in);
   expect_end(rig_in);
   if (fingerprint != rig_fingerprint(rig) || num_cameras != rig.size()) {
-    const std::vector<CameraRecord> rig_cameras = rig_records(rig);
-    throw InputError(path, "map was built with a different calibration (" + describe_cameras(file_cameras) +
-                               ") than the given rig (" + describe_cameras(rig_cameras) +
-                               "): " + first_difference(file_cameras, rig_cameras));
+    const std::vector<map_io::CameraRecord> rig_cameras = map_io::rig_records(rig);
+    throw InputError(path, "map was built with a different calibration (" + map_io::describe_cameras(file_cameras) +
+                               ") than the given rig (" + map_io::describe_cameras(rig_cameras) +
+                               "): " + map_io::first_difference(file_cameras, rig_cameras));
   }
 
   ByteReader meta = section_reader(0);

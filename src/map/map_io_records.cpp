@@ -136,7 +136,7 @@ SE3 read_se3(ByteReader& in, const char* what) {
 
 void write_mat(ByteWriter& out, const cv::Mat& m, const char* what) {
   if (m.dims > 2) {
-    throw Error(std::string("save_map: the ") + what + " matrix has " + std::to_string(m.dims) +
+    throw Error(std::string("the ") + what + " matrix has " + std::to_string(m.dims) +
                 " dimensions (2 at most)");
   }
   out.i32(m.type());
@@ -322,6 +322,10 @@ PreintegratedImu read_preintegration(ByteReader& in) {
 
 void write_keyframe(ByteWriter& out, const KeyFrame& kf,
                     const std::vector<std::vector<MapPointId>>& point_ids) {
+  // A file that could not be loaded back is refused now rather than discovered later.
+  if (!kf.T_w_b.quaternion().coeffs().allFinite() || !kf.T_w_b.translation().allFinite()) {
+    throw Error("keyframe " + std::to_string(kf.id) + " has a non-finite pose");
+  }
   out.i64(kf.id);
   out.i64(kf.t_ns);
   write_se3(out, kf.T_w_b);
@@ -379,6 +383,7 @@ std::unique_ptr<KeyFrame> read_keyframe(ByteReader& in, std::size_t num_cameras)
 
 void write_point(ByteWriter& out, const MapPoint& p,
                  const std::vector<PointObservation>& observations) {
+  if (!p.P_w.allFinite()) throw Error("map point " + std::to_string(p.id) + " has a non-finite position");
   out.i64(p.id);
   write_vec3(out, p.P_w);
   out.u32(static_cast<uint32_t>(observations.size()));

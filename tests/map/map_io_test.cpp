@@ -669,6 +669,26 @@ TEST(MapIoWrite, UnwritablePathIsAnError) {
   fs::remove_all(dir);
 }
 
+TEST(MapIoWrite, NonFinitePosesAreRefusedAndTheOldFileKept) {
+  const Rig rig = make_rig();
+  const std::unique_ptr<Map> map = make_map(rig, 6, 10, 2);
+  const std::string path = temp_path("nan.gfmap");
+  save_map(path, *map, rig);
+  const std::vector<uint8_t> before = read_bytes(path);
+  map->point(map->point_ids().back())->P_w.x() = std::numeric_limits<double>::quiet_NaN();
+  try {
+    save_map(path, *map, rig);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("non-finite position"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  // The failed save left the previous file as it was, and no temporary.
+  EXPECT_TRUE(read_bytes(path) == before);
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  std::remove(path.c_str());
+}
+
 TEST(MapIoWrite, KeyframeCamerasMustMatchTheRig) {
   const Rig rig = make_rig();
   Map map;
