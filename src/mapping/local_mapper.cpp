@@ -261,7 +261,7 @@ int LocalMapper::cull_recent_points() {
 int LocalMapper::cull_keyframes(KeyFrameId id) {
   if (!options_.cull_keyframes) return 0;
   if (options_.use_imu) {
-    const std::size_t refinements = std::min(options_.cull_after_refinements, options_.imu_refine_at_s.size());
+    const std::size_t refinements = std::min(options_.cull_after_refinements, imu_refinements_planned());
     if (!metric() || (scale_from_imu_ && imu_refinements_done_ < refinements)) return 0;
   }
   std::set<KeyFrameId> protected_ids;

@@ -82,9 +82,12 @@ struct LocalMapperOptions {
   double imu_init_min_duration_s = 2.0;
   int imu_init_min_keyframes = 10;
   int imu_init_max_keyframes = 40;     // newest keyframes used by one initialisation attempt
-  // ORB-SLAM3's schedule: 5 and 15 s, then every 10 s up to 75 s (its monocular scale
-  // refinement); on the 60 s room-mono run the scale error went from 2.1 % to 0.6 %.
+  // ORB-SLAM3's schedule: 5 and 15 s for every map the IMU scaled, then, for a single camera
+  // without depth only (its monocular scale refinement), every 10 s up to 75 s: on the 60 s
+  // room-mono run the scale error went from 2.1 % to 0.6 %. A rig started from motion gets its
+  // scale held by cross-camera triangulation after the first two.
   std::vector<double> imu_refine_at_s = {5.0, 15.0, 25.0, 35.0, 45.0, 55.0, 65.0, 75.0};
+  std::size_t imu_refinements_for_rigs = 2;
   VisualInertialInitOptions imu_init;  // T_b_c and fix_scale are set by the mapper
   double imu_refine_bias_prior_sigma = 0.01;  // around the current biases, both sensors
   int global_ba_iterations = 20;       // the full VI-BA after (re-)initialisation
@@ -172,6 +175,8 @@ class LocalMapper {
   int cull_recent_points();
   void run_local_ba(KeyFrameId id, LocalMappingStats* stats);
   int cull_keyframes(KeyFrameId id);
+  // How many of imu_refine_at_s apply to this map (all for a single camera without depth).
+  std::size_t imu_refinements_planned() const;
   void try_imu_initialization();
   BaReport run_ba(const std::vector<KeyFrameId>& window, bool global, int iterations,
                   int* removed_observations, double* solve_ms);

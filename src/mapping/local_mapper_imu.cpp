@@ -15,6 +15,12 @@ SE3 ImuInitializationEvent::transform_pose(const SE3& T_w_b_old) const {
   return T_new_c * T_b_c0.inverse();
 }
 
+std::size_t LocalMapper::imu_refinements_planned() const {
+  const bool monocular = rig_->size() == 1 && !options_.ba.use_depth;
+  const std::size_t n = options_.imu_refine_at_s.size();
+  return monocular ? n : std::min(n, options_.imu_refinements_for_rigs);
+}
+
 void LocalMapper::try_imu_initialization() {
   std::unique_lock<std::mutex> lock(map_->update_mutex());
   const KeyFrameId oldest = map_->oldest_keyframe();
@@ -23,7 +29,7 @@ void LocalMapper::try_imu_initialization() {
   const double span_s = 1e-9 * static_cast<double>(map_->keyframe(newest)->t_ns - map_->keyframe(oldest)->t_ns);
   const bool initialized = imu_initialized();
   // Metric maps keep the first alignment: only the scale of a monocular map needs more data.
-  if (initialized && (!scale_from_imu_ || imu_refinements_done_ >= options_.imu_refine_at_s.size() ||
+  if (initialized && (!scale_from_imu_ || imu_refinements_done_ >= imu_refinements_planned() ||
                       span_s < options_.imu_refine_at_s[imu_refinements_done_])) {
     return;
   }
