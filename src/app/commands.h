@@ -10,5 +10,6 @@ void add_eval_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
 void add_vocab_command(CLI::App& app);
 void add_run_command(CLI::App& app);
+void add_localize_command(CLI::App& app);
 
 }  // namespace geoflow::app

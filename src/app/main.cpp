@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   geoflow::app::add_simulate_command(app);
   geoflow::app::add_vocab_command(app);
   geoflow::app::add_run_command(app);
+  geoflow::app::add_localize_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

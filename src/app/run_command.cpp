@@ -16,6 +16,7 @@
 #include "io/config.h"
 #include "io/dataset_reader.h"
 #include "io/trajectory.h"
+#include "map/map_io.h"
 #include "system/progress_reporter.h"
 #include "system/rig_defaults.h"
 #include "system/system.h"
@@ -32,6 +33,7 @@ struct RunArguments {
   std::string config;
   std::string out;
   std::string stats;
+  std::string save_map;
   bool deterministic = false;
   bool no_imu = false;
   long long max_frames = 0;
@@ -136,6 +138,14 @@ void run_pipeline(const RunArguments& args) {
   }
   system.finish();
   progress.finish(system.progress());
+  if (!args.save_map.empty()) {
+    // The map being built at the end; after a tracking loss its frame is not the trajectory's.
+    if (system.num_maps() > 1) {
+      std::fprintf(stderr, "run: warning: tracking was lost, %s holds the last of %zu maps only\n",
+                   args.save_map.c_str(), system.num_maps());
+    }
+    save_map(args.save_map, system.current_map(), sensors.rig);
+  }
 
   const Trajectory trajectory = system.trajectory();
   write_tum_trajectory(args.out, trajectory);
@@ -168,6 +178,10 @@ void run_pipeline(const RunArguments& args) {
     write_text_file(args.stats, json.dump(2) + "\n");
     std::printf("stats: %s\n", args.stats.c_str());
   }
+  if (!args.save_map.empty()) {
+    std::printf("map: %s (%zu keyframes, %zu points)\n", args.save_map.c_str(), system.current_map().num_keyframes(),
+                system.current_map().num_points());
+  }
   std::fflush(stdout);
 }
 
@@ -186,6 +200,8 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--out", args->out, "trajectory output, TUM format (body frame unless output.trajectory_frame)")
       ->required();
   cmd->add_option("--stats", args->stats, "write timing and tracking statistics as JSON (docs/run.md)");
+  cmd->add_option("--save-map", args->save_map,
+                  "after the run, save the (last) map with the rig for geoflow localize (docs/localize.md)");
   cmd->add_flag("--deterministic", args->deterministic,
                 "run every stage in turn on this thread: bit-identical results run after run");
   cmd->add_flag("--no-imu", args->no_imu, "visual-only even when the dataset has an IMU");

@@ -1,0 +1,240 @@
+// `geoflow localize`: localization-only mode on a saved map (geoflow run --save-map): relocalize
+// each frame until a place is verified, then track on the map; trajectory in the map frame and
+// relocalization statistics (docs/localize.md).
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "common/error.h"
+#include "eval/evaluation.h"
+#include "features/orb/orb_frontend.h"
+#include "features/orb/vocabulary_io.h"
+#include "io/calibration.h"
+#include "io/config.h"
+#include "io/dataset_reader.h"
+#include "io/trajectory.h"
+#include "map/map_io.h"
+#include "system/localizer.h"
+#include "system/progress_reporter.h"
+#include "system/rig_defaults.h"
+#include "system/system.h"
+
+namespace geoflow::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct LocalizeArguments {
+  std::string map;
+  std::string dataset;
+  std::string format;
+  std::string calib;
+  std::string config;
+  std::string vocabulary;
+  std::string out;
+  std::string stats;
+  std::string retrieval = "unified";
+  bool deterministic = false;
+  bool no_imu = false;
+  long long max_frames = 0;
+  bool quiet = false;
+  bool verbose = false;
+};
+
+bool config_sets(const SystemConfig& config, const std::string& key) {
+  for (const std::string& k : config.keys_from_file) {
+    if (k == key) return true;
+  }
+  return false;
+}
+
+std::string detect_format(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InputError(dir, "dataset folder not found");
+  if (fs::is_directory(fs::path(dir) / "mav0", ec) || fs::is_directory(fs::path(dir) / "cam0", ec)) return "euroc";
+  if (fs::is_regular_file(fs::path(dir) / "rgb.txt", ec)) return "tum";
+  throw InputError(dir, "not a dataset folder: expected mav0/ (EuRoC ASL) or rgb.txt (TUM RGB-D); give --format");
+}
+
+Rig calibration_override(const std::string& path, const Rig& dataset_rig) {
+  const RigCalibration calib = read_kalibr_rig_calibration(path);
+  if (calib.rig.size() != dataset_rig.size()) {
+    throw InputError(path, "has " + std::to_string(calib.rig.size()) + " cameras but the dataset has " +
+                               std::to_string(dataset_rig.size()));
+  }
+  return calib.rig;
+}
+
+// The ORB settings of the configuration, as System uses them.
+OrbOptions orb_options(const FeaturesConfig& f) {
+  OrbOptions o;
+  o.max_keypoints = f.max_keypoints_per_camera;
+  o.levels = f.pyramid_levels;
+  o.scale_factor = static_cast<float>(f.scale_factor);
+  o.fast_threshold = f.fast_threshold;
+  o.min_fast_threshold = f.min_fast_threshold;
+  o.cell_size = f.grid_cell_px;
+  return o;
+}
+
+LocalizerOptions localizer_options(const SystemConfig& config, const std::string& retrieval) {
+  LocalizerOptions o;
+  o.relocalization.retrieval = retrieval == "reference_camera" ? PlaceRetrieval::kReferenceCamera
+                                                                : PlaceRetrieval::kUnified;
+  o.relocalization.candidates = config.loop.candidates;
+  o.relocalization.verifier.min_inliers = config.loop.min_inliers;
+  o.relocalization.verifier.pnp.max_iterations = config.loop.ransac_iterations;
+  o.search_radius_px = config.tracking.search_radius_px;
+  o.wide_search_radius_px = 2.0 * config.tracking.search_radius_px;
+  o.min_tracked_inliers = config.tracking.min_tracked_total;
+  o.use_imu = config.imu.use_imu;
+  o.gravity_magnitude = config.imu.gravity_magnitude;
+  return o;
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::trunc);
+  if (!out) throw Error("cannot open " + path + " for writing");
+  out << text;
+  out.flush();
+  if (!out) throw Error("write error on " + path);
+}
+
+void run_localize(const LocalizeArguments& args) {
+  if (args.verbose) spdlog::set_level(spdlog::level::debug);
+  if (args.max_frames < 0) throw Error("localize: --max-frames must be >= 0");
+  SystemConfig config = args.config.empty() ? default_system_config() : load_system_config(args.config);
+  if (!args.format.empty()) {
+    config.dataset.format = args.format;
+  } else if (!config_sets(config, "dataset.format")) {
+    config.dataset.format = detect_format(args.dataset);
+  }
+  if (args.no_imu) config.imu.use_imu = false;
+  // Everything runs on this thread; one OpenCV thread too makes repeated runs bit-identical.
+  if (args.deterministic) cv::setNumThreads(1);
+
+  std::unique_ptr<DatasetReader> reader = open_dataset(config.dataset.format, args.dataset, config.reader_options());
+  SystemSensors sensors = sensors_from_reader(*reader);
+  if (!args.calib.empty()) sensors.rig = calibration_override(args.calib, sensors.rig);
+  sensors.rig = first_cameras(sensors.rig, config.dataset.camera_count);
+  config = adapt_config_to_rig(config, sensors.rig);
+  validate_system_config(config);
+  if (config.features.frontend != "orb") {
+    throw Error("localize: features.frontend '" + config.features.frontend + "' is not available (only orb)");
+  }
+
+  // The map must have been built with this rig (load_map compares the calibration fingerprints).
+  std::unique_ptr<Map> map = load_map(args.map, sensors.rig);
+  if (map->num_keyframes() == 0) throw InputError(args.map, "the map has no keyframes");
+  const Vocabulary vocabulary = load_vocabulary(args.vocabulary);
+  const LocalizerOptions options = localizer_options(config, args.retrieval);
+  const int levels_up = relocalizer_levels_up(options.relocalization, vocabulary);
+  compute_place_descriptors(map.get(), vocabulary, levels_up);
+
+  const OrbFrontend frontend(orb_options(config.features));
+  Localizer localizer(*map, sensors.rig, frontend, vocabulary, options, config.imu.apply_overrides(sensors.imu_noise));
+
+  const std::size_t available = reader->num_frames();
+  const std::size_t total = args.max_frames > 0 ? std::min<std::size_t>(available, args.max_frames) : available;
+  if (total == 0) throw InputError(args.dataset, "the dataset has no synchronized frames in the selected range");
+  std::fprintf(stderr, "localize: map %s (%zu keyframes, %zu points%s), dataset %s (%zu cameras, %zu frames), %s retrieval\n",
+               args.map.c_str(), map->num_keyframes(), map->num_points(),
+               localizer.map_is_inertial() ? ", gravity-aligned" : "", args.dataset.c_str(), sensors.rig.size(),
+               total, args.retrieval.c_str());
+
+  ProgressReporter progress(total, args.quiet ? ProgressReporter::Style::kSilent : ProgressReporter::style_for(stderr));
+  MultiFrame frame;
+  std::size_t done = 0;
+  std::string status = "relocalizing";
+  while (done < total && reader->next(&frame)) {
+    if (frame.images.size() > sensors.rig.size()) frame.images.resize(sensors.rig.size());
+    const LocalizedFrame f = localizer.process(frame);
+    if (f.status != status) {
+      spdlog::debug("localize: frame {}: {} ({} inliers)", f.index, f.status, f.inliers);
+      status = f.status;
+    }
+    ++done;
+    ProgressSnapshot p;
+    p.frame = done;
+    p.status = f.status;
+    p.keyframes = map->num_keyframes();
+    p.points = map->num_points();
+    p.losses = localizer.stats().tracking_losses;
+    progress.update(p);
+  }
+  {
+    ProgressSnapshot p;
+    p.frame = done;
+    p.status = status;
+    progress.finish(p);
+  }
+
+  const Trajectory& trajectory = localizer.trajectory();
+  write_tum_trajectory(args.out, trajectory);
+  const LocalizationStats stats = localizer.stats();
+  nlohmann::json json = to_json(stats);
+  json["map"] = args.map;
+  json["dataset"] = args.dataset;
+  json["trajectory_file"] = args.out;
+  json["trajectory_poses"] = trajectory.size();
+  json["config"] = args.config;
+  std::printf("%s", format_localization_summary(stats).c_str());
+  // Against the ground truth after alignment (the map frame is not the ground truth's in
+  // general; docs/localize.md says how to score it in the map frame).
+  if (reader->has_ground_truth() && trajectory.size() >= 3) {
+    try {
+      const EvaluationReport report = evaluate_trajectory(trajectory, reader->ground_truth());
+      std::printf("ATE 6-DoF %.4f m, 7-DoF %.4f m (aligned), %zu of %zu poses matched\n",
+                  report.ate_se3.translation_m.rmse, report.ate_sim3.translation_m.rmse, report.matched_count,
+                  report.est_count);
+      json["ate_se3_rmse_m"] = report.ate_se3.translation_m.rmse;
+      json["ate_sim3_rmse_m"] = report.ate_sim3.translation_m.rmse;
+    } catch (const Error& e) {
+      std::printf("ATE: not computed (%s)\n", e.what());
+    }
+  }
+  std::printf("trajectory: %s (%zu poses, body frame, map coordinates)\n", args.out.c_str(), trajectory.size());
+  if (!args.stats.empty()) {
+    write_text_file(args.stats, json.dump(2) + "\n");
+    std::printf("stats: %s\n", args.stats.c_str());
+  }
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+void add_localize_command(CLI::App& app) {
+  auto args = std::make_shared<LocalizeArguments>();
+  CLI::App* cmd = app.add_subcommand(
+      "localize", "Localize a dataset in a saved map (geoflow run --save-map): relocalization, then tracking on the map");
+  cmd->add_option("--map", args->map, "map file written by geoflow run --save-map")->required();
+  cmd->add_option("--dataset", args->dataset, "dataset folder (same rig as the map)")->required();
+  cmd->add_option("--format", args->format, "euroc | tum (default: the config's, else detected from the folder)")
+      ->check(CLI::IsMember({"euroc", "tum"}));
+  cmd->add_option("--calib", args->calib, "Kalibr camchain.yaml replacing the dataset's calibration");
+  cmd->add_option("--config", args->config, "YAML configuration (configs/*.yaml)");
+  cmd->add_option("--vocabulary", args->vocabulary, "ORB vocabulary (geoflow vocab train; text or binary)")
+      ->required();
+  cmd->add_option("--out", args->out, "trajectory output, TUM format, body frame in map coordinates")->required();
+  cmd->add_option("--stats", args->stats, "write relocalization and tracking statistics as JSON");
+  cmd->add_option("--retrieval", args->retrieval,
+                  "place query: unified (all cameras, the paper) | reference_camera (camera 0 alone)")
+      ->check(CLI::IsMember({"unified", "reference_camera"}))
+      ->capture_default_str();
+  cmd->add_flag("--deterministic", args->deterministic, "one OpenCV thread: bit-identical results run after run");
+  cmd->add_flag("--no-imu", args->no_imu, "constant-velocity prediction even when the dataset has an IMU");
+  cmd->add_option("--max-frames", args->max_frames, "stop after this many multi-frames (0 = all)")
+      ->capture_default_str();
+  cmd->add_flag("--quiet", args->quiet, "no progress output");
+  cmd->add_flag("--verbose", args->verbose, "debug messages");
+  cmd->callback([args]() { run_localize(*args); });
+}
+
+}  // namespace geoflow::app
