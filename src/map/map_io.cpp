@@ -343,8 +343,9 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
   ByteReader pt_in = section_reader(3);
   if (pt_in.u64() != num_points) pt_in.fail("the map point count differs from the header's");
   std::vector<std::unique_ptr<MapPoint>> points;
+  map_io::RowArena descriptor_rows;
   for (uint64_t k = 0; k < num_points; ++k) {
-    points.push_back(map_io::read_point(pt_in));
+    points.push_back(map_io::read_point(pt_in, descriptor_rows));
     if (points.back()->id < 0 || (k > 0 && points.back()->id <= points[k - 1]->id)) {
       pt_in.fail("map point ids must be non-negative and increasing");
     }

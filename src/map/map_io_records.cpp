@@ -146,7 +146,10 @@ void write_mat(ByteWriter& out, const cv::Mat& m, const char* what) {
   for (int r = 0; r < m.rows; ++r) out.bytes(m.ptr(r), row_bytes);
 }
 
-cv::Mat read_mat(ByteReader& in, const char* what) {
+namespace {
+
+// Reads a matrix, taking a single row of it from `arena` when one is given.
+cv::Mat read_mat_into(ByteReader& in, const char* what, RowArena* arena) {
   const int type = in.i32();
   const int rows = in.i32();
   const int cols = in.i32();
@@ -166,9 +169,29 @@ cv::Mat read_mat(ByteReader& in, const char* what) {
             std::to_string(cols) + ") needs more bytes than the " + std::to_string(in.remaining()) +
             " left");
   }
+  if (arena != nullptr && rows == 1 && cols > 0) {
+    if (row_bytes > in.remaining()) in.fail(std::string("the ") + what + " matrix is truncated");
+    cv::Mat m = arena->row(type, cols);
+    in.bytes(m.ptr(0), row_bytes);
+    return m;
+  }
   cv::Mat m(rows, cols, type);
   for (int r = 0; r < rows; ++r) in.bytes(m.ptr(r), row_bytes);
   return m;
+}
+
+}  // namespace
+
+cv::Mat read_mat(ByteReader& in, const char* what) { return read_mat_into(in, what, nullptr); }
+
+cv::Mat RowArena::row(int type, int cols) {
+  constexpr int kBlockRows = 4096;
+  Block& block = blocks_[{type, cols}];
+  if (block.rows.empty() || block.used == block.rows.rows) {
+    block.rows = cv::Mat(kBlockRows, cols, type);  // a full block lives on in its rows' views
+    block.used = 0;
+  }
+  return block.rows.row(block.used++);
 }
 
 void write_global_descriptor(ByteWriter& out, const GlobalDescriptor& g) {
@@ -401,7 +424,7 @@ void write_point(ByteWriter& out, const MapPoint& p,
   out.i32(p.found);
 }
 
-std::unique_ptr<MapPoint> read_point(ByteReader& in) {
+std::unique_ptr<MapPoint> read_point(ByteReader& in, RowArena& descriptors) {
   auto p = std::make_unique<MapPoint>();
   p->id = in.i64();
   in.set_context("map point " + std::to_string(p->id));
@@ -414,7 +437,7 @@ std::unique_ptr<MapPoint> read_point(ByteReader& in) {
     o.camera = in.i32();
     o.keypoint = in.i32();
   }
-  p->descriptor = read_mat(in, "map point descriptor");
+  p->descriptor = read_mat_into(in, "map point descriptor", &descriptors);
   p->normal_w = read_vec3(in);
   p->min_distance = in.f64();
   p->max_distance = in.f64();

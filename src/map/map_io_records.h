@@ -2,8 +2,10 @@
 // global descriptors, feature sets, IMU pre-integrations, keyframes and map points.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <utility>
 #include <vector>
 
 #include "geometry/se3.h"
@@ -24,6 +26,22 @@ SE3 read_se3(ByteReader& in, const char* what);
 void write_mat(ByteWriter& out, const cv::Mat& m, const char* what);
 cv::Mat read_mat(ByteReader& in, const char* what);
 
+// Hands out one-row matrices as rows of shared blocks, so loading 10^5 point descriptors does
+// not make 10^5 small OpenCV allocations. Each row is an ordinary 1-row cv::Mat (a view that
+// keeps its block alive); a point that later gets a new descriptor simply replaces it.
+class RowArena {
+ public:
+  // The next row of a block of this type and width.
+  cv::Mat row(int type, int cols);
+
+ private:
+  struct Block {
+    cv::Mat rows;
+    int used = 0;
+  };
+  std::map<std::pair<int, int>, Block> blocks_;  // by (type, cols)
+};
+
 void write_global_descriptor(ByteWriter& out, const GlobalDescriptor& g);
 GlobalDescriptor read_global_descriptor(ByteReader& in);
 
@@ -40,7 +58,7 @@ std::unique_ptr<KeyFrame> read_keyframe(ByteReader& in, std::size_t num_cameras)
 
 void write_point(ByteWriter& out, const MapPoint& p,
                  const std::vector<PointObservation>& observations);
-std::unique_ptr<MapPoint> read_point(ByteReader& in);
+std::unique_ptr<MapPoint> read_point(ByteReader& in, RowArena& descriptors);
 
 }  // namespace map_io
 }  // namespace geoflow

@@ -335,6 +335,7 @@ void expect_same_map(const Map& saved, const Map& loaded) {
     EXPECT_TRUE(b.P_w == a.P_w);
     EXPECT_EQ(b.observations, a.observations);
     EXPECT_TRUE(same_mat(a.descriptor, b.descriptor));
+    EXPECT_TRUE(b.descriptor.empty() || (b.descriptor.rows == 1 && b.descriptor.isContinuous()));
     EXPECT_TRUE(b.normal_w == a.normal_w);
     EXPECT_EQ(b.min_distance, a.min_distance);
     EXPECT_EQ(b.max_distance, a.max_distance);
@@ -389,6 +390,11 @@ TEST_F(MapIoTest, LoadGivesTheSavedMap) {
   EXPECT_EQ(loaded->rig()->size(), 3u);
   expect_same_map(*map_, *loaded);
   expect_consistent(*loaded);
+  // Point descriptors are independent rows: writing one leaves its neighbours alone.
+  const std::vector<MapPointId> ids = loaded->point_ids();
+  cv::Mat first = loaded->point(ids[0])->descriptor;
+  first.setTo(cv::Scalar(0));
+  EXPECT_TRUE(same_mat(loaded->point(ids[1])->descriptor, map_->point(ids[1])->descriptor));
 }
 
 TEST_F(MapIoTest, SaveLoadSaveGivesIdenticalBytes) {
