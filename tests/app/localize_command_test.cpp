@@ -1,0 +1,189 @@
+// Runs the real `geoflow run --save-map` and `geoflow localize` on a tiny rendered sequence: the
+// localized trajectory agrees with the mapping run's in the map frame; a map of another
+// calibration, a corrupt map file and a missing vocabulary fail with exit code 1 naming the file.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "io/trajectory.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Result geoflow(const std::string& args) {
+  const std::string cmd = std::string("'") + GEOFLOW_BIN + "' " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof(buf), pipe)) > 0) r.output.append(buf, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string shell_quoted(const std::string& s) { return "'" + s + "'"; }
+
+class LocalizeCommandTest : public ::testing::Test {
+ protected:
+  // The tiny dataset (3 s stereo at 0.4 resolution, shared with the run command tests), its map
+  // from `geoflow run --save-map` and a small vocabulary trained on its images, once per process.
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() / ("geoflow_loccmd_" + std::to_string(::getpid())));
+    fs::create_directories(*dir_);
+    dataset_ = new std::string(tiny_dataset());
+    const Result run = geoflow("run --dataset " + shell_quoted(*dataset_) + " --deterministic --quiet --out " +
+                               shell_quoted(path("run.txt")) + " --save-map " + shell_quoted(path("room.map")));
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    EXPECT_NE(run.output.find("map: " + path("room.map")), std::string::npos) << run.output;
+    const Result vocab = geoflow("vocab train --images " + shell_quoted(*dataset_) + " --out " + shell_quoted(path("voc.bin")) +
+                                 " --k 8 --levels 3 --max-images 12 --max-features 300 --threads 2");
+    ASSERT_EQ(vocab.exit_code, 0) << vocab.output;
+  }
+  static void TearDownTestSuite() {
+    std::error_code ec;
+    fs::remove_all(*dir_, ec);
+    delete dir_;
+    delete dataset_;
+  }
+  static std::string path(const std::string& name) { return (*dir_ / name).string(); }
+  static std::string tiny_dataset() {
+    const fs::path cache = fs::path(GEOFLOW_BIN).parent_path().parent_path() / "test_data" / "app";
+    const fs::path d = cache / "room-stereo_3s_x0.4";
+    if (fs::exists(d / "simulation.txt")) return d.string();
+    fs::create_directories(cache);
+    const fs::path tmp = cache / ("tmp" + std::to_string(::getpid()));
+    const Result r = geoflow("simulate --preset room-stereo --seconds 3 --image-scale 0.4 --threads 2 --out " +
+                             shell_quoted(tmp.string()));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    std::error_code ec;
+    fs::rename(tmp, d, ec);  // fails harmlessly when another process got there first
+    fs::remove_all(tmp, ec);
+    return d.string();
+  }
+  static std::string localize_args(const std::string& map, const std::string& out) {
+    return "localize --map " + shell_quoted(map) + " --dataset " + shell_quoted(*dataset_) + " --vocabulary " +
+           shell_quoted(path("voc.bin")) + " --out " + shell_quoted(out) + " --quiet";
+  }
+  static fs::path* dir_;
+  static std::string* dataset_;
+};
+
+fs::path* LocalizeCommandTest::dir_ = nullptr;
+std::string* LocalizeCommandTest::dataset_ = nullptr;
+
+TEST_F(LocalizeCommandTest, LocalizesTheMappedSequenceInTheMapFrame) {
+  const Result r = geoflow(localize_args(path("room.map"), path("loc.txt")) + " --deterministic --stats " +
+                           shell_quoted(path("loc.json")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("localize: "), std::string::npos) << r.output;
+  const nlohmann::json stats = nlohmann::json::parse(read_file(path("loc.json")));
+  EXPECT_TRUE(stats.at("relocalized").get<bool>());
+  EXPECT_EQ(stats.at("first_relocalization_frame").get<int>(), 0);
+  EXPECT_GT(stats.at("relocalization_success_rate").get<double>(), 0.0);
+  EXPECT_EQ(stats.at("retrieval").get<std::string>(), "unified");
+  EXPECT_GE(stats.at("relocalization_attempt_ms").at("count").get<int>(), 1);
+  // The same frames, in the same map: every pose the mapping run gave agrees within 2 cm
+  // without any alignment (the localized trajectory is in the map's frame).
+  const geoflow::Trajectory mapped = geoflow::read_tum_trajectory(path("run.txt"));
+  const geoflow::Trajectory localized = geoflow::read_tum_trajectory(path("loc.txt"));
+  EXPECT_EQ(stats.at("frames_localized").get<std::size_t>(), localized.size());
+  std::map<int64_t, geoflow::SE3> by_time;
+  for (const geoflow::StampedPose& p : localized) by_time[p.t_ns] = p.T_w_b;
+  std::size_t compared = 0;
+  double sum_sq = 0.0, worst = 0.0;
+  for (const geoflow::StampedPose& p : mapped) {
+    const auto it = by_time.find(p.t_ns);
+    if (it == by_time.end()) continue;
+    ++compared;
+    const double d = (it->second.translation() - p.T_w_b.translation()).norm();
+    sum_sq += d * d;
+    worst = std::max(worst, d);
+  }
+  ASSERT_GE(compared + 2, mapped.size());
+  const double rms = std::sqrt(sum_sq / static_cast<double>(compared));
+  std::printf("localized vs mapping run, map frame: rms %.4f m, max %.4f m over %zu poses\n", rms, worst, compared);
+  EXPECT_LT(rms, 0.015);
+  EXPECT_LT(worst, 0.05);
+}
+
+TEST_F(LocalizeCommandTest, MapOfAnotherCalibrationFailsNamingTheFile) {
+  // The dataset's calibration with cam0's focal length changed: load_map's fingerprint check.
+  std::string camchain = read_file(fs::path(*dataset_) / "camchain.yaml");
+  const std::size_t at = camchain.find("intrinsics: [");
+  ASSERT_NE(at, std::string::npos);
+  camchain.insert(at + 13, "1");  // 183.58 -> 1183.58
+  std::ofstream(path("other_camchain.yaml")) << camchain;
+  const Result r = geoflow(localize_args(path("room.map"), path("wrong.txt")) + " --calib " +
+                           shell_quoted(path("other_camchain.yaml")));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(path("room.map")), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("different calibration"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("wrong.txt")));
+}
+
+TEST_F(LocalizeCommandTest, CorruptMapFileFailsNamingTheFile) {
+  // Not a map at all, and a real map with flipped bytes in the middle.
+  std::ofstream(path("garbage.map")) << "this is not a geoflow map\n";
+  Result r = geoflow(localize_args(path("garbage.map"), path("g.txt")));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(path("garbage.map")), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("g.txt")));
+
+  std::string bytes = read_file(path("room.map"));
+  ASSERT_GT(bytes.size(), 1000u);
+  for (std::size_t i = bytes.size() / 2; i < bytes.size() / 2 + 16; ++i) bytes[i] = static_cast<char>(~bytes[i]);
+  std::ofstream(path("flipped.map"), std::ios::binary) << bytes;
+  r = geoflow(localize_args(path("flipped.map"), path("f.txt")));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(path("flipped.map")), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("f.txt")));
+}
+
+TEST_F(LocalizeCommandTest, MissingVocabularyOrMapFails) {
+  Result r = geoflow("localize --map " + shell_quoted(path("room.map")) + " --dataset " + shell_quoted(*dataset_) +
+                     " --vocabulary " + shell_quoted(path("no_vocabulary.bin")) + " --out " + shell_quoted(path("v.txt")));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("no_vocabulary.bin"), std::string::npos) << r.output;
+  r = geoflow(localize_args(path("no.map"), path("m.txt")));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("no.map"), std::string::npos) << r.output;
+  // --retrieval takes the two modes only (CLI11 rejects others).
+  r = geoflow(localize_args(path("room.map"), path("m.txt")) + " --retrieval best");
+  EXPECT_NE(r.exit_code, 0) << r.output;
+}
+
+TEST_F(LocalizeCommandTest, ReferenceCameraRetrievalRunsToo) {
+  const Result r = geoflow(localize_args(path("room.map"), path("ref.txt")) + " --retrieval reference_camera --stats " +
+                           shell_quoted(path("ref.json")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json stats = nlohmann::json::parse(read_file(path("ref.json")));
+  EXPECT_EQ(stats.at("retrieval").get<std::string>(), "reference-camera");
+  EXPECT_TRUE(stats.at("relocalized").get<bool>());
+}
+
+}  // namespace

@@ -1,0 +1,234 @@
+// Localization mode on a saved map: session 1 of room-rig3-fisheye (half resolution, 15 s) is
+// mapped by the System and saved; session 2 (same world, another trajectory and light) is
+// relocalized within its first second and tracked on the map with centimetre ATE, also with
+// camera 0 black at the start, where camera-0 retrieval cannot relocalize. Everything cached
+// under GEOFLOW_BINARY_DIR/test_data.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "common/error.h"
+#include "eval/evaluation.h"
+#include "features/orb/orb_frontend.h"
+#include "io/config.h"
+#include "io/dataset_reader.h"
+#include "io/trajectory.h"
+#include "loop/loop_scene.h"
+#include "map/map_io.h"
+#include "sim/render_sequence.h"
+#include "sim/sequence_presets.h"
+#include "system/localizer.h"
+#include "system/rig_defaults.h"
+#include "system/sim_sequences.h"
+#include "system/system.h"
+
+namespace geoflow {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* const kPreset = "room-rig3-fisheye";
+constexpr double kSession2Seconds = 10.0;
+
+fs::path cache_dir() {
+  const fs::path dir = fs::path(GEOFLOW_BINARY_DIR) / "test_data" / "localize";
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Session 2 of the preset (seed 1, half resolution), rendered once into the cache.
+std::string session2_sequence() {
+  const fs::path root = fs::path(GEOFLOW_BINARY_DIR) / "test_data" / "system";
+  const std::string name = std::string(kPreset) + "_session2_" + std::to_string(static_cast<int>(kSession2Seconds)) +
+                           "s_seed1_x0.5";
+  const fs::path dir = root / name;
+  if (test::sim_cache_detail::complete(dir)) return dir.string();
+  fs::create_directories(root);
+  const fs::path tmp = root / (name + ".tmp" + std::to_string(::getpid()));
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  SequenceOptions options;
+  options.seconds = kSession2Seconds;
+  options.seed = 1;
+  options.image_scale = 0.5;
+  options.session2 = true;
+  RenderSequenceOptions render;
+  render.threads = 2;
+  std::fprintf(stderr, "rendering %s into the test cache (once)\n", name.c_str());
+  render_sequence(make_sequence_preset(kPreset, options), tmp.string(), render);
+  if (!test::sim_cache_detail::complete(dir)) {
+    fs::remove_all(dir, ec);
+    fs::rename(tmp, dir, ec);
+  }
+  fs::remove_all(tmp, ec);
+  return dir.string();
+}
+
+SystemConfig config_for(const Rig& rig) {
+  SystemConfig config = load_system_config(std::string(GEOFLOW_SOURCE_DIR) + "/configs/sim_room_rig3_fisheye.yaml");
+  config.dataset.format = "euroc";
+  config.run.mode = "deterministic";
+  return adapt_config_to_rig(config, rig);
+}
+
+// Session 1 mapped by the System (deterministic) and saved with its trajectory; cached.
+struct Session1 {
+  std::string map_path;
+  Trajectory trajectory;  // body poses in the map frame
+  Trajectory ground_truth;
+  SE3 T_gt_map;  // the se3 alignment of the trajectory to the ground truth
+  double ate_se3 = 0.0;
+};
+
+const Session1& session1() {
+  static const Session1* s = [] {
+    auto* out = new Session1;
+    test::SimSequenceRequest request;
+    request.preset = kPreset;
+    request.seconds = 15.0;
+    const std::string dataset = test::sim_sequence(request);
+    const std::unique_ptr<DatasetReader> reader = open_dataset("euroc", dataset, DatasetReaderOptions());
+    out->ground_truth = reader->ground_truth();
+    out->map_path = (cache_dir() / "room-rig3-fisheye_15s_seed1_x0.5_v1.map").string();
+    const std::string traj_path = (cache_dir() / "room-rig3-fisheye_15s_seed1_x0.5_v1.tum").string();
+    if (!fs::exists(out->map_path) || !fs::exists(traj_path)) {
+      const SystemSensors sensors = sensors_from_reader(*reader);
+      System system(sensors, config_for(sensors.rig));
+      MultiFrame frame;
+      while (reader->next(&frame)) system.process(frame);
+      system.finish();
+      EXPECT_EQ(system.num_maps(), 1u);
+      const std::string tmp = ".tmp" + std::to_string(::getpid());
+      save_map(out->map_path + tmp, system.current_map(), sensors.rig);
+      write_tum_trajectory(traj_path + tmp, system.body_trajectory());
+      fs::rename(out->map_path + tmp, out->map_path);
+      fs::rename(traj_path + tmp, traj_path);
+    }
+    out->trajectory = read_tum_trajectory(traj_path);
+    const EvaluationReport report = evaluate_trajectory(out->trajectory, out->ground_truth);
+    out->T_gt_map = report.ate_se3.S_gt_est.T_target_source;
+    out->ate_se3 = report.ate_se3.translation_m.rmse;
+    return out;
+  }();
+  return *s;
+}
+
+struct LocalizeRun {
+  LocalizationStats stats;
+  Trajectory trajectory;  // map frame
+  std::optional<EvaluationReport> aligned;  // se3 / sim3 alignment to the ground truth
+  double ate_map_frame = -1.0;  // with session 1's alignment of the map to the ground truth
+  std::size_t frames = 0;
+};
+
+LocalizeRun localize(PlaceRetrieval retrieval, const std::function<void(MultiFrame*)>& modify,
+                     std::size_t max_frames = 0) {
+  const Session1& s1 = session1();
+  const std::unique_ptr<DatasetReader> reader = open_dataset("euroc", session2_sequence(), DatasetReaderOptions());
+  const SystemSensors sensors = sensors_from_reader(*reader);
+  const SystemConfig config = config_for(sensors.rig);
+  std::unique_ptr<Map> map = load_map(s1.map_path, sensors.rig);
+  const Vocabulary& vocabulary = test::test_vocabulary();
+  LocalizerOptions options;
+  options.relocalization.retrieval = retrieval;
+  options.relocalization.verifier.min_inliers = config.loop.min_inliers;
+  options.search_radius_px = config.tracking.search_radius_px;
+  options.wide_search_radius_px = 2.0 * config.tracking.search_radius_px;
+  options.min_tracked_inliers = config.tracking.min_tracked_total;
+  compute_place_descriptors(map.get(), vocabulary, relocalizer_levels_up(options.relocalization, vocabulary));
+  OrbOptions orb;
+  orb.max_keypoints = config.features.max_keypoints_per_camera;
+  orb.levels = config.features.pyramid_levels;
+  orb.scale_factor = static_cast<float>(config.features.scale_factor);
+  orb.fast_threshold = config.features.fast_threshold;
+  orb.min_fast_threshold = config.features.min_fast_threshold;
+  orb.cell_size = config.features.grid_cell_px;
+  const OrbFrontend frontend(orb);
+  Localizer localizer(*map, sensors.rig, frontend, vocabulary, options, sensors.imu_noise);
+  LocalizeRun run;
+  MultiFrame frame;
+  while ((max_frames == 0 || run.frames < max_frames) && reader->next(&frame)) {
+    if (modify) modify(&frame);
+    localizer.process(frame);
+    ++run.frames;
+  }
+  run.stats = localizer.stats();
+  run.trajectory = localizer.trajectory();
+  if (run.trajectory.size() >= 3) {
+    run.aligned = evaluate_trajectory(run.trajectory, reader->ground_truth());
+    Trajectory in_gt = run.trajectory;
+    for (StampedPose& p : in_gt) p.T_w_b = s1.T_gt_map * p.T_w_b;
+    EvaluationOptions none;
+    none.alignment = AlignmentMode::kNone;
+    run.ate_map_frame = evaluate_trajectory(in_gt, reader->ground_truth(), none).ate_none->translation_m.rmse;
+  }
+  std::printf("%s", format_localization_summary(run.stats).c_str());
+  if (run.aligned) {
+    std::printf("ATE: map frame (session 1's alignment) %.4f m, se3 %.4f m, sim3 %.4f m (scale %.4f); "
+                "relocalization %.1f ms mean over %zu attempts\n",
+                run.ate_map_frame, run.aligned->ate_se3.translation_m.rmse, run.aligned->ate_sim3.translation_m.rmse,
+                run.aligned->ate_sim3.S_gt_est.scale, run.stats.attempt_ms.summary().mean,
+                run.stats.relocalization_attempts);
+  }
+  return run;
+}
+
+TEST(Localizer, Session1MapIsGood) {
+  const Session1& s = session1();
+  std::printf("session 1: %zu poses, ATE se3 %.4f m\n", s.trajectory.size(), s.ate_se3);
+  EXPECT_LT(s.ate_se3, 0.03);
+}
+
+TEST(Localizer, Session2RelocalizesWithinASecondAndTracksWithCentimetreAte) {
+  const LocalizeRun r = localize(PlaceRetrieval::kUnified, nullptr);
+  ASSERT_TRUE(r.stats.relocalized);
+  EXPECT_LT(r.stats.first_relocalization_sequence_s, 1.0);
+  // Every later frame is localized.
+  EXPECT_GE(r.stats.frames_localized + r.stats.first_relocalization_frame + 5, r.frames);
+  EXPECT_EQ(r.trajectory.size(), r.stats.frames_localized);
+  ASSERT_TRUE(r.aligned);
+  EXPECT_GE(r.aligned->matched_fraction, 0.99);
+  EXPECT_LT(r.ate_map_frame, 0.05);
+  EXPECT_LT(r.aligned->ate_se3.translation_m.rmse, 0.05);
+  EXPECT_GT(r.stats.success_rate(), 0.0);
+}
+
+// Camera 0 black for the first 2 s: the unified query (cameras 1 and 2) still relocalizes at
+// once, camera-0 retrieval has nothing to query with until the camera comes back.
+TEST(Localizer, CameraZeroBlackUnifiedRelocalizesReferenceCameraCannot) {
+  int64_t t0 = -1;
+  const int64_t black_ns = 2'000'000'000;
+  auto blank = [&](MultiFrame* f) {
+    if (t0 < 0) t0 = f->t_ns;
+    if (f->t_ns - t0 < black_ns) f->images[0] = cv::Mat::zeros(f->images[0].size(), f->images[0].type());
+  };
+  const LocalizeRun unified = localize(PlaceRetrieval::kUnified, blank, 60);
+  ASSERT_TRUE(unified.stats.relocalized);
+  EXPECT_LT(unified.stats.first_relocalization_sequence_s, 1.0);
+  ASSERT_TRUE(unified.aligned);
+  EXPECT_LT(unified.ate_map_frame, 0.05);
+  t0 = -1;
+  const LocalizeRun reference = localize(PlaceRetrieval::kReferenceCamera, blank, 60);
+  EXPECT_TRUE(!reference.stats.relocalized || reference.stats.first_relocalization_sequence_s >= 2.0);
+  std::printf("camera 0 black for 2 s: unified first at %.2f s, reference camera %s\n",
+              unified.stats.first_relocalization_sequence_s,
+              reference.stats.relocalized
+                  ? (std::to_string(reference.stats.first_relocalization_sequence_s) + " s").c_str()
+                  : "never");
+}
+
+TEST(Localizer, RejectsBadOptionsAndEmptyMaps) {
+  const test::FisheyeViews views(7);
+  Map empty;
+  const OrbFrontend orb = test::make_orb();
+  EXPECT_THROW(Relocalizer(empty, views.rig(), orb, test::test_vocabulary()), Error);
+  EXPECT_THROW(Localizer(empty, views.rig(), orb, test::test_vocabulary()), Error);
+}
+
+}  // namespace
+}  // namespace geoflow
