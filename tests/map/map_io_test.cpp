@@ -169,7 +169,10 @@ std::vector<uint8_t> read_bytes(const std::string& path) {
 }
 
 void write_bytes(const std::string& path, const std::vector<uint8_t>& bytes) {
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  // Removed and created rather than truncated: ext4 flushes a file truncated and rewritten
+  // to disk on close, which made the truncation loops take seconds.
+  std::remove(path.c_str());
+  std::ofstream f(path, std::ios::binary);
   f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
 }
 
@@ -550,6 +553,43 @@ TEST_F(MapIoTest, TruncatedAtAnyByteIsAnInputError) {
     SCOPED_TRACE("truncated to " + std::to_string(n) + " bytes");
     EXPECT_FALSE(load_error(cut_path, rig_).empty());
   }
+  // A tiny map with every kind of record, cut at every single byte.
+  const Rig tiny_rig = make_rig();
+  Map tiny;
+  std::mt19937_64 rng(9);
+  for (int k = 0; k < 2; ++k) {
+    auto kf = make_keyframe(1'000'000'000 + k * 20'000'000, 3, 2, rng);
+    for (KeyFrameCamera& cam : kf->cameras) {
+      cam.features.global.bow.erase(std::next(cam.features.global.bow.begin(), 2), cam.features.global.bow.end());
+      cam.features.global.bow_features.erase(std::next(cam.features.global.bow_features.begin(), 1),
+                                             cam.features.global.bow_features.end());
+    }
+    kf->unified_descriptor.dense.resize(3);
+    if (k == 1) {
+      PreintegratedImu imu(ImuBias{}, ImuNoise{});
+      imu.add_samples(make_imu(1'000'000'000, 1'020'000'000, rng), 1'000'000'000, 1'020'000'000);
+      kf->imu_from_previous = std::move(imu);
+    }
+    tiny.add_keyframe(std::move(kf));
+  }
+  for (int p = 0; p < 2; ++p) {
+    auto point = std::make_unique<MapPoint>();
+    point->P_w = Eigen::Vector3d(1.0 + p, 2.0, 3.0);
+    point->observations = {{0, p, p}, {1, 2 - p, 1}};
+    tiny.add_point(std::move(point));
+  }
+  const std::string tiny_path = temp_path("tiny.gfmap");
+  save_map(tiny_path, tiny, tiny_rig);
+  const std::vector<uint8_t> tiny_bytes = read_bytes(tiny_path);
+  for (std::size_t n = 0; n < tiny_bytes.size(); ++n) {
+    write_bytes(cut_path, std::vector<uint8_t>(tiny_bytes.begin(), tiny_bytes.begin() + static_cast<std::ptrdiff_t>(n)));
+    SCOPED_TRACE("tiny map truncated to " + std::to_string(n) + " bytes");
+    EXPECT_FALSE(load_error(cut_path, tiny_rig).empty());
+  }
+  const std::unique_ptr<Map> tiny_loaded = load_map(tiny_path, tiny_rig);
+  EXPECT_EQ(tiny_loaded->num_points(), 2u);
+  EXPECT_TRUE(tiny_loaded->keyframe(1)->imu_from_previous.has_value());
+  std::remove(tiny_path.c_str());
   // Extra bytes at the end are refused too.
   std::vector<uint8_t> longer = full;
   longer.push_back(0);
