@@ -41,6 +41,8 @@ struct LocalizeArguments {
   std::string out;
   std::string stats;
   std::string retrieval = "unified";
+  std::string map_trajectory;  // the mapping run's trajectory (map frame) ...
+  std::string map_dataset;     // ... and its dataset with ground truth
   bool deterministic = false;
   bool no_imu = false;
   long long max_frames = 0;
@@ -117,6 +119,9 @@ void run_localize(const LocalizeArguments& args) {
     config.dataset.format = detect_format(args.dataset);
   }
   if (args.no_imu) config.imu.use_imu = false;
+  if (args.map_trajectory.empty() != args.map_dataset.empty()) {
+    throw Error("localize: --map-trajectory and --map-dataset go together");
+  }
   // Everything runs on this thread; one OpenCV thread too makes repeated runs bit-identical.
   if (args.deterministic) cv::setNumThreads(1);
 
@@ -200,6 +205,25 @@ void run_localize(const LocalizeArguments& args) {
       std::printf("ATE: not computed (%s)\n", e.what());
     }
   }
+  if (!args.map_trajectory.empty() && trajectory.size() >= 3 && reader->has_ground_truth()) {
+    // The map frame in the ground truth's: the se3 alignment of the mapping run's trajectory to
+    // its own ground truth (both sessions share the world frame), applied without re-fitting.
+    const std::string format = detect_format(args.map_dataset);
+    const std::unique_ptr<DatasetReader> mapped = open_dataset(format, args.map_dataset, config.reader_options());
+    if (!mapped->has_ground_truth()) throw InputError(args.map_dataset, "has no ground truth to align the map with");
+    const EvaluationReport alignment =
+        evaluate_trajectory(read_tum_trajectory(args.map_trajectory), mapped->ground_truth());
+    const SE3 T_gt_map = alignment.ate_se3.S_gt_est.T_target_source;
+    Trajectory in_gt = trajectory;
+    for (StampedPose& p : in_gt) p.T_w_b = T_gt_map * p.T_w_b;
+    EvaluationOptions none;
+    none.alignment = AlignmentMode::kNone;
+    const EvaluationReport report = evaluate_trajectory(in_gt, reader->ground_truth(), none);
+    std::printf("ATE 6-DoF %.4f m in the map frame (map aligned to the ground truth by the mapping run, ATE %.4f m)\n",
+                report.ate_none->translation_m.rmse, alignment.ate_se3.translation_m.rmse);
+    json["ate_map_frame_rmse_m"] = report.ate_none->translation_m.rmse;
+    json["map_alignment_ate_se3_rmse_m"] = alignment.ate_se3.translation_m.rmse;
+  }
   std::printf("trajectory: %s (%zu poses, body frame, map coordinates)\n", args.out.c_str(), trajectory.size());
   if (!args.stats.empty()) {
     write_text_file(args.stats, json.dump(2) + "\n");
@@ -228,6 +252,9 @@ void add_localize_command(CLI::App& app) {
                   "place query: unified (all cameras, the paper) | reference_camera (camera 0 alone)")
       ->check(CLI::IsMember({"unified", "reference_camera"}))
       ->capture_default_str();
+  cmd->add_option("--map-trajectory", args->map_trajectory,
+                  "with --map-dataset: the mapping run's trajectory, to score in the ground truth's frame");
+  cmd->add_option("--map-dataset", args->map_dataset, "the dataset the map was built from (its ground truth)");
   cmd->add_flag("--deterministic", args->deterministic, "one OpenCV thread: bit-identical results run after run");
   cmd->add_flag("--no-imu", args->no_imu, "constant-velocity prediction even when the dataset has an IMU");
   cmd->add_option("--max-frames", args->max_frames, "stop after this many multi-frames (0 = all)")

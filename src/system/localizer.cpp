@@ -7,6 +7,7 @@
 #include <set>
 
 #include <opencv2/imgproc.hpp>
+#include <spdlog/spdlog.h>
 
 #include "backend/motion_only_ba.h"
 #include "common/error.h"
@@ -95,6 +96,14 @@ struct Localizer::Impl {
   KeyFrameId reference = kNoKeyFrame;
   ImuBias bias;
   ImuSamples imu;  // samples after last_pose_t_ns
+  // The last frame's velocity and the information of its state ([rho, phi, v, b_g, b_a]) from
+  // its IMU motion-only BA: the next frame's IMU factor starts from them.
+  std::optional<Eigen::Vector3d> velocity;
+  std::optional<Matrix15d> information;
+
+  // The IMU part of a motion-only BA problem from the last frame to t_ns (false when the IMU
+  // does not cover it).
+  bool imu_problem(int64_t t_ns, MotionOnlyBaProblem* problem) const;
   int frames_since_attempt = 0;
   Trajectory trajectory;
   LocalizationStats stats;
@@ -109,13 +118,64 @@ struct Localizer::Impl {
   void search(const std::vector<FeatureSet>& cameras, const std::vector<MapPointId>& points, const SE3& pose,
               double radius, std::vector<PointMatch>* matches) const;
   // Motion-only BA of `pose` on `matches`; drops the outliers. Returns the inliers.
-  int refine(const std::vector<FeatureSet>& cameras, SE3* pose, std::vector<PointMatch>* matches) const;
-  bool track(const std::vector<FeatureSet>& cameras, const SE3& predicted, SE3* pose,
-             std::vector<PointMatch>* matches) const;
+  // With `imu` (the IMU part of the problem, imu_problem), the state's velocity and bias are
+  // estimated too and *state receives them with the information.
+  struct ImuEstimate {
+    Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
+    ImuBias bias;
+    Eigen::MatrixXd information;
+  };
+  int refine(const std::vector<FeatureSet>& cameras, SE3* pose, std::vector<PointMatch>* matches,
+             const MotionOnlyBaProblem* imu = nullptr, ImuEstimate* state = nullptr) const;
+  bool track(const std::vector<FeatureSet>& cameras, const SE3& predicted, const MotionOnlyBaProblem* imu,
+             SE3* pose, std::vector<PointMatch>* matches, ImuEstimate* state) const;
   KeyFrameId best_reference(const std::vector<PointMatch>& matches) const;
   void accept(const MultiFrame& frame, const SE3& pose, KeyFrameId ref);
   LocalizedFrame process(const MultiFrame& frame, std::vector<FeatureSet> cameras, double extraction_ms);
 };
+
+bool Localizer::Impl::imu_problem(int64_t t_ns, MotionOnlyBaProblem* problem) const {
+  if (!options.use_imu || !options.imu_factor || !inertial || imu.empty()) return false;
+  ImuSamples samples;
+  samples.reserve(imu.size() + 1);
+  samples.push_back(imu.front());
+  samples.front().t_ns = last_pose_t_ns;
+  samples.insert(samples.end(), imu.begin(), imu.end());
+  PreintegratedImu preintegration(bias, noise);
+  try {
+    preintegration.add_samples(samples, last_pose_t_ns, t_ns);
+  } catch (const Error&) {
+    return false;  // a gap in the IMU
+  }
+  BaKeyframe previous;
+  previous.t_ns = last_pose_t_ns;
+  previous.T_w_b = last_pose;
+  previous.bias = bias;
+  if (velocity && information) {
+    previous.v_w = *velocity;
+    problem->previous_prior_information = *information;
+  } else {
+    // Just relocalized: the pose is known well, the velocity hardly (finite differences when
+    // there are two poses), the bias from the map's keyframe.
+    if (before_last && before_last->first < last_pose_t_ns) {
+      previous.v_w = (last_pose.translation() - before_last->second.translation()) /
+                     (1e-9 * static_cast<double>(last_pose_t_ns - before_last->first));
+    }
+    Eigen::Matrix<double, 15, 1> sigma;
+    sigma << Eigen::Vector3d::Constant(options.relocalized_position_sigma_m),
+        Eigen::Vector3d::Constant(options.relocalized_rotation_sigma_rad),
+        Eigen::Vector3d::Constant(options.relocalized_velocity_sigma_mps),
+        Eigen::Vector3d::Constant(options.relocalized_gyro_bias_sigma),
+        Eigen::Vector3d::Constant(options.relocalized_accel_bias_sigma);
+    problem->previous_prior_information = Matrix15d(sigma.cwiseInverse().cwiseAbs2().asDiagonal());
+  }
+  problem->previous = previous;
+  problem->imu = preintegration;
+  problem->frame.t_ns = t_ns;
+  problem->frame.v_w = previous.v_w;
+  problem->frame.bias = bias;
+  return true;
+}
 
 SE3 Localizer::Impl::predict(int64_t t_ns, bool* used_imu) const {
   *used_imu = false;
@@ -128,6 +188,7 @@ SE3 Localizer::Impl::predict(int64_t t_ns, bool* used_imu) const {
     const Eigen::Matrix<double, 6, 1> xi = (before_last->second.inverse() * last_pose).log();
     delta = SE3::exp(xi * (dt / dt_last));
   }
+  if (velocity) v_w = *velocity;
   if (options.use_imu && inertial && !imu.empty()) {
     try {
       ImuSamples samples;
@@ -208,8 +269,8 @@ void Localizer::Impl::search(const std::vector<FeatureSet>& cameras, const std::
   }
 }
 
-int Localizer::Impl::refine(const std::vector<FeatureSet>& cameras, SE3* pose,
-                            std::vector<PointMatch>* matches) const {
+int Localizer::Impl::refine(const std::vector<FeatureSet>& cameras, SE3* pose, std::vector<PointMatch>* matches,
+                            const MotionOnlyBaProblem* imu_part, ImuEstimate* state) const {
   if (matches->empty()) return 0;
   BaOptions ba = options.ba;
   for (const FeatureSet& f : cameras) {
@@ -219,6 +280,7 @@ int Localizer::Impl::refine(const std::vector<FeatureSet>& cameras, SE3* pose,
     }
   }
   MotionOnlyBaProblem problem;
+  if (imu_part != nullptr) problem = *imu_part;
   problem.rig = &rig;
   problem.frame.T_w_b = *pose;
   for (const PointMatch& m : *matches) {
@@ -232,6 +294,11 @@ int Localizer::Impl::refine(const std::vector<FeatureSet>& cameras, SE3* pose,
   }
   const MotionOnlyBaReport report = motion_only_bundle_adjustment(&problem, ba);
   *pose = problem.frame.T_w_b;
+  if (imu_part != nullptr && state != nullptr) {
+    state->v_w = problem.frame.v_w;
+    state->bias = problem.frame.bias;
+    state->information = report.information;
+  }
   std::vector<PointMatch> kept;
   for (std::size_t i = 0; i < matches->size(); ++i) {
     if (!report.outlier[i]) kept.push_back((*matches)[i]);
@@ -240,8 +307,9 @@ int Localizer::Impl::refine(const std::vector<FeatureSet>& cameras, SE3* pose,
   return static_cast<int>(matches->size());
 }
 
-bool Localizer::Impl::track(const std::vector<FeatureSet>& cameras, const SE3& predicted, SE3* pose,
-                            std::vector<PointMatch>* matches) const {
+bool Localizer::Impl::track(const std::vector<FeatureSet>& cameras, const SE3& predicted,
+                            const MotionOnlyBaProblem* imu_part, SE3* pose, std::vector<PointMatch>* matches,
+                            ImuEstimate* state) const {
   const std::vector<KeyFrameId> local = map.local_keyframes(reference, options.local_keyframes);
   const std::vector<MapPointId> points = map.points_seen_by(local);
   for (double radius : {options.search_radius_px, options.wide_search_radius_px}) {
@@ -252,7 +320,7 @@ bool Localizer::Impl::track(const std::vector<FeatureSet>& cameras, const SE3& p
     if (refine(cameras, pose, matches) < options.min_tracked_inliers) continue;
     // Again from the refined pose, closer: more matches, then the final pose.
     search(cameras, points, *pose, options.refine_search_radius_px, matches);
-    if (refine(cameras, pose, matches) >= options.min_tracked_inliers) return true;
+    if (refine(cameras, pose, matches, imu_part, state) >= options.min_tracked_inliers) return true;
   }
   return false;
 }
@@ -291,7 +359,11 @@ void Localizer::Impl::accept(const MultiFrame& frame, const SE3& pose, KeyFrameI
   last_pose_t_ns = frame.t_ns;
   reference = ref;
   imu.clear();
-  if (const KeyFrame* kf = map.keyframe(ref)) bias = kf->bias;  // the same IMU: its bias drifts slowly
+  if (information) {
+    // the IMU BA's estimate, set by the caller
+  } else if (const KeyFrame* kf = map.keyframe(ref)) {
+    bias = kf->bias;  // the same IMU: its bias drifts slowly
+  }
   trajectory.push_back({frame.t_ns, pose});
 }
 
@@ -327,15 +399,31 @@ LocalizedFrame Localizer::Impl::process(const MultiFrame& frame, std::vector<Fea
     const SE3 predicted = predict(frame.t_ns, &out.imu_prediction);
     SE3 pose;
     std::vector<PointMatch> matches;
-    tracked = track(cameras, predicted, &pose, &matches);
+    MotionOnlyBaProblem imu_part;
+    out.imu_factor = imu_problem(frame.t_ns, &imu_part);
+    ImuEstimate state;
+    tracked = track(cameras, predicted, out.imu_factor ? &imu_part : nullptr, &pose, &matches, &state);
+    if (tracked && out.imu_factor && state.information.rows() == 15) {
+      velocity = state.v_w;
+      information = Matrix15d(state.information);
+      out.v_w = state.v_w;
+    } else {
+      velocity.reset();
+      information.reset();
+    }
     stats.tracking_ms.add(tracking_clock.elapsed_ms());
     if (tracked) {
       out.status = "tracking";
       out.inliers = static_cast<int>(matches.size());
       out.inliers_per_camera.assign(rig.size(), 0);
       for (const PointMatch& m : matches) ++out.inliers_per_camera[static_cast<std::size_t>(m.camera)];
+      if (information) bias = state.bias;
       accept(frame, pose, best_reference(matches));
     } else {
+      spdlog::debug("localizer: frame {}: tracking lost ({} matches after the last search{}, reference keyframe {}, "
+                    "prediction {:.3f} m from the last pose)",
+                    frame.index, matches.size(), out.imu_prediction ? ", IMU prediction" : "", reference,
+                    (predicted.translation() - last_pose.translation()).norm());
       ++stats.tracking_losses;
       localized = false;
       frames_since_attempt = options.relocalize_every;  // try at once
@@ -351,12 +439,17 @@ LocalizedFrame Localizer::Impl::process(const MultiFrame& frame, std::vector<Fea
       out.relocalization_ms = attempt.ms;
       ++stats.relocalization_attempts;
       stats.attempt_ms.add(attempt.ms);
+      spdlog::debug("localizer: frame {}: relocalization {} in {:.1f} ms ({} candidates, {} verified, {} inliers{}{})",
+                    frame.index, attempt.success ? "succeeded" : "failed", attempt.ms, attempt.num_candidates,
+                    attempt.num_verified, attempt.num_inliers, attempt.success ? "" : ": ", attempt.reason);
       if (attempt.success) {
         ++stats.relocalization_successes;
         stats.successful_attempt_ms.add(attempt.ms);
         out.status = "relocalized";
         out.inliers = attempt.num_inliers;
         out.inliers_per_camera = attempt.inliers_per_camera;
+        velocity.reset();
+        information.reset();
         accept(frame, attempt.T_w_b, attempt.keyframe);
         if (!stats.relocalized) {
           stats.relocalized = true;

@@ -41,7 +41,7 @@ struct LocalizerOptions {
   double window_ratio = 0.9;          // best / second best inside a window
   double max_view_angle_rad = 60.0 * 3.14159265358979323846 / 180.0;
   // The submap: the reference keyframe and its best covisible keyframes, this many in all.
-  int local_keyframes = 10;
+  int local_keyframes = 20;
   // Fewer motion-BA inliers over all cameras: tracking is lost (tracking.min_tracked_total).
   int min_tracked_inliers = 30;
   // While not localized, a relocalization attempt every this many frames (1 = every frame).
@@ -49,6 +49,15 @@ struct LocalizerOptions {
   // IMU prediction (when the frames carry IMU samples and the map is gravity-aligned, i.e. its
   // keyframes have velocities from an IMU initialisation); otherwise constant velocity.
   bool use_imu = true;
+  // With the IMU prediction, motion-only BA also carries the IMU factor from the previous frame,
+  // whose state is optimised under the prior the previous BA left (ORB-SLAM3's tracking against
+  // the last frame); after a relocalization that prior starts from the sigmas below.
+  bool imu_factor = true;
+  double relocalized_position_sigma_m = 0.01;
+  double relocalized_rotation_sigma_rad = 0.01;
+  double relocalized_velocity_sigma_mps = 1.0;
+  double relocalized_gyro_bias_sigma = 0.01;    // rad/s
+  double relocalized_accel_bias_sigma = 0.1;    // m/s^2
   double gravity_magnitude = kGravityMagnitude;
   BaOptions ba;  // motion-only BA (scale_factor replaced by the frame features' own)
 };
@@ -68,6 +77,8 @@ struct LocalizedFrame {
   std::vector<int> inliers_per_camera;
   KeyFrameId reference = kNoKeyFrame;  // the map keyframe the pose was found at
   bool imu_prediction = false;      // the prediction came from IMU propagation
+  bool imu_factor = false;          // motion-only BA carried the IMU factor
+  Eigen::Vector3d v_w = Eigen::Vector3d::Zero();  // estimated by the IMU BA (else zero)
   double ms = 0.0;                  // the whole process() call (features included)
 };
 

@@ -8,8 +8,10 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <memory>
+#include <sstream>
 #include <string>
 
 #include "common/error.h"
@@ -124,7 +126,15 @@ struct LocalizeRun {
   std::optional<EvaluationReport> aligned;  // se3 / sim3 alignment to the ground truth
   double ate_map_frame = -1.0;  // with session 1's alignment of the map to the ground truth
   std::size_t frames = 0;
+  bool map_unchanged = false;
 };
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
 
 LocalizeRun localize(PlaceRetrieval retrieval, const std::function<void(MultiFrame*)>& modify,
                      std::size_t max_frames = 0) {
@@ -149,6 +159,8 @@ LocalizeRun localize(PlaceRetrieval retrieval, const std::function<void(MultiFra
   orb.min_fast_threshold = config.features.min_fast_threshold;
   orb.cell_size = config.features.grid_cell_px;
   const OrbFrontend frontend(orb);
+  const std::string before = (cache_dir() / ("before_" + std::to_string(::getpid()) + ".map")).string();
+  save_map(before, *map, sensors.rig);
   Localizer localizer(*map, sensors.rig, frontend, vocabulary, options, sensors.imu_noise);
   LocalizeRun run;
   MultiFrame frame;
@@ -157,6 +169,12 @@ LocalizeRun localize(PlaceRetrieval retrieval, const std::function<void(MultiFra
     localizer.process(frame);
     ++run.frames;
   }
+  // The map is never modified: saved again, it is the same file byte for byte.
+  const std::string after = (cache_dir() / ("after_" + std::to_string(::getpid()) + ".map")).string();
+  save_map(after, *map, sensors.rig);
+  run.map_unchanged = file_bytes(before) == file_bytes(after);
+  fs::remove(before);
+  fs::remove(after);
   run.stats = localizer.stats();
   run.trajectory = localizer.trajectory();
   if (run.trajectory.size() >= 3) {
@@ -196,6 +214,7 @@ TEST(Localizer, Session2RelocalizesWithinASecondAndTracksWithCentimetreAte) {
   EXPECT_LT(r.ate_map_frame, 0.05);
   EXPECT_LT(r.aligned->ate_se3.translation_m.rmse, 0.05);
   EXPECT_GT(r.stats.success_rate(), 0.0);
+  EXPECT_TRUE(r.map_unchanged);
 }
 
 // Camera 0 black for the first 2 s: the unified query (cameras 1 and 2) still relocalizes at
