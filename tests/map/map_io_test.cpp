@@ -647,6 +647,15 @@ TEST_F(MapIoTest, WrongRigIsRefusedWithTheDifference) {
   EXPECT_NE(load_error(path_, moved).find("camera 2 (cam2): the translation of T_b_c differs"), std::string::npos);
 }
 
+TEST_F(MapIoTest, RenamedCamerasWithTheSameCalibrationLoad) {
+  // Names are not calibration: the map loads and takes the given rig.
+  Rig renamed;
+  for (const RigCamera& c : rig_.cameras()) renamed.add_camera({"left_" + c.name, c.model, c.T_b_c});
+  const std::unique_ptr<Map> loaded = load_map(path_, renamed);
+  EXPECT_EQ(loaded->rig()->camera(2).name, "left_cam2");
+  EXPECT_EQ(loaded->num_keyframes(), map_->num_keyframes());
+}
+
 TEST_F(MapIoTest, CorruptCountsWithValidChecksumsNeverAllocateOrCrash) {
   const std::vector<uint8_t> full = read_bytes(path_);
   const std::vector<SectionSpan> sections = sections_of(full);
