@@ -10,7 +10,7 @@ namespace geoflow {
 
 int relocalizer_levels_up(const RelocalizerOptions& options, const Vocabulary& vocabulary) {
   if (options.direct_index_levels_up > 0) return options.direct_index_levels_up;
-  return std::max(1, vocabulary.levels() - 2);
+  return std::max(1, vocabulary.levels() - 1);
 }
 
 std::size_t compute_place_descriptors(Map* map, const Vocabulary& vocabulary, int levels_up) {

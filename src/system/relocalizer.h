@@ -21,7 +21,10 @@ struct RelocalizerOptions {
   // The best place candidates verified per attempt (config loop.candidates).
   int candidates = 3;
   // Direct-index level for BoW-guided matching: this many levels above the vocabulary's words;
-  // <= 0 picks the node level 2 of the tree (ORB-SLAM's 4 of a 6-level tree), whatever its depth.
+  // <= 0 picks level 1 (the root's children), whatever the tree's depth. Coarser than ORB-SLAM's
+  // level 2 (4 above the words of a 6-level tree): relocalization is not time-critical and the
+  // recall matters. Measured on session 2 of room-rig3-fisheye with camera 0 black (k = 10,
+  // L = 5): level 2 left 7-13 BoW matches (< 15) and relocalized at frame 12; level 1 at frame 0.
   int direct_index_levels_up = 0;
   PlaceQueryOptions query;
   LoopVerifierOptions verifier;  // verifier.min_inliers is gamma (config loop.min_inliers)

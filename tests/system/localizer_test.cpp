@@ -127,6 +127,7 @@ struct LocalizeRun {
   double ate_map_frame = -1.0;  // with session 1's alignment of the map to the ground truth
   std::size_t frames = 0;
   bool map_unchanged = false;
+  std::optional<LocalizedFrame> first_relocalized;
 };
 
 std::string file_bytes(const std::string& path) {
@@ -166,7 +167,8 @@ LocalizeRun localize(PlaceRetrieval retrieval, const std::function<void(MultiFra
   MultiFrame frame;
   while ((max_frames == 0 || run.frames < max_frames) && reader->next(&frame)) {
     if (modify) modify(&frame);
-    localizer.process(frame);
+    const LocalizedFrame f = localizer.process(frame);
+    if (f.status == "relocalized" && !run.first_relocalized) run.first_relocalized = f;
     ++run.frames;
   }
   // The map is never modified: saved again, it is the same file byte for byte.
@@ -229,6 +231,14 @@ TEST(Localizer, CameraZeroBlackUnifiedRelocalizesReferenceCameraCannot) {
   const LocalizeRun unified = localize(PlaceRetrieval::kUnified, blank, 60);
   ASSERT_TRUE(unified.stats.relocalized);
   EXPECT_LT(unified.stats.first_relocalization_sequence_s, 1.0);
+  // The pose came from cameras 1 and 2 alone.
+  ASSERT_TRUE(unified.first_relocalized);
+  ASSERT_EQ(unified.first_relocalized->inliers_per_camera.size(), 3u);
+  EXPECT_EQ(unified.first_relocalized->inliers_per_camera[0], 0);
+  EXPECT_EQ(unified.first_relocalized->inliers_per_camera[1] + unified.first_relocalized->inliers_per_camera[2],
+            unified.first_relocalized->inliers);
+  EXPECT_GE(unified.first_relocalized->inliers, 30);
+  EXPECT_EQ(unified.stats.frames_localized + unified.stats.first_relocalization_frame, unified.frames);
   ASSERT_TRUE(unified.aligned);
   EXPECT_LT(unified.ate_map_frame, 0.05);
   t0 = -1;
