@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -17,6 +18,7 @@
 #include "common/error.h"
 #include "eval/evaluation.h"
 #include "features/orb/orb_frontend.h"
+#include "features/valid_mask.h"
 #include "io/config.h"
 #include "io/dataset_reader.h"
 #include "io/trajectory.h"
@@ -249,6 +251,79 @@ TEST(Localizer, CameraZeroBlackUnifiedRelocalizesReferenceCameraCannot) {
               reference.stats.relocalized
                   ? (std::to_string(reference.stats.first_relocalization_sequence_s) + " s").c_str()
                   : "never");
+}
+
+// Independent relocalization attempts at every 10th frame of session 2 (no tracking between):
+// the success rate, and every accepted pose within 5 cm / 2 deg of the ground truth (through
+// session 1's alignment of the map), with all cameras and with camera 0 black.
+struct AttemptSummary {
+  int attempts = 0;
+  int successes = 0;
+  double worst_position_m = 0.0;
+  double worst_rotation_deg = 0.0;
+  Series ms;
+};
+
+AttemptSummary relocalize_every_tenth_frame(PlaceRetrieval retrieval, bool black_camera0) {
+  const Session1& s1 = session1();
+  const std::unique_ptr<DatasetReader> reader = open_dataset("euroc", session2_sequence(), DatasetReaderOptions());
+  const SystemSensors sensors = sensors_from_reader(*reader);
+  const SystemConfig config = config_for(sensors.rig);
+  std::unique_ptr<Map> map = load_map(s1.map_path, sensors.rig);
+  const Vocabulary& vocabulary = test::test_vocabulary();
+  RelocalizerOptions options;
+  options.retrieval = retrieval;
+  options.verifier.min_inliers = config.loop.min_inliers;
+  compute_place_descriptors(map.get(), vocabulary, relocalizer_levels_up(options, vocabulary));
+  OrbOptions orb;
+  orb.max_keypoints = config.features.max_keypoints_per_camera;
+  orb.levels = config.features.pyramid_levels;
+  orb.scale_factor = static_cast<float>(config.features.scale_factor);
+  const OrbFrontend frontend(orb);
+  const Relocalizer relocalizer(*map, sensors.rig, frontend, vocabulary, options);
+  std::map<int64_t, SE3> truth;
+  for (const StampedPose& p : reader->ground_truth()) truth[p.t_ns] = p.T_w_b;
+  AttemptSummary out;
+  MultiFrame frame;
+  while (reader->next(&frame)) {
+    if (frame.index % 10 != 0) continue;
+    std::vector<FeatureSet> cameras(sensors.rig.size());
+    for (std::size_t k = 0; k < sensors.rig.size(); ++k) {
+      if (black_camera0 && k == 0) continue;  // a black image has no features
+      frontend.extract(frame.images[k], make_valid_mask(sensors.rig.model(k), 8), &cameras[k]);
+    }
+    const RelocalizationAttempt a = relocalizer.relocalize(&cameras);
+    ++out.attempts;
+    out.ms.add(a.ms);
+    if (!a.success) continue;
+    ++out.successes;
+    const auto gt = truth.lower_bound(frame.t_ns);
+    EXPECT_TRUE(gt != truth.end() && gt->first - frame.t_ns < 5'000'000) << frame.index;
+    if (gt == truth.end()) continue;
+    const SE3 estimate = s1.T_gt_map * a.T_w_b;
+    const double dp = (estimate.translation() - gt->second.translation()).norm();
+    const double dr = Eigen::AngleAxisd(estimate.rotation().transpose() * gt->second.rotation()).angle() * 180.0 / test::kPi;
+    EXPECT_LT(dp, 0.05) << "frame " << frame.index << ": a wrong relocalization";
+    EXPECT_LT(dr, 2.0) << "frame " << frame.index;
+    out.worst_position_m = std::max(out.worst_position_m, dp);
+    out.worst_rotation_deg = std::max(out.worst_rotation_deg, dr);
+  }
+  std::printf("relocalization from every 10th frame, %s retrieval%s: %d of %d (%.0f %%), %.1f ms mean, worst %.3f m %.2f deg\n",
+              place_retrieval_name(retrieval), black_camera0 ? ", camera 0 black" : "", out.successes, out.attempts,
+              100.0 * out.successes / std::max(1, out.attempts), out.ms.summary().mean, out.worst_position_m,
+              out.worst_rotation_deg);
+  return out;
+}
+
+TEST(Localizer, RelocalizesFromMostFramesAndNeverWrongly) {
+  const AttemptSummary all = relocalize_every_tenth_frame(PlaceRetrieval::kUnified, false);
+  EXPECT_GE(all.successes, all.attempts * 8 / 10);
+  const AttemptSummary black = relocalize_every_tenth_frame(PlaceRetrieval::kUnified, true);
+  EXPECT_GE(black.successes, black.attempts / 2);
+  const AttemptSummary reference = relocalize_every_tenth_frame(PlaceRetrieval::kReferenceCamera, true);
+  EXPECT_EQ(reference.successes, 0);  // nothing to query with
+  // For comparison (printed): camera 0 alone with every camera working.
+  relocalize_every_tenth_frame(PlaceRetrieval::kReferenceCamera, false);
 }
 
 TEST(Localizer, RejectsBadOptionsAndEmptyMaps) {
