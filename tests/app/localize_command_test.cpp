@@ -131,6 +131,28 @@ TEST_F(LocalizeCommandTest, LocalizesTheMappedSequenceInTheMapFrame) {
   EXPECT_LT(worst, 0.05);
 }
 
+TEST_F(LocalizeCommandTest, DeterministicRunsAreIdenticalAndScoreInTheMapFrame) {
+  const std::string score =
+      " --map-trajectory " + shell_quoted(path("run.txt")) + " --map-dataset " + shell_quoted(*dataset_);
+  const Result a = geoflow(localize_args(path("room.map"), path("det_a.txt")) + " --deterministic --stats " +
+                           shell_quoted(path("det_a.json")) + score);
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  const Result b = geoflow(localize_args(path("room.map"), path("det_b.txt")) + " --deterministic");
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  EXPECT_FALSE(read_file(path("det_a.txt")).empty());
+  EXPECT_EQ(read_file(path("det_a.txt")), read_file(path("det_b.txt")));
+  // The same dataset as the map's: its own alignment puts the localized poses on the ground truth.
+  EXPECT_NE(a.output.find("in the map frame"), std::string::npos) << a.output;
+  const nlohmann::json stats = nlohmann::json::parse(read_file(path("det_a.json")));
+  EXPECT_LT(stats.at("ate_map_frame_rmse_m").get<double>(), 0.02);
+  EXPECT_LT(stats.at("map_alignment_ate_se3_rmse_m").get<double>(), 0.02);
+  // Only one of the pair: a usage error.
+  const Result c = geoflow(localize_args(path("room.map"), path("det_c.txt")) + " --map-trajectory " +
+                           shell_quoted(path("run.txt")));
+  EXPECT_EQ(c.exit_code, 1) << c.output;
+  EXPECT_NE(c.output.find("go together"), std::string::npos) << c.output;
+}
+
 TEST_F(LocalizeCommandTest, MapOfAnotherCalibrationFailsNamingTheFile) {
   // The dataset's calibration with cam0's focal length changed: load_map's fingerprint check.
   std::string camchain = read_file(fs::path(*dataset_) / "camchain.yaml");
