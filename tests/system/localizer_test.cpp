@@ -253,6 +253,32 @@ TEST(Localizer, CameraZeroBlackUnifiedRelocalizesReferenceCameraCannot) {
                   : "never");
 }
 
+// Every camera black for 0.5 s in the middle: tracking is lost once, the frames without images
+// get no pose, and relocalization brings the pose back at the first frame with images.
+TEST(Localizer, TotalBlackoutLosesTrackingThenRelocalizes) {
+  int64_t t0 = -1;
+  const int64_t from = 3'000'000'000, to = 3'500'000'000;
+  std::size_t black_frames = 0;
+  auto blank = [&](MultiFrame* f) {
+    if (t0 < 0) t0 = f->t_ns;
+    if (f->t_ns - t0 < from || f->t_ns - t0 >= to) return;
+    ++black_frames;
+    for (cv::Mat& im : f->images) im = cv::Mat::zeros(im.size(), im.type());
+  };
+  const LocalizeRun r = localize(PlaceRetrieval::kUnified, blank, 100);
+  ASSERT_TRUE(r.stats.relocalized);
+  EXPECT_EQ(r.stats.first_relocalization_frame, 0u);
+  EXPECT_EQ(r.stats.tracking_losses, 1u);
+  EXPECT_EQ(r.stats.relocalization_successes, 2u);
+  EXPECT_EQ(r.stats.relocalization_attempts, 1u + black_frames + 1u);  // the first, each black frame, the return
+  EXPECT_EQ(r.stats.frames_localized, r.frames - black_frames);
+  for (const StampedPose& p : r.trajectory) {
+    EXPECT_FALSE(p.t_ns - t0 >= from && p.t_ns - t0 < to) << "a pose without images at " << p.t_ns;
+  }
+  ASSERT_TRUE(r.aligned);
+  EXPECT_LT(r.ate_map_frame, 0.05);
+}
+
 // Independent relocalization attempts at every 10th frame of session 2 (no tracking between):
 // the success rate, and every accepted pose within 5 cm / 2 deg of the ground truth (through
 // session 1's alignment of the map), with all cameras and with camera 0 black.
