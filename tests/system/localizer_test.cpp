@@ -73,6 +73,17 @@ std::string session2_sequence() {
   return dir.string();
 }
 
+// The rig of the mapped dataset (session 1).
+const Rig* map_rig() {
+  static const Rig* rig = [] {
+    test::SimSequenceRequest request;
+    request.preset = kPreset;
+    request.seconds = 15.0;
+    return new Rig(open_dataset("euroc", test::sim_sequence(request), DatasetReaderOptions())->rig());
+  }();
+  return rig;
+}
+
 SystemConfig config_for(const Rig& rig) {
   SystemConfig config = load_system_config(std::string(GEOFLOW_SOURCE_DIR) + "/configs/sim_room_rig3_fisheye.yaml");
   config.dataset.format = "euroc";
@@ -358,6 +369,34 @@ TEST(Localizer, RejectsBadOptionsAndEmptyMaps) {
   const OrbFrontend orb = test::make_orb();
   EXPECT_THROW(Relocalizer(empty, views.rig(), orb, test::test_vocabulary()), Error);
   EXPECT_THROW(Localizer(empty, views.rig(), orb, test::test_vocabulary()), Error);
+
+  // On the real map: options out of range, a map of another camera count, malformed frames.
+  std::unique_ptr<Map> map = load_map(session1().map_path, *map_rig());
+  compute_place_descriptors(map.get(), test::test_vocabulary(), 4);
+  LocalizerOptions bad;
+  bad.relocalize_every = 0;
+  EXPECT_THROW(Localizer(*map, *map_rig(), orb, test::test_vocabulary(), bad), Error);
+  RelocalizerOptions no_candidates;
+  no_candidates.candidates = 0;
+  EXPECT_THROW(Relocalizer(*map, *map_rig(), orb, test::test_vocabulary(), no_candidates), Error);
+  const Rig two_cameras(std::vector<RigCamera>(map_rig()->cameras().begin(), map_rig()->cameras().begin() + 2));
+  EXPECT_THROW(Relocalizer(*map, two_cameras, orb, test::test_vocabulary()), Error);
+  Localizer localizer(*map, *map_rig(), orb, test::test_vocabulary());
+  MultiFrame frame;
+  frame.t_ns = 1000;
+  frame.images.assign(2, cv::Mat::zeros(10, 10, CV_8UC1));
+  EXPECT_THROW(localizer.process(frame), Error);  // 2 images for 3 cameras
+  frame.images.assign(3, cv::Mat::zeros(10, 10, CV_8UC1));
+  EXPECT_THROW(localizer.process(frame), Error);  // not the calibrated size
+  std::vector<FeatureSet> none(3);
+  const LocalizedFrame f = localizer.process_features(frame, none);
+  EXPECT_FALSE(f.has_pose);
+  EXPECT_TRUE(f.relocalization_attempted);
+  EXPECT_THROW(localizer.process_features(frame, none), Error);  // the same timestamp again
+  EXPECT_EQ(localizer.stats().relocalization_attempts, 1u);
+  EXPECT_EQ(localizer.stats().relocalization_successes, 0u);
+  EXPECT_FALSE(localizer.stats().relocalized);
+  EXPECT_TRUE(localizer.trajectory().empty());
 }
 
 }  // namespace
