@@ -42,8 +42,8 @@ LoopCloser::LoopCloser(Map* map, std::shared_ptr<const Vocabulary> vocabulary, c
   if (options_.min_keyframe_gap < 0) throw Error("loop closer: min_keyframe_gap must be >= 0");
   if (options_.max_verifications < 1) throw Error("loop closer: max_verifications must be >= 1");
   if (options_.keyframes_after_loop < 0) throw Error("loop closer: keyframes_after_loop must be >= 0");
-  // The direct index must sit above the words (a level of the tree, not the leaves).
-  levels_up_ = std::clamp(options_.direct_index_levels_up, 0, std::max(0, vocabulary_->levels() - 1));
+  // The direct index sits at level 2 or deeper (ORB-SLAM: 4 levels up in its L = 6 tree).
+  levels_up_ = std::clamp(options_.direct_index_levels_up, 0, std::max(0, vocabulary_->levels() - 2));
 }
 
 void LoopCloser::switch_map(Map* map) {

@@ -30,7 +30,7 @@ struct LoopCloserOptions {
   int max_verifications = 3;     // consistent candidates verified per query, best first
   // After an accepted loop, this many keyframes are not queried (they see the loop area already).
   int keyframes_after_loop = 10;
-  int direct_index_levels_up = kDefaultDirectIndexLevelsUp;  // clamped below the vocabulary depth
+  int direct_index_levels_up = kDefaultDirectIndexLevelsUp;  // at most levels - 2 of the vocabulary
   LoopVerifierOptions verifier;
   LoopCorrectionOptions correction;  // four_dof is set per call from `inertial`
   bool global_ba = true;

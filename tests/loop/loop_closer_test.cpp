@@ -13,6 +13,7 @@
 #include "loop/loop_closer.h"
 #include "loop/loop_correction.h"
 #include "loop/loop_global_ba.h"
+#include "loop/loop_scene.h"
 #include "sim/rig_presets.h"
 
 namespace geoflow {
@@ -249,6 +250,82 @@ TEST(LoopCloser, RejectsBadInput) {
   const OrbFrontend orb;
   EXPECT_THROW(LoopCloser(&map, nullptr, orb, rig), Error);
   EXPECT_THROW(LoopCloser(&map, std::make_shared<const Vocabulary>(), orb, rig), Error);
+}
+
+// Rendered room keyframes: a first pass around the room, then a revisit of places 3..6 whose
+// poses and points drifted (placed by a yaw of 4 deg and a 30 cm shift, as odometry would have
+// left them). Fed keyframe by keyframe, the closer detects the revisit, verifies it, corrects
+// the drift and fuses the revisit's points into the first pass's.
+TEST(LoopCloser, ClosesARenderedRevisitAndRemovesTheDrift) {
+  constexpr int64_t kSecond = 1000000000;
+  constexpr int kMapped = 16;
+  const test::FisheyeViews room(7);
+  const OrbFrontend orb = test::make_orb();
+  auto vocabulary = std::make_shared<const Vocabulary>(test::test_vocabulary());
+  auto rig = std::make_shared<const Rig>(room.rig());
+  Map map;
+  map.set_rig(rig);
+  std::vector<test::PassPose> first, revisit;
+  for (int i = 0; i < kMapped; ++i) {
+    const double a = 2.0 * kPi * i / kMapped;
+    first.push_back({test::body_pose(2.2 * std::cos(a), 1.3 * std::sin(a), 1.4, a + 0.5 * kPi), i * kSecond});
+  }
+  for (int i = 3; i <= 6; ++i) {
+    const double a = 2.0 * kPi * i / kMapped;
+    revisit.push_back({test::body_pose(2.1 * std::cos(a), 1.2 * std::sin(a), 1.45, a + 0.5 * kPi + 0.1),
+                       (100 + i) * kSecond});
+  }
+  const SE3 drift = yaw_pose(4.0 * kPi / 180.0, Eigen::Vector3d(0.3, -0.2, 0.0));
+  const std::vector<KeyFrameId> a =
+      test::add_pass(&map, room, orb, *vocabulary, first, SE3(), -1, 300);
+  const std::vector<KeyFrameId> b = test::add_pass(&map, room, orb, *vocabulary, revisit, drift, -1, 400);
+  map.keyframe(a.front())->fixed = true;
+
+  LoopCloserOptions options;
+  // The room is small: the first pass's opposite sides see the same walls (a true, drift-free
+  // loop), so only keyframes 50 s older are candidates here.
+  options.min_keyframe_gap = 0;
+  options.query.exclude_recent_ns = 50 * kSecond;
+  options.direct_index_levels_up = test::kDirectLevelsUp;
+  options.global_ba_options.max_iterations = 20;
+  LoopCloser closer(&map, vocabulary, orb, rig, options);
+  auto error_of = [&](KeyFrameId id, const SE3& truth) {
+    return (map.keyframe(id)->T_w_b.translation() - truth.translation()).norm();
+  };
+  double before = 0.0;
+  for (std::size_t j = 0; j < b.size(); ++j) before = std::max(before, error_of(b[j], revisit[j].T_w_b));
+  EXPECT_GT(before, 0.3);
+
+  for (KeyFrameId id : a) EXPECT_FALSE(closer.process_keyframe(id, false).accepted);
+  int accepted = 0;
+  LoopQueryResult loop;
+  for (KeyFrameId id : b) {
+    const LoopQueryResult r = closer.process_keyframe(id, false);
+    if (r.accepted) {
+      ++accepted;
+      loop = r;
+    }
+  }
+  ASSERT_EQ(accepted, 1);
+  const LoopClosingStats& stats = closer.stats();
+  EXPECT_EQ(stats.accepted, 1);
+  EXPECT_GE(stats.detected, 1);
+  // The first keyframe finds an empty database; the third revisit completes the consistency
+  // check; the fourth is not queried (keyframes_after_loop).
+  EXPECT_EQ(stats.queries, static_cast<int64_t>(a.size() - 1 + 3));
+  ASSERT_EQ(stats.loop_queries.size(), 1u);
+  EXPECT_EQ(stats.loop_queries[0], b[2]);
+  ASSERT_EQ(stats.loop_candidates.size(), 1u);
+  EXPECT_GE(stats.loop_candidates[0], a[2]);
+  EXPECT_LE(stats.loop_candidates[0], a[7]);
+  EXPECT_GE(loop.verification.num_inliers, options.verifier.min_inliers);
+  EXPECT_GT(loop.correction.points_fused + loop.correction.observations_added, 20);
+  EXPECT_GT(loop.global_ba.ba.num_used, 0);
+  double after = 0.0;
+  for (std::size_t j = 0; j < b.size(); ++j) after = std::max(after, error_of(b[j], revisit[j].T_w_b));
+  std::printf("revisit keyframes: error %.3f -> %.3f m; query %.1f ms, correction %.1f ms, global BA %.1f ms\n",
+              before, after, loop.query_ms, loop.correction_ms, loop.global_ba_ms);
+  EXPECT_LT(after, 0.05);
 }
 
 }  // namespace
