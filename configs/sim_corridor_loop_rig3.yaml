@@ -1,6 +1,8 @@
 # Simulator preset corridor-loop-rig3 (geoflow simulate --preset corridor-loop-rig3 --out DIR): the three fisheyes around a 30 x 12 m corridor ring.
 # Pixel-sized options (pyramid, flow window, search radius, keyframe parallax) are left to the
 # defaults derived from the calibration, so the file suits any --image-scale.
+# Loop closure needs a vocabulary (none is shipped; docs/vocabulary.md, docs/loop_closure.md):
+# add loop.vocabulary: FILE (e.g. ORBvoc.txt). Without one loop closure is off, with a warning.
 # Usage: geoflow run --dataset DIR --config configs/sim_corridor_loop_rig3.yaml --out traj.txt
 run:
   mode: realtime
@@ -12,4 +14,9 @@ mapping:
   keyframe_max_interval_s: 0.5
   local_window_size: 10
 loop:
-  enabled: false
+  enabled: true
+  retrieval: unified
+  min_keyframe_gap: 30
+  min_time_gap_s: 5.0
+  consistency_queries: 3
+  global_ba: true

@@ -128,6 +128,12 @@ void visit_config(SystemConfig& c, ConfigVisitor& v) {
   v.field("ransac_iterations", c.loop.ransac_iterations, closed(1, 1000000), "");
   v.field("ransac_threshold_px", c.loop.ransac_threshold_px, above(0.0), "");
   v.field("global_ba", c.loop.global_ba, "global BA after the pose graph");
+  v.field("global_ba_iterations", c.loop.global_ba_iterations, closed(1, 1000), "solver iterations of the global BA");
+  v.field("vocabulary", c.loop.vocabulary, {}, "vocabulary file, DBoW2 text or geoflow binary (\"\" = no loop closure)");
+  v.field("retrieval", c.loop.retrieval, {"unified", "reference_camera"}, "place vector: all cameras or camera 0");
+  v.field("consistency_queries", c.loop.consistency_queries, closed(1, 100), "consecutive keyframes finding the same place");
+  v.field("min_time_gap_s", c.loop.min_time_gap_s, at_least(0.0), "candidates at least this much older");
+  v.field("keyframes_after_loop", c.loop.keyframes_after_loop, at_least(0), "keyframes not queried after a loop");
 
   v.section("depth", "depth images");
   v.field("use_depth", c.depth.use_depth, "use depth when the dataset has it");

@@ -88,6 +88,14 @@ struct LoopConfig {
   int ransac_iterations = 300;
   double ransac_threshold_px = 3.0;
   bool global_ba = true;               // global BA after the pose graph
+  int global_ba_iterations = 20;       // solver iterations of that global BA (per round)
+  // Vocabulary file (DBoW2 text, e.g. ORBvoc.txt, or geoflow's binary; docs/vocabulary.md),
+  // relative to the working directory. Empty: loop closure is off (with a warning if enabled).
+  std::string vocabulary;
+  std::string retrieval = "unified";   // unified (A({v_k}) of all cameras) | reference_camera (camera 0)
+  int consistency_queries = 3;         // consecutive keyframes that must find the same place
+  double min_time_gap_s = 0.0;         // candidates at least this much older than the query
+  int keyframes_after_loop = 10;       // keyframes not queried after a corrected loop
 };
 
 struct DepthConfig {

@@ -77,6 +77,7 @@ MappingLink::InsertReport MappingLink::insert_keyframe(const Frame& frame) {
   InsertReport report;
   if (!mapper_) return report;  // not initialised
   try {
+    std::lock_guard<std::mutex> lock(insert_mutex_);
     report.id = mapper_->insert_keyframe(frame);
     report.inserted = true;
   } catch (const Error& e) {
@@ -115,6 +116,12 @@ void MappingLink::poll() {
 }
 
 bool MappingLink::imu_initialized() const { return mapper_ && mapper_->imu_initialized(); }
+
+void MappingLink::run_exclusive(const std::function<void()>& fn) {
+  std::lock_guard<std::mutex> lock(insert_mutex_);
+  if (mapper_) mapper_->wait_until_idle();
+  fn();
+}
 
 const std::vector<ImuInitializationEvent>& MappingLink::imu_events() {
   poll();

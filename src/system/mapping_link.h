@@ -4,7 +4,9 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "camera/rig.h"
@@ -55,6 +57,10 @@ class MappingLink {
   InsertReport insert_keyframe(const Frame& frame);
 
   bool imu_initialized() const;
+  // Runs fn with local mapping paused: keyframe insertion waits, and fn starts once the mapper
+  // has processed its queue (loop correction must not race a local BA's write-back). Call it
+  // from another thread than insert_keyframe's, or between insertions.
+  void run_exclusive(const std::function<void()>& fn);
   // Every IMU initialisation / refinement of the current map so far, oldest first (polled).
   const std::vector<ImuInitializationEvent>& imu_events();
 
@@ -88,6 +94,7 @@ class MappingLink {
   std::vector<double> local_ba_ms_;
   std::size_t processed_before_ = 0;  // keyframes of earlier maps
   bool stopped_ = false;
+  std::mutex insert_mutex_;  // held by insert_keyframe and run_exclusive
 };
 
 }  // namespace geoflow

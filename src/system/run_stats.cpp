@@ -57,6 +57,15 @@ nlohmann::json to_json(const RunStats& stats) {
   nlohmann::json reasons = nlohmann::json::object();
   for (const auto& [name, count] : stats.keyframe_reasons) reasons[name] = count;
   j["keyframe_reasons"] = reasons;
+  const LoopRunStats& l = stats.loop;
+  j["loop"] = {{"active", l.active},
+               {"queries", l.queries},
+               {"detected", l.detected},
+               {"accepted", l.accepted},
+               {"rejected", l.rejected},
+               {"query_ms", timing_json(l.query_ms.summary())},
+               {"correction_ms", timing_json(l.correction_ms.summary())},
+               {"global_ba_ms", timing_json(l.global_ba_ms.summary())}};
   return j;
 }
 
@@ -75,6 +84,15 @@ std::string format_summary(const RunStats& stats) {
                 stats.maps, stats.tracking_losses, frame.median, frame.p95, frame.mean, tracking.median,
                 tracking.p95, stats.frames_per_second(), stats.wall_s);
   std::string text = buffer;
+  if (stats.loop.active) {
+    std::snprintf(buffer, sizeof(buffer),
+                  "loops: %zu queries, %zu detected, %zu accepted, %zu rejected; query median %.2f ms, "
+                  "correction mean %.1f ms, global BA mean %.1f ms\n",
+                  stats.loop.queries, stats.loop.detected, stats.loop.accepted, stats.loop.rejected,
+                  stats.loop.query_ms.summary().median, stats.loop.correction_ms.summary().mean,
+                  stats.loop.global_ba_ms.summary().mean);
+    text += buffer;
+  }
   for (std::size_t k = 0; k < stats.camera_names.size() && k < stats.tracked_features.size(); ++k) {
     const SeriesSummary f = stats.tracked_features[k].summary();
     const SeriesSummary p = k < stats.tracked_points.size() ? stats.tracked_points[k].summary() : SeriesSummary();

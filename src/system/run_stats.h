@@ -19,6 +19,18 @@ inline const std::vector<std::string>& stage_names() {
   return names;
 }
 
+// Loop closing over a run (all maps).
+struct LoopRunStats {
+  bool active = false;        // loop closure ran (enabled and a vocabulary loaded)
+  std::size_t queries = 0;    // keyframes queried against the place database
+  std::size_t detected = 0;   // queries with a consistent candidate
+  std::size_t accepted = 0;   // loops verified and corrected
+  std::size_t rejected = 0;   // detected but rejected by verification
+  Series query_ms;            // per query: descriptors, database, consistency, verification
+  Series correction_ms;       // per accepted loop: pose graph, point correction, fusion
+  Series global_ba_ms;        // per accepted loop with global BA
+};
+
 struct RunStats {
   std::string mode;                  // sensor mode, e.g. "3-camera-inertial"
   bool deterministic = true;
@@ -44,6 +56,7 @@ struct RunStats {
   std::vector<Series> tracked_points;
   std::map<std::string, std::size_t> status_counts;  // frames per tracking status
   std::map<std::string, std::size_t> keyframe_reasons;  // keyframes inserted, by the policy rule that fired
+  LoopRunStats loop;
 
   double frames_per_second() const { return wall_s > 0.0 ? static_cast<double>(frames) / wall_s : 0.0; }
 };
@@ -52,7 +65,9 @@ struct RunStats {
 // maps, keyframes, keyframes_created, points, wall_s, frames_per_second,
 // stages.<name>.{count,mean_ms,median_ms,p95_ms,max_ms,total_ms} for every stage_names() entry,
 // ms_per_frame (= stages.frame), tracked_features[] and tracked_points[] of
-// {camera, mean, median, p95, min, max}, status_counts.<status>, keyframe_reasons.<rule>.
+// {camera, mean, median, p95, min, max}, status_counts.<status>, keyframe_reasons.<rule>,
+// loop.{active, queries, detected, accepted, rejected} and loop.{query_ms, correction_ms,
+// global_ba_ms}.{count,mean_ms,median_ms,p95_ms,max_ms,total_ms}.
 nlohmann::json to_json(const RunStats& stats);
 
 // The summary printed at the end of `geoflow run`: frames, keyframes, points, losses, ms/frame.

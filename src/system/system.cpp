@@ -10,6 +10,7 @@
 #include "imu/imu_propagation.h"
 #include "map/map.h"
 #include "system/frame_record.h"
+#include "system/loop_link.h"
 #include "system/mapping_link.h"
 #include "system/timing_stats.h"
 #include "tracking/tracker.h"
@@ -81,6 +82,7 @@ struct System::Impl {
   std::vector<MapTie> ties;                // per map: how a map after a loss joins the trajectory
   std::unique_ptr<MappingLink> mapping;
   std::unique_ptr<Tracker> tracker;
+  std::unique_ptr<LoopLink> loop;  // null when loop closure is off; destroyed before mapping
 
   std::vector<FrameRecord> records;
   RunStats stats;
@@ -143,6 +145,8 @@ System::System(const SystemSensors& sensors, const SystemConfig& config) : impl_
   tracking.max_tracks_per_camera = config.tracking.max_tracks_per_camera;
   if (s.deterministic) tracking.threads = 1;  // one thread: nothing depends on scheduling
   s.tracker = std::make_unique<Tracker>(*s.rig, *s.frontend, tracking, s.noise, s.map(), s.mapping->initializer());
+  s.loop = LoopLink::create(config, s.setup, s.deterministic, s.rig, *s.frontend, s.map(), s.mapping.get());
+  s.stats.loop.active = s.loop != nullptr;
 
   s.stats.mode = s.setup.mode_name();
   s.stats.deterministic = s.deterministic;
@@ -154,6 +158,7 @@ System::System(const SystemSensors& sensors, const SystemConfig& config) : impl_
 }
 
 System::~System() {
+  if (impl_ && impl_->loop) impl_->loop->stop();
   if (impl_ && impl_->mapping) impl_->mapping->stop();
 }
 
@@ -173,12 +178,14 @@ SE3 System::Impl::output_pose_at(int64_t t_ns) const {
 }
 
 void System::Impl::start_new_map() {
+  if (loop) loop->wait_until_idle();
   mapping->stop();
   maps.push_back(std::make_unique<Map>());
   maps.back()->set_rig(rig);
   maps_to_output.push_back(maps_to_output.back());
   ties.emplace_back();
   mapping->switch_map(map());
+  if (loop) loop->switch_map(map());
   tracker->start_new_map(map());
   need_map_alignment = has_last_output_pose;
   ++stats.maps;
@@ -207,7 +214,18 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   }
 
   TrackingResult result = tracker->process(*in);
-  if (result.initialized_now) mapping->on_initialized(result.frame);
+  if (result.initialized_now) {
+    mapping->on_initialized(result.frame);
+    if (loop) {
+      // The initializer's keyframes join the place database too: a loop closes on them.
+      std::vector<KeyFrameId> ids;
+      {
+        std::lock_guard<std::mutex> lock(map()->update_mutex());
+        ids = map()->keyframe_ids();
+      }
+      for (KeyFrameId id : ids) loop->on_keyframe(id);
+    }
+  }
   const std::size_t map_index = maps.size() - 1;
   const bool has_pose = result.state == TrackingState::kTracking || result.state == TrackingState::kLost;
 
@@ -240,6 +258,7 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
     mapping_ms = report.mapping_ms;
     local_ba_ms = report.local_ba_ms;
     if (made_keyframe) {
+      if (loop) loop->on_keyframe(report.id);  // after its local mapping (deterministic)
       ++stats.keyframes_created;
       ++stats.keyframe_reasons[keyframe_reason_name(result.keyframe.reason)];
     }
@@ -323,6 +342,7 @@ void System::finish() {
   Impl& s = *impl_;
   if (s.finished) return;
   s.mapping->stop();
+  if (s.loop) s.loop->stop();
   s.finished = true;
   if (!s.deterministic) {
     for (double ms : s.mapping->mapping_times_ms()) s.stats.stage_ms["local_mapping"].add(ms);
@@ -378,6 +398,16 @@ RunStats System::stats() const {
     std::lock_guard<std::mutex> lock(m->update_mutex());
     stats.keyframes += m->num_keyframes();
     stats.points += m->num_points();
+  }
+  if (s.loop) {
+    const LoopClosingStats l = s.loop->stats();
+    stats.loop.queries = static_cast<std::size_t>(l.queries);
+    stats.loop.detected = static_cast<std::size_t>(l.detected);
+    stats.loop.accepted = static_cast<std::size_t>(l.accepted);
+    stats.loop.rejected = static_cast<std::size_t>(l.rejected);
+    for (double ms : l.query_ms) stats.loop.query_ms.add(ms);
+    for (double ms : l.correction_ms) stats.loop.correction_ms.add(ms);
+    for (double ms : l.global_ba_ms) stats.loop.global_ba_ms.add(ms);
   }
   if (!s.finished && s.started) stats.wall_s = s.clock.elapsed_ms() * 1e-3;
   return stats;

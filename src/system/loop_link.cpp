@@ -1,0 +1,149 @@
+#include "system/loop_link.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "common/error.h"
+#include "features/orb/vocabulary_io.h"
+
+namespace geoflow {
+namespace {
+
+// The angle the RANSAC threshold in pixels subtends at camera 0's image centre.
+double pixels_to_angle(const Rig& rig, double pixels) {
+  const CameraModel& m = rig.model(0);
+  const Eigen::Vector2d c(0.5 * (m.width() - 1), 0.5 * (m.height() - 1));
+  Eigen::Vector3d a, b;
+  if (!m.unproject(c, &a) || !m.unproject(c + Eigen::Vector2d(pixels, 0.0), &b)) return 0.01;
+  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
+}
+
+}  // namespace
+
+LoopCloserOptions loop_closer_options(const SystemConfig& config, const SensorSetup& setup, const Rig& rig,
+                                      bool deterministic) {
+  const LoopConfig& l = config.loop;
+  LoopCloserOptions o;
+  o.retrieval = l.retrieval == "reference_camera" ? PlaceRetrieval::kReferenceCamera : PlaceRetrieval::kUnified;
+  o.query.exclude_recent_ns = static_cast<int64_t>(std::llround(l.min_time_gap_s * 1e9));
+  o.min_keyframe_gap = l.min_keyframe_gap;
+  o.consistency_queries = l.consistency_queries;
+  o.max_verifications = l.candidates;
+  o.keyframes_after_loop = l.keyframes_after_loop;
+  o.verifier.min_inliers = l.min_inliers;
+  o.verifier.pnp.max_iterations = l.ransac_iterations;
+  o.verifier.pnp.max_angle_rad = pixels_to_angle(rig, l.ransac_threshold_px);
+  o.verifier.pnp.seed = static_cast<uint64_t>(config.run.seed);
+  o.verifier.ba.scale_factor = config.features.scale_factor;
+  o.global_ba = l.global_ba;
+  BaOptions& ba = o.global_ba_options;
+  ba.max_iterations = l.global_ba_iterations;
+  ba.scale_factor = config.features.scale_factor;
+  ba.use_depth = setup.use_depth;
+  ba.min_depth = config.depth.min_depth_m;
+  ba.max_depth = config.depth.max_depth_m;
+  ba.gravity_w = Eigen::Vector3d(0.0, 0.0, -config.imu.gravity_magnitude);
+  ba.max_solver_time_s = 10.0;
+  if (deterministic) {
+    // A wall-clock cap would make the result depend on the machine's load.
+    constexpr double kNoCap = std::numeric_limits<double>::max();
+    ba.max_solver_time_s = kNoCap;
+    o.verifier.ba.max_solver_time_s = kNoCap;
+    o.correction.pose_graph.max_solver_time_s = kNoCap;
+  }
+  return o;
+}
+
+std::unique_ptr<LoopLink> LoopLink::create(const SystemConfig& config, const SensorSetup& setup, bool deterministic,
+                                           std::shared_ptr<const Rig> rig, const FeatureFrontend& frontend, Map* map,
+                                           MappingLink* mapping) {
+  if (!config.loop.enabled) return nullptr;
+  if (config.loop.vocabulary.empty()) {
+    spdlog::warn(
+        "loop: loop.enabled is true but no loop.vocabulary is given: running without loop closure (see "
+        "docs/vocabulary.md for how to train or convert one)");
+    return nullptr;
+  }
+  auto vocabulary = std::make_shared<const Vocabulary>(load_vocabulary(config.loop.vocabulary));
+  spdlog::info("loop: vocabulary {} (k {}, L {}, {} words)", config.loop.vocabulary, vocabulary->branching(),
+               vocabulary->levels(), vocabulary->num_words());
+  const LoopCloserOptions options = loop_closer_options(config, setup, *rig, deterministic);
+  auto closer = std::make_unique<LoopCloser>(map, std::move(vocabulary), frontend, std::move(rig), options);
+  return std::unique_ptr<LoopLink>(new LoopLink(std::move(closer), mapping, !deterministic));
+}
+
+LoopLink::LoopLink(std::unique_ptr<LoopCloser> closer, MappingLink* mapping, bool realtime)
+    : closer_(std::move(closer)), mapping_(mapping) {
+  if (mapping_ == nullptr) throw Error("loop link: null mapping link");
+  if (realtime) thread_ = std::thread([this] { worker(); });
+}
+
+LoopLink::~LoopLink() { stop(); }
+
+void LoopLink::process(KeyFrameId id) {
+  try {
+    closer_->process_keyframe(id, mapping_->imu_initialized());
+  } catch (const Error& e) {
+    spdlog::warn("loop: keyframe {} skipped: {}", id, e.what());
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  stats_ = closer_->stats();
+}
+
+void LoopLink::on_keyframe(KeyFrameId id) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (thread_.joinable()) {
+      queue_.push_back(id);
+      queue_cv_.notify_one();
+      return;
+    }
+  }
+  process(id);
+}
+
+void LoopLink::worker() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (true) {
+    queue_cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+    if (queue_.empty()) break;  // stopping
+    const KeyFrameId id = queue_.front();
+    queue_.pop_front();
+    busy_ = true;
+    lock.unlock();
+    mapping_->run_exclusive([&] { process(id); });
+    lock.lock();
+    busy_ = false;
+    idle_cv_.notify_all();
+  }
+}
+
+void LoopLink::wait_until_idle() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  idle_cv_.wait(lock, [&] { return queue_.empty() && !busy_; });
+}
+
+void LoopLink::switch_map(Map* map) {
+  wait_until_idle();
+  closer_->switch_map(map);
+}
+
+void LoopLink::stop() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!thread_.joinable()) return;
+    stopping_ = true;
+    queue_cv_.notify_all();
+  }
+  thread_.join();
+}
+
+LoopClosingStats LoopLink::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stats_;
+}
+
+}  // namespace geoflow
