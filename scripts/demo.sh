@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# geoflow demo: renders a short three-fisheye sequence with `geoflow simulate`, writes a preview
-# contact sheet, and runs what exists end to end on it. Usage: scripts/demo.sh BUILD_DIR DEMO_DIR
+# geoflow demo: renders a short three-fisheye sequence with `geoflow simulate` (and a preview contact
+# sheet), runs the SLAM pipeline on it, scores it against the ground truth, saves the map, and
+# relocalizes a second session in that map. Usage: scripts/demo.sh BUILD_DIR DEMO_DIR
 set -euo pipefail
 
 if [ $# -ne 2 ]; then
@@ -16,7 +17,7 @@ if [ ! -x "$GEOFLOW" ]; then
 fi
 
 PRESET=room-rig3-fisheye
-SECONDS_SIM=4
+SECONDS_SIM=12
 SEED=1
 RATE=20
 SEQ="$DEMO_DIR/$PRESET"
@@ -28,7 +29,7 @@ matches() {
   [ -f "$rec" ] && [ -f "$PREVIEW" ] &&
     grep -qx "preset: $PRESET" "$rec" && grep -qx "seconds: $SECONDS_SIM" "$rec" &&
     grep -qx "seed: $SEED" "$rec" && grep -qx "camera_rate_hz: $RATE" "$rec" &&
-    grep -qx "session2: false" "$rec" && grep -qx "image_scale: 1" "$rec" &&
+    grep -qx "session2: false" "$rec" && grep -qx "image_scale: 0.5" "$rec" &&
     grep -qx "textures: procedural" "$rec" && grep -qx "complete: true" "$rec"
 }
 
@@ -38,25 +39,45 @@ if matches; then
 else
   echo "demo: rendering $PRESET for $SECONDS_SIM s into $SEQ"
   "$GEOFLOW" simulate --preset "$PRESET" --seconds "$SECONDS_SIM" --seed "$SEED" --rate "$RATE" \
-    --out "$SEQ" --preview "$PREVIEW"
+    --image-scale 0.5 --out "$SEQ" --preview "$PREVIEW"
 fi
 
-# Reader/writer consistency: the TUM and EuRoC ground truth of one simulation must agree
-# exactly (ATE 0). No estimator runs here yet.
-echo "demo: geoflow eval of groundtruth_body.tum against the EuRoC ground truth (must be 0)"
-EVAL_OUT=$("$GEOFLOW" eval --est "$SEQ/groundtruth_body.tum" \
-  --gt "$SEQ/mav0/state_groundtruth_estimate0/data.csv")
-echo "$EVAL_OUT"
-RMSE=$(echo "$EVAL_OUT" | sed -n 's/^ATE 6-DoF (SE3): *rmse \([0-9.eE+-]*\) m.*/\1/p' | head -n 1)
-if [ -z "$RMSE" ]; then
-  echo "demo: could not read the ATE from geoflow eval" >&2
-  exit 1
+SESSION2="$DEMO_DIR/$PRESET-session2"
+if [ ! -f "$SESSION2/simulation.txt" ] || ! grep -qx "complete: true" "$SESSION2/simulation.txt"; then
+  echo "demo: rendering the second session (other trajectory and lighting) into $SESSION2"
+  "$GEOFLOW" simulate --preset "$PRESET" --seconds 6 --seed "$SEED" --rate "$RATE" --session2 \
+    --image-scale 0.5 --out "$SESSION2"
 fi
-if ! awk -v r="$RMSE" 'BEGIN { exit !(r + 0 < 1e-6) }'; then
-  echo "demo: ATE of ground truth against itself is $RMSE m, expected 0" >&2
+
+# ATE 6-DoF rmse (m) from geoflow's summary line "ATE 6-DoF 0.0123 m, ...".
+ate_of() { sed -n 's/.*ATE 6-DoF \([0-9.eE+-]*\) m.*/\1/p' | head -n 1; }
+# Fails the demo unless $1 < $2.
+below() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 < b + 0) }'; }
+
+echo "demo: geoflow run (3-camera-inertial SLAM) on $SEQ"
+RUN_OUT=$("$GEOFLOW" run --dataset "$SEQ" --config configs/sim_room_rig3_fisheye.yaml --deterministic \
+  --out "$DEMO_DIR/trajectory.txt" --stats "$DEMO_DIR/stats.json" --save-map "$DEMO_DIR/room.map" --quiet 2>&1)
+echo "$RUN_OUT"
+RUN_ATE=$(echo "$RUN_OUT" | ate_of)
+if [ -z "$RUN_ATE" ] || ! below "$RUN_ATE" 0.05; then
+  echo "demo: ATE of the SLAM run is '${RUN_ATE}' m, expected < 0.05 m" >&2
   exit 1
 fi
 
-echo "demo: OK"
-echo "demo: sequence  $SEQ (EuRoC layout, camchain.yaml, groundtruth_body.tum)"
-echo "demo: preview   $PREVIEW"
+# The project ships no vocabulary: train a small one on the first session's images.
+if [ ! -f "$DEMO_DIR/demo.voc" ]; then
+  echo "demo: training a small vocabulary (k=10, L=5) on the first session's images"
+  "$GEOFLOW" vocab train --images "$SEQ" --out "$DEMO_DIR/demo.voc" --k 10 --levels 5 --every 4
+fi
+
+echo "demo: geoflow localize of the second session in the saved map"
+LOC_OUT=$("$GEOFLOW" localize --map "$DEMO_DIR/room.map" --dataset "$SESSION2" --vocabulary "$DEMO_DIR/demo.voc" \
+  --out "$DEMO_DIR/localized.txt" --stats "$DEMO_DIR/localize_stats.json" --deterministic \
+  --map-trajectory "$DEMO_DIR/trajectory.txt" --map-dataset "$SEQ" --quiet 2>&1)
+echo "$LOC_OUT"
+if [ ! -s "$DEMO_DIR/localized.txt" ]; then
+  echo "demo: the second session was not localized" >&2
+  exit 1
+fi
+
+echo "demo: OK (trajectory $DEMO_DIR/trajectory.txt, map $DEMO_DIR/room.map, localized $DEMO_DIR/localized.txt)"
