@@ -197,8 +197,9 @@ TEST(LoopClosure, RoomRunRealtimeQueriesEveryKeyframe) {
 // 2.6 m/s) ending where it started, whose views re-enter the first keyframes' only in its last
 // ~0.3 s; this test runs the periodic path 4 s further, but still no consistent candidate comes:
 // with this k = 10, L = 5 vocabulary (27k words from 40 multi-frames of another corridor world)
-// the first keyframes score 0.07-0.09 against the revisit, the same as unrelated keyframes, and
-// ORB finds 86 matches between images at the same place but 8 between images 0.8 m apart.
+// the first keyframes score 0.07-0.09 against the revisit, the same as unrelated keyframes (a
+// 77k-word one from 150 multi-frames did no better), and ORB finds 86 matches between images at
+// the same place but 8 between images 0.8 m apart.
 // Measured: ATE 0.89 m (se3) with and without loop closure; ~75 s per run on 2 shared cores.
 TEST(LoopClosure, DISABLED_CorridorLapAndMoreIsClosedAndTheErrorFalls) {
   const std::string vocabulary = test::corridor_vocabulary_file();
