@@ -21,6 +21,9 @@
 namespace geoflow {
 
 struct LoopCloserOptions {
+  // Global BA over the whole map needs more than BaOptions' 0.2 s per round (local BA's budget).
+  LoopCloserOptions() { global_ba_options.max_solver_time_s = 10.0; }
+
   PlaceRetrieval retrieval = PlaceRetrieval::kUnified;
   PlaceQueryOptions query;
   // Candidates must be at least this many keyframes older than the query (by id) and

@@ -288,6 +288,11 @@ TEST(LoopCloser, ClosesARenderedRevisitAndRemovesTheDrift) {
   options.query.exclude_recent_ns = 50 * kSecond;
   options.direct_index_levels_up = test::kDirectLevelsUp;
   options.global_ba_options.max_iterations = 20;
+  // No wall-clock caps: on a loaded machine a capped BA stops early (0.068 m instead of 0.031 m
+  // seen in a clean-clone run), and the test must not depend on the load.
+  options.global_ba_options.max_solver_time_s = 1e9;
+  options.verifier.ba.max_solver_time_s = 1e9;
+  options.correction.pose_graph.max_solver_time_s = 1e9;
   LoopCloser closer(&map, vocabulary, orb, rig, options);
   auto error_of = [&](KeyFrameId id, const SE3& truth) {
     return (map.keyframe(id)->T_w_b.translation() - truth.translation()).norm();
