@@ -8,6 +8,7 @@
 #include <fstream>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -86,8 +87,14 @@ OrbOptions orb_options(const FeaturesConfig& f) {
   return o;
 }
 
-LocalizerOptions localizer_options(const SystemConfig& config, const std::string& retrieval) {
+LocalizerOptions localizer_options(const SystemConfig& config, const std::string& retrieval,
+                                   bool deterministic) {
   LocalizerOptions o;
+  if (deterministic) {
+    // A wall-clock cap would make the result depend on the machine's load.
+    o.ba.max_solver_time_s = std::numeric_limits<double>::max();
+    o.relocalization.verifier.ba.max_solver_time_s = std::numeric_limits<double>::max();
+  }
   o.relocalization.retrieval = retrieval == "reference_camera" ? PlaceRetrieval::kReferenceCamera
                                                                 : PlaceRetrieval::kUnified;
   o.relocalization.candidates = config.loop.candidates;
@@ -139,7 +146,7 @@ void run_localize(const LocalizeArguments& args) {
   std::unique_ptr<Map> map = load_map(args.map, sensors.rig);
   if (map->num_keyframes() == 0) throw InputError(args.map, "the map has no keyframes");
   const Vocabulary vocabulary = load_vocabulary(args.vocabulary);
-  const LocalizerOptions options = localizer_options(config, args.retrieval);
+  const LocalizerOptions options = localizer_options(config, args.retrieval, args.deterministic);
   const int levels_up = relocalizer_levels_up(options.relocalization, vocabulary);
   compute_place_descriptors(map.get(), vocabulary, levels_up);
 

@@ -164,6 +164,8 @@ LocalizeRun localize(PlaceRetrieval retrieval, const std::function<void(MultiFra
   options.search_radius_px = config.tracking.search_radius_px;
   options.wide_search_radius_px = 2.0 * config.tracking.search_radius_px;
   options.min_tracked_inliers = config.tracking.min_tracked_total;
+  options.ba.max_solver_time_s = 1e9;  // no wall-clock cap: results independent of the load
+  options.relocalization.verifier.ba.max_solver_time_s = 1e9;
   compute_place_descriptors(map.get(), vocabulary, relocalizer_levels_up(options.relocalization, vocabulary));
   OrbOptions orb;
   orb.max_keypoints = config.features.max_keypoints_per_camera;
@@ -311,6 +313,7 @@ AttemptSummary relocalize_every_tenth_frame(PlaceRetrieval retrieval, bool black
   RelocalizerOptions options;
   options.retrieval = retrieval;
   options.verifier.min_inliers = config.loop.min_inliers;
+  options.verifier.ba.max_solver_time_s = 1e9;  // no wall-clock cap: results independent of the load
   compute_place_descriptors(map.get(), vocabulary, relocalizer_levels_up(options, vocabulary));
   OrbOptions orb;
   orb.max_keypoints = config.features.max_keypoints_per_camera;
