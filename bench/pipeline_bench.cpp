@@ -1,11 +1,14 @@
 // Pipeline timings on rendered simulator sequences at full resolution: median and 95th
 // percentile tracking time per multi-frame for 1 (room-mono), 3 (room-rig3-fisheye) and 5
-// (rig5-pinhole) cameras on one core (deterministic mode, one thread), and frames per second of
+// (rig5-pinhole) cameras on one core (deterministic mode, one thread; wall time and the tracker
+// thread's CPU time, which does not grow with the machine's load), and frames per second of
 // the whole run (tracking + local mapping) in deterministic and realtime mode.
 // Sequences are read from $GEOFLOW_BENCH_DATA/<preset> (default folder: <build>/bench_data),
 // rendered there first when missing; $GEOFLOW_BENCH_SECONDS (default 10) is how many seconds
 // of each are run (and rendered).
 #include <benchmark/benchmark.h>
+
+#include <opencv2/core.hpp>
 
 #include <cstdio>
 #include <cstdlib>
@@ -70,6 +73,9 @@ void run_sequence(benchmark::State& state, const std::string& preset, bool deter
   config.run.mode = deterministic ? "deterministic" : "realtime";
   config.run.threads = deterministic ? 1 : 0;
   config.dataset.end_s = bench_seconds();
+  // One core: tracker workers (threads = 1 in deterministic mode) and OpenCV's pool alike, so
+  // the tracker's thread CPU time is all of its work. -1 restores OpenCV's default.
+  cv::setNumThreads(deterministic ? 1 : -1);
   RunStats stats;
   for (auto _ : state) {
     std::unique_ptr<DatasetReader> reader = open_dataset("euroc", dataset, config.reader_options());
@@ -92,6 +98,9 @@ void run_sequence(benchmark::State& state, const std::string& preset, bool deter
   state.counters["frames"] = static_cast<double>(stats.frames);
   state.counters["track_median_ms"] = tracking.median;
   state.counters["track_p95_ms"] = tracking.p95;
+  const SeriesSummary tracking_cpu = stats.stage_ms.at("tracking_cpu").summary();
+  state.counters["track_cpu_median_ms"] = tracking_cpu.median;
+  state.counters["track_cpu_p95_ms"] = tracking_cpu.p95;
   state.counters["frame_median_ms"] = frame.median;
   state.counters["frame_p95_ms"] = frame.p95;
   state.counters["local_ba_median_ms"] = stats.stage_ms.at("local_ba").summary().median;

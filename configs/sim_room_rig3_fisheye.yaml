@@ -13,3 +13,9 @@ mapping:
   local_window_size: 10
 loop:
   enabled: false
+tracking:
+  # 10 Lucas-Kanade iterations instead of 30: tracking of the three fisheyes at full resolution
+  # took 8.7 ms CPU median per multi-frame instead of 13.9 ms (bench/pipeline_bench, one core),
+  # 60 s ATE 1.2 cm instead of 1.8 cm; the 15 s half-resolution test sequence gave 2.7 cm
+  # instead of 1.7 cm.
+  klt_max_iterations: 10

@@ -14,8 +14,9 @@ namespace geoflow {
 
 // Stage names, in pipeline order, as they appear in the JSON.
 inline const std::vector<std::string>& stage_names() {
-  static const std::vector<std::string> names = {"extraction", "flow",     "stage1",        "stage2", "motion_ba",
-                                                 "tracking",   "local_ba", "local_mapping", "frame"};
+  static const std::vector<std::string> names = {"extraction", "flow",         "stage1",   "stage2",
+                                                 "motion_ba",  "tracking",     "tracking_cpu", "local_ba",
+                                                 "local_mapping", "frame"};
   return names;
 }
 

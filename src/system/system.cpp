@@ -314,6 +314,8 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   stats.stage_ms["stage2"].add(result.timings.stage2_ms);
   stats.stage_ms["motion_ba"].add(result.timings.motion_ba_ms);
   stats.stage_ms["tracking"].add(result.timings.total_ms);
+  // CPU time of the tracker call on this thread: what it costs on one core, whatever the load.
+  stats.stage_ms["tracking_cpu"].add(result.timings.cpu.total_ms);
   if (made_keyframe && deterministic) {
     stats.stage_ms["local_mapping"].add(mapping_ms);
     stats.stage_ms["local_ba"].add(local_ba_ms);

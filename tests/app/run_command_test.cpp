@@ -144,7 +144,7 @@ TEST_F(RunCommandTest, TinyRunWritesTrajectoryAndStats) {
   EXPECT_EQ(j["mode"], "stereo-inertial");
   EXPECT_TRUE(j["deterministic"].get<bool>());
   EXPECT_EQ(j["trajectory_poses"].get<int>(), poses);
-  for (const char* stage : {"extraction", "flow", "stage1", "stage2", "motion_ba", "tracking", "local_ba",
+  for (const char* stage : {"extraction", "flow", "stage1", "stage2", "motion_ba", "tracking", "tracking_cpu", "local_ba",
                             "local_mapping", "frame"}) {
     ASSERT_TRUE(j["stages"].contains(stage)) << stage;
     EXPECT_TRUE(j["stages"][stage].contains("median_ms")) << stage;
