@@ -22,6 +22,7 @@
 #include "io/dataset_reader.h"
 #include "io/trajectory.h"
 #include "map/map_io.h"
+#include "system/frontend_options.h"
 #include "system/localizer.h"
 #include "system/progress_reporter.h"
 #include "system/rig_defaults.h"
@@ -73,18 +74,6 @@ Rig calibration_override(const std::string& path, const Rig& dataset_rig) {
                                std::to_string(dataset_rig.size()));
   }
   return calib.rig;
-}
-
-// The ORB settings of the configuration, as System uses them.
-OrbOptions orb_options(const FeaturesConfig& f) {
-  OrbOptions o;
-  o.max_keypoints = f.max_keypoints_per_camera;
-  o.levels = f.pyramid_levels;
-  o.scale_factor = static_cast<float>(f.scale_factor);
-  o.fast_threshold = f.fast_threshold;
-  o.min_fast_threshold = f.min_fast_threshold;
-  o.cell_size = f.grid_cell_px;
-  return o;
 }
 
 LocalizerOptions localizer_options(const SystemConfig& config, const std::string& retrieval,
@@ -150,7 +139,7 @@ void run_localize(const LocalizeArguments& args) {
   const int levels_up = relocalizer_levels_up(options.relocalization, vocabulary);
   compute_place_descriptors(map.get(), vocabulary, levels_up);
 
-  const OrbFrontend frontend(orb_options(config.features));
+  const OrbFrontend frontend(orb_options_from_config(config.features));
   Localizer localizer(*map, sensors.rig, frontend, vocabulary, options, config.imu.apply_overrides(sensors.imu_noise));
 
   const std::size_t available = reader->num_frames();

@@ -46,6 +46,16 @@ std::vector<LoopMatch> unique_matches(std::vector<RawMatch> raw) {
 
 }  // namespace
 
+void restrict_to_predicted_octaves(const MapPoint& point, double range, const FeatureSet& frame,
+                                   WindowQuery* window) {
+  if (point.max_distance <= 0.0 || range <= 0.0 || frame.scale_factor <= 1.0f || frame.levels <= 1) return;
+  const double level =
+      std::ceil(std::log(point.max_distance / range) / std::log(static_cast<double>(frame.scale_factor)));
+  const int predicted = std::clamp(static_cast<int>(level), 0, frame.levels - 1);
+  window->min_octave = std::max(0, predicted - 1);
+  window->max_octave = predicted + 1;
+}
+
 LoopVerifier::LoopVerifier(const FeatureFrontend& frontend, const Rig& rig,
                            const LoopVerifierOptions& options)
     : frontend_(frontend), rig_(rig), options_(options) {
@@ -259,17 +269,10 @@ LoopVerification LoopVerifier::verify(const Map& map, const std::vector<const Fe
       WindowQuery w;
       w.predicted_uv = uv.cast<float>();
       w.radius = static_cast<float>(options_.projection_radius_px);
-      // ORB-SLAM's scale prediction: the pyramid level at which the point should appear at
-      // this range; only keypoints of that level +- 1 are searched. The window is not widened
-      // with the level as in ORB-SLAM: after PnP + BA the prediction is within a pixel or two,
-      // and wider windows only admitted more wrong matches here (85 % vs 92 % kept by BA).
-      if (mp->max_distance > 0.0 && q.scale_factor > 1.0f && q.levels > 1) {
-        const double level =
-            std::ceil(std::log(mp->max_distance / range) / std::log(static_cast<double>(q.scale_factor)));
-        const int predicted = std::clamp(static_cast<int>(level), 0, q.levels - 1);
-        w.min_octave = std::max(0, predicted - 1);
-        w.max_octave = predicted + 1;
-      }
+      // Only keypoints of the predicted level +- 1. The window is not widened with the level as
+      // in ORB-SLAM: after PnP + BA the prediction is within a pixel or two, and wider windows
+      // only admitted more wrong matches here (85 % vs 92 % kept by BA).
+      restrict_to_predicted_octaves(*mp, range, q, &w);
       windows.push_back(w);
       window_points.push_back(pid);
       rows.push_back(mp->descriptor);

@@ -57,6 +57,12 @@ struct LoopVerification {
   std::string reason;              // why it was rejected (empty when accepted)
 };
 
+// ORB-SLAM's scale prediction for a search by projection: the pyramid level at which `point`
+// should appear at `range` metres in features of `frame`'s pyramid; `window` is restricted to that
+// level +- 1. No change without a distance range or a single-level pyramid.
+void restrict_to_predicted_octaves(const MapPoint& point, double range, const FeatureSet& frame,
+                                   WindowQuery* window);
+
 class LoopVerifier {
  public:
   // The front-end supplies the descriptor distance, its thresholds and the window matcher; the

@@ -245,15 +245,8 @@ void Localizer::Impl::search(const std::vector<FeatureSet>& cameras, const std::
       WindowQuery w;
       w.predicted_uv = uv.cast<float>();
       w.radius = static_cast<float>(radius);
-      // The pyramid level the point should appear on at this range, +- 1 (ORB-SLAM's scale
-      // prediction), as the loop verifier does.
-      if (mp->max_distance > 0.0 && q.scale_factor > 1.0f && q.levels > 1) {
-        const double level =
-            std::ceil(std::log(mp->max_distance / range) / std::log(static_cast<double>(q.scale_factor)));
-        const int predicted = std::clamp(static_cast<int>(level), 0, q.levels - 1);
-        w.min_octave = std::max(0, predicted - 1);
-        w.max_octave = predicted + 1;
-      }
+      // The pyramid level the point should appear on at this range, +- 1, as the loop verifier.
+      restrict_to_predicted_octaves(*mp, range, q, &w);
       windows.push_back(w);
       window_points.push_back(pid);
       rows.push_back(mp->descriptor);

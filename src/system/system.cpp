@@ -10,6 +10,7 @@
 #include "imu/imu_propagation.h"
 #include "map/map.h"
 #include "system/frame_record.h"
+#include "system/frontend_options.h"
 #include "system/loop_link.h"
 #include "system/mapping_link.h"
 #include "system/timing_stats.h"
@@ -44,17 +45,6 @@ Rig first_cameras(const Rig& rig, int count) {
 }
 
 namespace {
-
-OrbOptions orb_options_from_config(const FeaturesConfig& f) {
-  OrbOptions o;
-  o.max_keypoints = f.max_keypoints_per_camera;
-  o.levels = f.pyramid_levels;
-  o.scale_factor = static_cast<float>(f.scale_factor);
-  o.fast_threshold = f.fast_threshold;
-  o.min_fast_threshold = f.min_fast_threshold;
-  o.cell_size = f.grid_cell_px;
-  return o;
-}
 
 std::string status_name(TrackingState state) {
   std::string s = tracking_state_name(state);
