@@ -2,11 +2,14 @@
 // TUM RGB-D) with a progress bar, a TUM trajectory, a stats JSON and a summary (docs/run.md).
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "app/commands.h"
@@ -35,6 +38,7 @@ struct RunArguments {
   std::string stats;
   std::string save_map;
   bool deterministic = false;
+  bool pace = false;
   bool no_imu = false;
   long long max_frames = 0;
   bool quiet = false;
@@ -103,6 +107,9 @@ void run_pipeline(const RunArguments& args) {
     config.run.mode = "realtime";
   }
   if (args.no_imu) config.imu.use_imu = false;
+  if (args.pace && config.run.mode == "deterministic") {
+    throw Error("run: --pace feeds frames at the sensor rate to the realtime threads; it does not go with deterministic mode");
+  }
 
   std::unique_ptr<DatasetReader> reader = open_dataset(config.dataset.format, args.dataset, config.reader_options());
   SystemSensors sensors = sensors_from_reader(*reader);
@@ -128,7 +135,15 @@ void run_pipeline(const RunArguments& args) {
   ProgressReporter progress(total, args.quiet ? ProgressReporter::Style::kSilent : ProgressReporter::style_for(stderr));
   MultiFrame frame;
   std::size_t done = 0;
+  // --pace: each frame is handed over no earlier than its timestamp after the first frame, as a
+  // live rig would deliver it; a late frame is processed at once (never dropped).
+  const auto wall_start = std::chrono::steady_clock::now();
+  std::optional<int64_t> first_t_ns;
   while (done < total && reader->next(&frame)) {
+    if (args.pace) {
+      if (!first_t_ns) first_t_ns = frame.t_ns;
+      std::this_thread::sleep_until(wall_start + std::chrono::nanoseconds(frame.t_ns - *first_t_ns));
+    }
     // Drop the cameras the configuration leaves out (camera_count).
     if (frame.images.size() > sensors.rig.size()) frame.images.resize(sensors.rig.size());
     if (frame.depth.size() > sensors.rig.size()) frame.depth.resize(sensors.rig.size());
@@ -204,6 +219,8 @@ void add_run_command(CLI::App& app) {
                   "after the run, save the (last) map with the rig for geoflow localize (docs/localize.md)");
   cmd->add_flag("--deterministic", args->deterministic,
                 "run every stage in turn on this thread: bit-identical results run after run");
+  cmd->add_flag("--pace", args->pace,
+                "realtime mode: hand frames over at the sensor's rate (their timestamps), as a live rig would");
   cmd->add_flag("--no-imu", args->no_imu, "visual-only even when the dataset has an IMU");
   cmd->add_option("--max-frames", args->max_frames, "stop after this many multi-frames (0 = all)")
       ->capture_default_str();

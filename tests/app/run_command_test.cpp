@@ -176,4 +176,19 @@ TEST_F(RunCommandTest, CameraCountAndNoImuSelectTheMode) {
   EXPECT_NE(r.output.find("mode monocular "), std::string::npos) << r.output;
 }
 
+// --pace hands frames over at the sensor's rate to the realtime threads: 20 frames of a 20 Hz
+// sequence run and are tracked; with --deterministic (no threads to pace) it is refused.
+TEST_F(RunCommandTest, PaceFeedsTheRealtimeModeAndIsRefusedWhenDeterministic) {
+  const Result r = geoflow("run --dataset '" + tiny_dataset() + "' --pace --quiet --max-frames 20 --out '" +
+                           path("paced.txt") + "' --stats '" + path("paced.json") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("realtime"), std::string::npos) << r.output;
+  EXPECT_GT(read_file(path("paced.txt")).size(), 100u);
+  const Result refused = geoflow("run --dataset '" + tiny_dataset() + "' --pace --deterministic --out '" +
+                                 path("refused.txt") + "'");
+  EXPECT_EQ(refused.exit_code, 1) << refused.output;
+  EXPECT_NE(refused.output.find("--pace"), std::string::npos) << refused.output;
+  EXPECT_FALSE(fs::exists(path("refused.txt")));
+}
+
 }  // namespace
