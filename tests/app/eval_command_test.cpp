@@ -1,5 +1,7 @@
 // Runs the real `geoflow eval` on trajectory files written here.
 #include <gtest/gtest.h>
+
+#include "cli_runner.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,23 +17,8 @@
 
 namespace {
 
-struct RunResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-RunResult run_geoflow(const std::string& args) {
-  const std::string cmd = std::string("'") + GEOFLOW_BIN + "' " + args + " 2>&1";
-  RunResult r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof(buf), pipe)) > 0) r.output.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using RunResult = cli_test::CliResult;
+using cli_test::run_geoflow;
 
 // Parses "<label> rmse X m  mean X m  median X m  max X m" from the text report.
 struct AteLine {

@@ -1,5 +1,7 @@
 // Runs the real `geoflow simulate` and checks the folders it writes.
 #include <gtest/gtest.h>
+
+#include "cli_runner.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,23 +15,8 @@
 namespace {
 namespace fs = std::filesystem;
 
-struct SimRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-SimRun run_geoflow_cli(const std::string& args) {
-  const std::string cmd = std::string("'") + GEOFLOW_BIN + "' " + args + " 2>&1";
-  SimRun r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof(buf), pipe)) > 0) r.output.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using SimRun = cli_test::CliResult;
+SimRun run_geoflow_cli(const std::string& args) { return cli_test::run_geoflow(args); }
 
 std::size_t count_lines(const fs::path& p) {
   std::ifstream in(p);

@@ -1,0 +1,30 @@
+// Runs the built geoflow program (GEOFLOW_BIN) with arguments and captures what it prints: the
+// one way the command-line tests of tests/app call it.
+#pragma once
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <string>
+
+namespace cli_test {
+
+struct CliResult {
+  int exit_code = -1;  // -1 when the program did not exit normally or could not be started
+  std::string output;  // stdout and stderr together
+};
+
+inline CliResult run_geoflow(const std::string& args) {
+  const std::string cmd = std::string("'") + GEOFLOW_BIN + "' " + args + " 2>&1";
+  CliResult r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof(buf), pipe)) > 0) r.output.append(buf, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+}  // namespace cli_test
