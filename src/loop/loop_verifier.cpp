@@ -46,16 +46,6 @@ std::vector<LoopMatch> unique_matches(std::vector<RawMatch> raw) {
 
 }  // namespace
 
-void restrict_to_predicted_octaves(const MapPoint& point, double range, const FeatureSet& frame,
-                                   WindowQuery* window) {
-  if (point.max_distance <= 0.0 || range <= 0.0 || frame.scale_factor <= 1.0f || frame.levels <= 1) return;
-  const double level =
-      std::ceil(std::log(point.max_distance / range) / std::log(static_cast<double>(frame.scale_factor)));
-  const int predicted = std::clamp(static_cast<int>(level), 0, frame.levels - 1);
-  window->min_octave = std::max(0, predicted - 1);
-  window->max_octave = predicted + 1;
-}
-
 LoopVerifier::LoopVerifier(const FeatureFrontend& frontend, const Rig& rig,
                            const LoopVerifierOptions& options)
     : frontend_(frontend), rig_(rig), options_(options) {
@@ -235,58 +225,13 @@ LoopVerification LoopVerifier::verify(const Map& map, const std::vector<const Fe
   refine(&current);
 
   // 3. Guided matching: the local map's points projected into every query camera.
-  const std::vector<MapPointId> local_points = map.points_seen_by(local);
-  const double min_view_cos = std::cos(options_.max_view_angle_rad);
-  WindowMatchOptions window_options;
-  window_options.ratio = options_.projection_ratio;
-  window_options.max_distance = thresholds.loose;
-  for (std::size_t i = 0; i < query.size(); ++i) {
-    const FeatureSet& q = *query[i];
-    if (q.empty()) continue;
-    std::set<int> used_keypoints;
-    std::set<MapPointId> used_points;
-    for (const LoopMatch& m : current) {
-      if (m.camera != static_cast<int>(i)) continue;
-      used_keypoints.insert(m.keypoint);
-      used_points.insert(m.point);
-    }
-    const Eigen::Vector3d centre = T_w_b * rig_.T_b_c(i).translation();
-    std::vector<WindowQuery> windows;
-    std::vector<MapPointId> window_points;
-    std::vector<cv::Mat> rows;
-    for (MapPointId pid : local_points) {
-      if (used_points.count(pid)) continue;
-      const MapPoint* mp = map.point(pid);
-      if (mp == nullptr || mp->bad || mp->descriptor.empty()) continue;
-      const Eigen::Vector3d ray = mp->P_w - centre;
-      const double range = ray.norm();
-      if (!(range > 0.0)) continue;
-      if (mp->normal_w.squaredNorm() > 0.0 && ray.dot(mp->normal_w) / range < min_view_cos) continue;
-      if (mp->max_distance > 0.0 && (range < 0.8 * mp->min_distance || range > 1.2 * mp->max_distance))
-        continue;
-      Eigen::Vector2d uv;
-      if (!rig_.project(i, T_w_b, mp->P_w, &uv) || !rig_.model(i).in_image(uv)) continue;
-      WindowQuery w;
-      w.predicted_uv = uv.cast<float>();
-      w.radius = static_cast<float>(options_.projection_radius_px);
-      // Only keypoints of the predicted level +- 1. The window is not widened with the level as
-      // in ORB-SLAM: after PnP + BA the prediction is within a pixel or two, and wider windows
-      // only admitted more wrong matches here (85 % vs 92 % kept by BA).
-      restrict_to_predicted_octaves(*mp, range, q, &w);
-      windows.push_back(w);
-      window_points.push_back(pid);
-      rows.push_back(mp->descriptor);
-    }
-    if (rows.empty()) continue;
-    cv::Mat descriptors;
-    cv::vconcat(rows, descriptors);
-    for (const Match& m : frontend_.match_in_windows(descriptors, windows, q, window_options)) {
-      if (used_keypoints.count(m.train)) continue;
-      used_keypoints.insert(m.train);
-      current.push_back({static_cast<int>(i), m.train, window_points[static_cast<std::size_t>(m.query)]});
-      ++out.num_projection_matches;
-    }
-  }
+  ProjectionSearchOptions search;
+  search.radius_px = options_.projection_radius_px;
+  search.max_view_angle_rad = options_.max_view_angle_rad;
+  search.ratio = options_.projection_ratio;
+  search.max_distance = thresholds.loose;
+  out.num_projection_matches +=
+      search_by_projection(map, rig_, frontend_, query, map.points_seen_by(local), T_w_b, search, &current);
   refine(&current);
 
   std::sort(current.begin(), current.end(), [](const LoopMatch& a, const LoopMatch& b) {

@@ -11,6 +11,7 @@
 #include "features/frontend.h"
 #include "geometry/se3.h"
 #include "loop/multi_camera_pnp.h"
+#include "loop/projection_search.h"
 #include "map/map.h"
 
 namespace geoflow {
@@ -36,12 +37,6 @@ struct LoopVerifierOptions {
   BaOptions ba;  // motion-only BA (its scale_factor is replaced by the query features' own)
 };
 
-// Keypoint `keypoint` of query camera `camera` is map point `point`.
-struct LoopMatch {
-  int camera = 0;
-  int keypoint = 0;
-  MapPointId point = kNoMapPoint;
-};
 
 struct LoopVerification {
   bool accepted = false;
@@ -56,12 +51,6 @@ struct LoopVerification {
   double seconds = 0.0;            // wall time of the verification
   std::string reason;              // why it was rejected (empty when accepted)
 };
-
-// ORB-SLAM's scale prediction for a search by projection: the pyramid level at which `point`
-// should appear at `range` metres in features of `frame`'s pyramid; `window` is restricted to that
-// level +- 1. No change without a distance range or a single-level pyramid.
-void restrict_to_predicted_octaves(const MapPoint& point, double range, const FeatureSet& frame,
-                                   WindowQuery* window);
 
 class LoopVerifier {
  public:

@@ -23,11 +23,7 @@ nlohmann::json series_json(const Series& s) {
 }
 
 // One map point matched to keypoint `keypoint` of camera `camera` of the frame.
-struct PointMatch {
-  int camera = 0;
-  int keypoint = 0;
-  MapPointId point = kNoMapPoint;
-};
+using PointMatch = LoopMatch;
 
 }  // namespace
 
@@ -212,54 +208,14 @@ SE3 Localizer::Impl::predict(int64_t t_ns, bool* used_imu) const {
 
 void Localizer::Impl::search(const std::vector<FeatureSet>& cameras, const std::vector<MapPointId>& points,
                              const SE3& pose, double radius, std::vector<PointMatch>* matches) const {
-  const DistanceThresholds thresholds = frontend.distance_thresholds();
-  const double min_view_cos = std::cos(options.max_view_angle_rad);
-  WindowMatchOptions window_options;
-  window_options.ratio = options.window_ratio;
-  window_options.max_distance = thresholds.loose;
-  for (std::size_t k = 0; k < cameras.size(); ++k) {
-    const FeatureSet& q = cameras[k];
-    if (q.empty()) continue;
-    std::set<int> used_keypoints;
-    std::set<MapPointId> used_points;
-    for (const PointMatch& m : *matches) {
-      if (m.camera != static_cast<int>(k)) continue;
-      used_keypoints.insert(m.keypoint);
-      used_points.insert(m.point);
-    }
-    const Eigen::Vector3d centre = pose * rig.T_b_c(k).translation();
-    std::vector<WindowQuery> windows;
-    std::vector<MapPointId> window_points;
-    std::vector<cv::Mat> rows;
-    for (MapPointId pid : points) {
-      if (used_points.count(pid)) continue;
-      const MapPoint* mp = map.point(pid);
-      if (mp == nullptr || mp->bad || mp->descriptor.empty()) continue;
-      const Eigen::Vector3d ray = mp->P_w - centre;
-      const double range = ray.norm();
-      if (!(range > 0.0)) continue;
-      if (mp->normal_w.squaredNorm() > 0.0 && ray.dot(mp->normal_w) / range < min_view_cos) continue;
-      if (mp->max_distance > 0.0 && (range < 0.8 * mp->min_distance || range > 1.2 * mp->max_distance)) continue;
-      Eigen::Vector2d uv;
-      if (!rig.project(k, pose, mp->P_w, &uv) || !rig.model(k).in_image(uv)) continue;
-      WindowQuery w;
-      w.predicted_uv = uv.cast<float>();
-      w.radius = static_cast<float>(radius);
-      // The pyramid level the point should appear on at this range, +- 1, as the loop verifier.
-      restrict_to_predicted_octaves(*mp, range, q, &w);
-      windows.push_back(w);
-      window_points.push_back(pid);
-      rows.push_back(mp->descriptor);
-    }
-    if (rows.empty()) continue;
-    cv::Mat descriptors;
-    cv::vconcat(rows, descriptors);
-    for (const Match& m : frontend.match_in_windows(descriptors, windows, q, window_options)) {
-      if (used_keypoints.count(m.train)) continue;
-      used_keypoints.insert(m.train);
-      matches->push_back({static_cast<int>(k), m.train, window_points[static_cast<std::size_t>(m.query)]});
-    }
-  }
+  std::vector<const FeatureSet*> frames;
+  for (const FeatureSet& f : cameras) frames.push_back(&f);
+  ProjectionSearchOptions search;
+  search.radius_px = radius;
+  search.max_view_angle_rad = options.max_view_angle_rad;
+  search.ratio = options.window_ratio;
+  search.max_distance = frontend.distance_thresholds().loose;
+  search_by_projection(map, rig, frontend, frames, points, pose, search, matches);
 }
 
 int Localizer::Impl::refine(const std::vector<FeatureSet>& cameras, SE3* pose, std::vector<PointMatch>* matches,
