@@ -1,5 +1,6 @@
-# The `geoflow` program: main.cpp plus one *_command.cpp per subcommand.
-file(GLOB _command_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_command.cpp")
+# The `geoflow` program: main.cpp plus one *_command.cpp per subcommand and what they share.
+file(GLOB _command_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
+list(FILTER _command_sources EXCLUDE REGEX "/main\\.cpp$")
 if(NOT _command_sources)
   return()
 endif()

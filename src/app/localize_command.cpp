@@ -4,8 +4,6 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <limits>
@@ -13,11 +11,11 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/dataset_setup.h"
 #include "common/error.h"
 #include "eval/evaluation.h"
 #include "features/orb/orb_frontend.h"
 #include "features/orb/vocabulary_io.h"
-#include "io/calibration.h"
 #include "io/config.h"
 #include "io/dataset_reader.h"
 #include "io/trajectory.h"
@@ -30,8 +28,6 @@
 
 namespace geoflow::app {
 namespace {
-
-namespace fs = std::filesystem;
 
 struct LocalizeArguments {
   std::string map;
@@ -51,30 +47,6 @@ struct LocalizeArguments {
   bool quiet = false;
   bool verbose = false;
 };
-
-bool config_sets(const SystemConfig& config, const std::string& key) {
-  for (const std::string& k : config.keys_from_file) {
-    if (k == key) return true;
-  }
-  return false;
-}
-
-std::string detect_format(const std::string& dir) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw InputError(dir, "dataset folder not found");
-  if (fs::is_directory(fs::path(dir) / "mav0", ec) || fs::is_directory(fs::path(dir) / "cam0", ec)) return "euroc";
-  if (fs::is_regular_file(fs::path(dir) / "rgb.txt", ec)) return "tum";
-  throw InputError(dir, "not a dataset folder: expected mav0/ (EuRoC ASL) or rgb.txt (TUM RGB-D); give --format");
-}
-
-Rig calibration_override(const std::string& path, const Rig& dataset_rig) {
-  const RigCalibration calib = read_kalibr_rig_calibration(path);
-  if (calib.rig.size() != dataset_rig.size()) {
-    throw InputError(path, "has " + std::to_string(calib.rig.size()) + " cameras but the dataset has " +
-                               std::to_string(dataset_rig.size()));
-  }
-  return calib.rig;
-}
 
 LocalizerOptions localizer_options(const SystemConfig& config, const std::string& retrieval,
                                    bool deterministic) {
@@ -97,36 +69,21 @@ LocalizerOptions localizer_options(const SystemConfig& config, const std::string
   return o;
 }
 
-void write_text_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::trunc);
-  if (!out) throw Error("cannot open " + path + " for writing");
-  out << text;
-  out.flush();
-  if (!out) throw Error("write error on " + path);
-}
-
 void run_localize(const LocalizeArguments& args) {
   if (args.verbose) spdlog::set_level(spdlog::level::debug);
   if (args.max_frames < 0) throw Error("localize: --max-frames must be >= 0");
-  SystemConfig config = args.config.empty() ? default_system_config() : load_system_config(args.config);
-  if (!args.format.empty()) {
-    config.dataset.format = args.format;
-  } else if (!config_sets(config, "dataset.format")) {
-    config.dataset.format = detect_format(args.dataset);
-  }
-  if (args.no_imu) config.imu.use_imu = false;
-  if (args.map_trajectory.empty() != args.map_dataset.empty()) {
-    throw Error("localize: --map-trajectory and --map-dataset go together");
-  }
-  // Everything runs on this thread; one OpenCV thread too makes repeated runs bit-identical.
-  if (args.deterministic) cv::setNumThreads(1);
-
-  std::unique_ptr<DatasetReader> reader = open_dataset(config.dataset.format, args.dataset, config.reader_options());
-  SystemSensors sensors = sensors_from_reader(*reader);
-  if (!args.calib.empty()) sensors.rig = calibration_override(args.calib, sensors.rig);
-  sensors.rig = first_cameras(sensors.rig, config.dataset.camera_count);
-  config = adapt_config_to_rig(config, sensors.rig);
-  validate_system_config(config);
+  ConfiguredDataset setup = open_configured_dataset(
+      {args.dataset, args.format, args.calib, args.config}, [&args](SystemConfig* config) {
+        if (args.no_imu) config->imu.use_imu = false;
+        if (args.map_trajectory.empty() != args.map_dataset.empty()) {
+          throw Error("localize: --map-trajectory and --map-dataset go together");
+        }
+        // Everything runs on this thread; one OpenCV thread too makes repeated runs bit-identical.
+        if (args.deterministic) cv::setNumThreads(1);
+      });
+  const SystemConfig& config = setup.config;
+  DatasetReader* reader = setup.reader.get();
+  const SystemSensors& sensors = setup.sensors;
   if (config.features.frontend != "orb") {
     throw Error("localize: features.frontend '" + config.features.frontend + "' is not available (only orb)");
   }
@@ -142,9 +99,7 @@ void run_localize(const LocalizeArguments& args) {
   const OrbFrontend frontend(orb_options_from_config(config.features));
   Localizer localizer(*map, sensors.rig, frontend, vocabulary, options, config.imu.apply_overrides(sensors.imu_noise));
 
-  const std::size_t available = reader->num_frames();
-  const std::size_t total = args.max_frames > 0 ? std::min<std::size_t>(available, args.max_frames) : available;
-  if (total == 0) throw InputError(args.dataset, "the dataset has no synchronized frames in the selected range");
+  const std::size_t total = frames_to_run(*reader, args.max_frames, args.dataset);
   std::fprintf(stderr, "localize: map %s (%zu keyframes, %zu points%s), dataset %s (%zu cameras, %zu frames), %s retrieval\n",
                args.map.c_str(), map->num_keyframes(), map->num_points(),
                localizer.map_is_inertial() ? ", gravity-aligned" : "", args.dataset.c_str(), sensors.rig.size(),

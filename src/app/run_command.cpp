@@ -4,8 +4,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
@@ -13,9 +11,9 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/dataset_setup.h"
 #include "common/error.h"
 #include "eval/evaluation.h"
-#include "io/calibration.h"
 #include "io/config.h"
 #include "io/dataset_reader.h"
 #include "io/trajectory.h"
@@ -26,8 +24,6 @@
 
 namespace geoflow::app {
 namespace {
-
-namespace fs = std::filesystem;
 
 struct RunArguments {
   std::string dataset;
@@ -46,83 +42,29 @@ struct RunArguments {
   bool verbose = false;
 };
 
-bool config_sets(const SystemConfig& config, const std::string& key) {
-  for (const std::string& k : config.keys_from_file) {
-    if (k == key) return true;
-  }
-  return false;
-}
-
-// euroc when DIR/mav0 or DIR/cam0 exists, tum when DIR/rgb.txt does.
-std::string detect_format(const std::string& dir) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw InputError(dir, "dataset folder not found");
-  if (fs::is_directory(fs::path(dir) / "mav0", ec) || fs::is_directory(fs::path(dir) / "cam0", ec)) return "euroc";
-  if (fs::is_regular_file(fs::path(dir) / "rgb.txt", ec)) return "tum";
-  throw InputError(dir, "not a dataset folder: expected mav0/ (EuRoC ASL) or rgb.txt (TUM RGB-D); give --format");
-}
-
-// --calib replaces the dataset's calibration; the cameras must be the same ones.
-Rig calibration_override(const std::string& path, const Rig& dataset_rig) {
-  const RigCalibration calib = read_kalibr_rig_calibration(path);
-  if (calib.rig.size() != dataset_rig.size()) {
-    throw InputError(path, "has " + std::to_string(calib.rig.size()) + " cameras but the dataset has " +
-                               std::to_string(dataset_rig.size()));
-  }
-  for (std::size_t k = 0; k < calib.rig.size(); ++k) {
-    const CameraModel& a = calib.rig.model(k);
-    const CameraModel& b = dataset_rig.model(k);
-    if (a.width() != b.width() || a.height() != b.height()) {
-      throw InputError(path, "cam" + std::to_string(k) + " is " + std::to_string(a.width()) + "x" +
-                                 std::to_string(a.height()) + " but the dataset's images are " +
-                                 std::to_string(b.width()) + "x" + std::to_string(b.height()));
-    }
-  }
-  return calib.rig;
-}
-
-void write_text_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::trunc);
-  if (!out) throw Error("cannot open " + path + " for writing");
-  out << text;
-  out.flush();
-  if (!out) throw Error("write error on " + path);
-}
-
 void run_pipeline(const RunArguments& args) {
   if (args.out.empty()) throw Error("run: --out is required");
   if (args.verbose) spdlog::set_level(spdlog::level::debug);
   if (args.max_frames < 0) throw Error("run: --max-frames must be >= 0");
 
-  SystemConfig config = args.config.empty() ? default_system_config() : load_system_config(args.config);
-  if (!args.format.empty()) {
-    config.dataset.format = args.format;
-  } else if (!config_sets(config, "dataset.format")) {
-    config.dataset.format = detect_format(args.dataset);
-  }
-  // Realtime unless asked otherwise: --deterministic, or run.mode in the config file.
-  if (args.deterministic) {
-    config.run.mode = "deterministic";
-  } else if (!config_sets(config, "run.mode")) {
-    config.run.mode = "realtime";
-  }
-  if (args.no_imu) config.imu.use_imu = false;
-  if (args.pace && config.run.mode == "deterministic") {
-    throw Error("run: --pace feeds frames at the sensor rate to the realtime threads; it does not go with deterministic mode");
-  }
-
-  std::unique_ptr<DatasetReader> reader = open_dataset(config.dataset.format, args.dataset, config.reader_options());
-  SystemSensors sensors = sensors_from_reader(*reader);
-  if (!args.calib.empty()) sensors.rig = calibration_override(args.calib, sensors.rig);
-  sensors.rig = first_cameras(sensors.rig, config.dataset.camera_count);
-
-  std::vector<std::string> notes;
-  config = adapt_config_to_rig(config, sensors.rig, &notes);
-  validate_system_config(config);
-
-  const std::size_t available = reader->num_frames();
-  const std::size_t total = args.max_frames > 0 ? std::min<std::size_t>(available, args.max_frames) : available;
-  if (total == 0) throw InputError(args.dataset, "the dataset has no synchronized frames in the selected range");
+  ConfiguredDataset setup = open_configured_dataset(
+      {args.dataset, args.format, args.calib, args.config}, [&args](SystemConfig* config) {
+        // Realtime unless asked otherwise: --deterministic, or run.mode in the config file.
+        if (args.deterministic) {
+          config->run.mode = "deterministic";
+        } else if (!config_sets(*config, "run.mode")) {
+          config->run.mode = "realtime";
+        }
+        if (args.no_imu) config->imu.use_imu = false;
+        if (args.pace && config->run.mode == "deterministic") {
+          throw Error("run: --pace feeds frames at the sensor rate to the realtime threads; it does not go with deterministic mode");
+        }
+      });
+  const SystemConfig& config = setup.config;
+  DatasetReader* reader = setup.reader.get();
+  const SystemSensors& sensors = setup.sensors;
+  const std::vector<std::string>& notes = setup.notes;
+  const std::size_t total = frames_to_run(*reader, args.max_frames, args.dataset);
 
   System system(sensors, config);
   std::fprintf(stderr, "run: %s (%s), %zu camera(s), %zu frames, mode %s, %s\n", args.dataset.c_str(),
