@@ -4,11 +4,15 @@
 #include <ceres/problem.h>
 #include <ceres/solver.h>
 
+#include <cmath>
 #include <memory>
+#include <string>
 
 #include "backend/pose_graph_4dof_factor.h"
 #include "backend/relative_pose_factor.h"
 #include "backend/se3_manifold.h"
+#include "backend/sim3_manifold.h"
+#include "backend/sim3_pose_graph_factor.h"
 #include "common/error.h"
 
 namespace geoflow {
@@ -142,6 +146,55 @@ PoseGraphReport optimize_pose_graph_4dof(std::vector<PoseGraphNode>* nodes,
   for (std::size_t k = 0; k < n; ++k) {
     const Eigen::Matrix3d R = rotation_about_z(x[k](3) - yaw_of(R0[k])) * R0[k];
     (*nodes)[k].T_w_b = SE3(R, Eigen::Vector3d(x[k].head<3>()));
+  }
+  return report;
+}
+
+PoseGraphReport optimize_pose_graph_7dof(std::vector<PoseGraphNode>* nodes,
+                                         const std::vector<PoseGraphEdge>& edges,
+                                         const PoseGraphOptions& o) {
+  validate(nodes, edges);
+  PoseGraphReport report;
+  report.gauge_node = gauge_node(*nodes);
+  std::vector<Sim3Params> x(nodes->size());
+  for (std::size_t k = 0; k < nodes->size(); ++k) {
+    const PoseGraphNode& n = (*nodes)[k];
+    if (!(n.scale > 0.0) || !std::isfinite(n.scale)) {
+      throw Error("pose graph: node " + std::to_string(k) + " has a scale that is not finite and > 0");
+    }
+    x[k] = sim3_to_params(sim3_from_se3(n.T_w_b, n.scale));
+  }
+  Sim3Manifold manifold;
+  std::unique_ptr<ceres::LossFunction> cauchy;
+  if (o.loop_cauchy_scale > 0.0) cauchy = std::make_unique<ceres::CauchyLoss>(o.loop_cauchy_scale);
+  ceres::Problem::Options popt;
+  popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  popt.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(popt);
+  for (std::size_t k = 0; k < nodes->size(); ++k) {
+    problem.AddParameterBlock(x[k].data(), kSim3ParamSize, &manifold);
+    if ((*nodes)[k].fixed || static_cast<int>(k) == report.gauge_node) {
+      problem.SetParameterBlockConstant(x[k].data());
+    }
+  }
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    const PoseGraphEdge& edge = edges[e];
+    if (!(edge.scale_i_j > 0.0) || !std::isfinite(edge.scale_i_j)) {
+      throw Error("pose graph: edge " + std::to_string(e) + " has a scale that is not finite and > 0");
+    }
+    problem.AddResidualBlock(
+        make_sim3_pose_graph_factor(sim3_from_se3(edge.T_i_j, edge.scale_i_j), edge.information,
+                                    edge.scale_information),
+        edge.loop ? cauchy.get() : nullptr, x[edge.i].data(), x[edge.j].data());
+  }
+  if (edges.empty()) return report;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options(o), &problem, &summary);
+  fill_report(summary, &report);
+  for (std::size_t k = 0; k < nodes->size(); ++k) {
+    const Sim3Transform S = sim3_from_params(x[k].data());
+    (*nodes)[k].T_w_b = S.T_target_source;
+    (*nodes)[k].scale = S.scale;
   }
   return report;
 }

@@ -1,5 +1,5 @@
 // Pose-graph optimisation after a loop closure: 4-DoF (x, y, z, yaw) for visual-inertial maps,
-// whose roll and pitch are observable from gravity, and 6-DoF SE(3) for visual-only maps.
+// 6-DoF SE(3) for metric visual-only maps, 7-DoF Sim(3) for monocular visual-only maps.
 #pragma once
 
 #include <Eigen/Core>
@@ -12,6 +12,7 @@ namespace geoflow {
 
 struct PoseGraphNode {
   SE3 T_w_b;
+  double scale = 1.0;  // 7-DoF only: p_w = scale R_w_b p_b + t_w_b (the keyframe's map scale)
   bool fixed = false;
 };
 
@@ -24,6 +25,9 @@ struct PoseGraphEdge {
   SE3 T_i_j;
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Identity();
   bool loop = false;
+  // 7-DoF only: the relative scale s_j / s_i and its information (log-scale units).
+  double scale_i_j = 1.0;
+  double scale_information = 1.0;
 };
 
 struct PoseGraphOptions {
@@ -61,6 +65,14 @@ PoseGraphReport optimize_pose_graph_6dof(std::vector<PoseGraphNode>* nodes,
 // residuals follow PoseGraph4DofFactor, with the roll/pitch of node i taken from its current
 // estimate; the 4x4 information is the 6x6 one restricted to [rho, yaw about world z].
 PoseGraphReport optimize_pose_graph_4dof(std::vector<PoseGraphNode>* nodes,
+                                         const std::vector<PoseGraphEdge>& edges,
+                                         const PoseGraphOptions& options = PoseGraphOptions());
+
+// 7-DoF graph: nodes are Sim(3) poses (T_w_b, scale), edges Sim(3) relative poses
+// S_i_j = S_w_i^-1 S_w_j (T_i_j's translation in node i's scaled units, scale_i_j = s_j / s_i)
+// (make_sim3_pose_graph_factor), so a loop can correct scale drift. Writes poses and scales into
+// *nodes; gauge and errors as optimize_pose_graph_6dof (a fixed node keeps its scale too).
+PoseGraphReport optimize_pose_graph_7dof(std::vector<PoseGraphNode>* nodes,
                                          const std::vector<PoseGraphEdge>& edges,
                                          const PoseGraphOptions& options = PoseGraphOptions());
 
