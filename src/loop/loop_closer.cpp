@@ -83,12 +83,15 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
   ++stats_.queries;
   if (!consistent.empty()) ++stats_.detected;
 
-  // Verification, best candidate first; the map is read under the lock.
+  // Verification, best candidate first; the map is read under the lock. Without observable
+  // scale the loop is a Sim(3).
+  const bool sim3 = !options_.metric_scale && !inertial;
   for (const PlaceCandidate& c : consistent) {
     if (result.verified >= options_.max_verifications) break;
     std::lock_guard<std::mutex> lock(map_->update_mutex());
     if (map_->keyframe(c.keyframe) == nullptr || map_->keyframe(c.keyframe)->bad) continue;
-    result.verification = verifier_.verify_keyframe(*map_, id, c.keyframe);
+    result.verification = sim3 ? verifier_.verify_keyframe_sim3(*map_, id, c.keyframe)
+                               : verifier_.verify_keyframe(*map_, id, c.keyframe);
     ++result.verified;
     if (result.verification.accepted) break;
   }
@@ -106,9 +109,11 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
   loop.query = id;
   loop.candidate = result.verification.candidate;
   loop.T_w_query = result.verification.T_w_b;
+  loop.scale = result.verification.scale;
   loop.matches = result.verification.matches;
   LoopCorrectionOptions correction = options_.correction;
   correction.four_dof = inertial;
+  correction.seven_dof = sim3;
   const auto corr_start = std::chrono::steady_clock::now();
   result.correction = correct_loop(map_, loop, correction);
   result.correction_ms = ms_since(corr_start);
@@ -130,9 +135,9 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
   last_loop_keyframe_ = id;
   consistency_.reset();
   spdlog::info(
-      "loop: keyframe {} closed on keyframe {}: {} inliers, correction {:.3f} m ({} keyframes, {} fused points), "
-      "query {:.1f} ms, correction {:.1f} ms, global BA {:.1f} ms",
-      id, loop.candidate, result.verification.num_inliers, result.correction.query_correction_m,
+      "loop: keyframe {} closed on keyframe {}: {} inliers, correction {:.3f} m, scale {:.3f} ({} keyframes, {} "
+      "fused points), query {:.1f} ms, correction {:.1f} ms, global BA {:.1f} ms",
+      id, loop.candidate, result.verification.num_inliers, result.correction.query_correction_m, loop.scale,
       result.correction.keyframes, result.correction.points_fused, result.query_ms, result.correction_ms,
       result.global_ba_ms);
   return result;

@@ -34,8 +34,12 @@ struct LoopCloserOptions {
   // After an accepted loop, this many keyframes are not queried (they see the loop area already).
   int keyframes_after_loop = 10;
   int direct_index_levels_up = kDefaultDirectIndexLevelsUp;  // at most levels - 2 of the vocabulary
+  // Whether the map's scale is observable without the IMU (depth or overlapping cameras). False
+  // for a monocular camera: loops are then verified with a Sim(3) (verify_keyframe_sim3) and
+  // corrected by the 7-DoF graph, except once the map is IMU-initialised (`inertial`).
+  bool metric_scale = true;
   LoopVerifierOptions verifier;
-  LoopCorrectionOptions correction;  // four_dof is set per call from `inertial`
+  LoopCorrectionOptions correction;  // four_dof and seven_dof are set per call
   bool global_ba = true;
   BaOptions global_ba_options;
 };
@@ -77,9 +81,10 @@ class LoopCloser {
 
   // Loop closing for keyframe `id` of the map (after its local mapping): computes its
   // descriptors, queries the database, checks consistency, verifies the best candidates and,
-  // on acceptance, corrects the loop (4-DoF pose graph when `inertial`, else 6-DoF) and runs
-  // global BA (with the IMU when `inertial`); then adds the keyframe to the database. Locks the
-  // map's update mutex for each step that reads or writes it. Unknown or bad ids: not queried.
+  // on acceptance, corrects the loop (4-DoF pose graph when `inertial`, else 6-DoF, or Sim(3)
+  // verification and 7-DoF when !metric_scale) and runs global BA (with the IMU when
+  // `inertial`); then adds the keyframe to the database. Locks the map's update mutex for each
+  // step that reads or writes it. Unknown or bad ids: not queried.
   LoopQueryResult process_keyframe(KeyFrameId id, bool inertial);
 
   // Continues in another (new) map: database and consistency state are cleared.

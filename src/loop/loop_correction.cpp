@@ -9,6 +9,7 @@
 #include <string>
 #include <utility>
 
+#include "backend/sim3_algebra.h"
 #include "common/error.h"
 
 namespace geoflow {
@@ -22,6 +23,21 @@ SE3 yaw_only_correction(const SE3& C, const SE3& from, const SE3& to) {
   const double yaw = std::atan2(R(1, 0) - R(0, 1), R(0, 0) + R(1, 1));
   const Eigen::Matrix3d Rz = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   return SE3(Rz, to.translation() - Rz * from.translation());
+}
+
+Sim3Transform sim3_of(const PoseGraphNode& n) { return sim3_from_se3(n.T_w_b, n.scale); }
+
+// The edge i -> j that the nodes' current Sim(3) poses satisfy exactly (scale 1 for SE(3) nodes).
+PoseGraphEdge edge_between(const std::vector<PoseGraphNode>& nodes, int i, int j, const Matrix6d& information) {
+  const Sim3Transform S_i_j =
+      compose(inverse(sim3_of(nodes[static_cast<std::size_t>(i)])), sim3_of(nodes[static_cast<std::size_t>(j)]));
+  PoseGraphEdge e;
+  e.i = i;
+  e.j = j;
+  e.T_i_j = S_i_j.T_target_source;
+  e.scale_i_j = S_i_j.scale;
+  e.information = information;
+  return e;
 }
 
 }  // namespace
@@ -45,9 +61,19 @@ LoopCorrectionReport correct_loop(Map* map, const LoopConstraint& loop, const Lo
     for (std::size_t i = 0; i < ids.size(); ++i) index[ids[i]] = static_cast<int>(i);
     for (KeyFrameId id : ids) before.push_back(map->keyframe(id)->T_w_b);
 
-    SE3 C = loop.T_w_query * query->T_w_b.inverse();
-    if (options.four_dof) C = yaw_only_correction(C, query->T_w_b, loop.T_w_query);
-    report.query_correction_m = ((C * query->T_w_b).translation() - query->T_w_b.translation()).norm();
+    // The world correction of the query's neighbourhood.
+    Sim3Transform C;
+    if (options.seven_dof) {
+      if (!(loop.scale > 0.0) || !std::isfinite(loop.scale)) {
+        throw Error("correct_loop: loop scale " + std::to_string(loop.scale) + " is not finite and > 0");
+      }
+      C = compose(sim3_from_se3(loop.T_w_query, loop.scale), sim3_from_se3(query->T_w_b.inverse()));
+    } else {
+      SE3 C_rigid = loop.T_w_query * query->T_w_b.inverse();
+      if (options.four_dof) C_rigid = yaw_only_correction(C_rigid, query->T_w_b, loop.T_w_query);
+      C = sim3_from_se3(C_rigid);
+    }
+    report.query_correction_m = (C.apply(query->T_w_b.translation()) - query->T_w_b.translation()).norm();
 
     std::set<KeyFrameId> neighbourhood = {loop.query};
     for (const auto& [id, shared] : map->covisible_keyframes(loop.query, options.neighbourhood_min_shared)) {
@@ -60,7 +86,13 @@ LoopCorrectionReport correct_loop(Map* map, const LoopConstraint& loop, const Lo
     nodes.resize(ids.size());
     for (std::size_t i = 0; i < ids.size(); ++i) {
       const KeyFrame& kf = *map->keyframe(ids[i]);
-      nodes[i].T_w_b = neighbourhood.count(ids[i]) ? C * kf.T_w_b : kf.T_w_b;
+      if (neighbourhood.count(ids[i])) {
+        const Sim3Transform corrected = compose(C, sim3_from_se3(kf.T_w_b));
+        nodes[i].T_w_b = corrected.T_target_source;
+        nodes[i].scale = corrected.scale;
+      } else {
+        nodes[i].T_w_b = kf.T_w_b;
+      }
       nodes[i].fixed = kf.fixed || ids[i] == loop.candidate || ids[i] == first;
     }
 
@@ -92,12 +124,7 @@ LoopCorrectionReport correct_loop(Map* map, const LoopConstraint& loop, const Lo
     // them.
     const int c = index.at(loop.candidate);
     for (KeyFrameId id : neighbourhood) {
-      const int j = index.at(id);
-      PoseGraphEdge e;
-      e.i = c;
-      e.j = j;
-      e.T_i_j = nodes[static_cast<std::size_t>(c)].T_w_b.inverse() * nodes[static_cast<std::size_t>(j)].T_w_b;
-      e.information = options.loop_weight * Eigen::Matrix<double, 6, 6>::Identity();
+      PoseGraphEdge e = edge_between(nodes, c, index.at(id), options.loop_weight * Matrix6d::Identity());
       e.loop = true;
       edges.push_back(e);
       ++report.loop_edges;
@@ -105,20 +132,25 @@ LoopCorrectionReport correct_loop(Map* map, const LoopConstraint& loop, const Lo
     report.keyframes = static_cast<int>(nodes.size());
   }
 
-  report.pose_graph = options.four_dof ? optimize_pose_graph_4dof(&nodes, edges, options.pose_graph)
-                                       : optimize_pose_graph_6dof(&nodes, edges, options.pose_graph);
+  report.pose_graph = options.seven_dof  ? optimize_pose_graph_7dof(&nodes, edges, options.pose_graph)
+                       : options.four_dof ? optimize_pose_graph_4dof(&nodes, edges, options.pose_graph)
+                                          : optimize_pose_graph_6dof(&nodes, edges, options.pose_graph);
 
   std::lock_guard<std::mutex> lock(map->update_mutex());
   // Per keyframe, the world correction the graph found; applied to the current state so that a
   // refinement made meanwhile is kept.
-  std::map<KeyFrameId, SE3> correction;
+  // A Sim(3) for seven_dof (the keyframe's points scale about it), else rigid.
+  std::map<KeyFrameId, Sim3Transform> correction;
+  report.min_scale = report.max_scale = 1.0;
   for (std::size_t i = 0; i < ids.size(); ++i) {
     KeyFrame* kf = map->keyframe(ids[i]);
     if (kf == nullptr || kf->bad) continue;
-    const SE3 C = nodes[i].T_w_b * before[i].inverse();
+    const Sim3Transform C = compose(sim3_of(nodes[i]), inverse(sim3_from_se3(before[i])));
     correction[ids[i]] = C;
-    kf->T_w_b = C * kf->T_w_b;
-    kf->v_w = C.rotation() * kf->v_w;  // 4-DoF: the yaw change only
+    kf->T_w_b = compose(C, sim3_from_se3(kf->T_w_b)).T_target_source;
+    kf->v_w = C.scale * (C.T_target_source.quaternion() * kf->v_w);  // 4-DoF: the yaw change only
+    report.min_scale = std::min(report.min_scale, C.scale);
+    report.max_scale = std::max(report.max_scale, C.scale);
     report.max_keyframe_shift_m =
         std::max(report.max_keyframe_shift_m, (nodes[i].T_w_b.translation() - before[i].translation()).norm());
   }
@@ -133,7 +165,7 @@ LoopCorrectionReport correct_loop(Map* map, const LoopConstraint& loop, const Lo
       }
     }
     if (it == correction.end()) continue;
-    p->P_w = it->second * p->P_w;
+    p->P_w = it->second.apply(p->P_w);
     ++report.points_moved;
   }
   // Fusion: the query's keypoints that the verifier matched with old points take the old point.

@@ -1,6 +1,6 @@
 // Loop correction (ORB-SLAM3 style): the verified pose of the query keyframe corrects its
-// covisible neighbourhood, a 4-DoF (visual-inertial) or 6-DoF pose graph spreads the correction
-// over the whole map, points and velocities follow their keyframes, and duplicate points fuse.
+// covisible neighbourhood, a 4-DoF (visual-inertial), 6-DoF or 7-DoF Sim(3) (monocular) pose
+// graph spreads it over the whole map, points and velocities follow, and duplicate points fuse.
 #pragma once
 
 #include <cstdint>
@@ -16,6 +16,10 @@ namespace geoflow {
 struct LoopCorrectionOptions {
   // 4-DoF (x, y, z, yaw: gravity fixes roll and pitch of a visual-inertial map) or 6-DoF.
   bool four_dof = true;
+  // 7-DoF Sim(3) graph with the loop's scale (LoopConstraint::scale), for maps whose scale is
+  // not observable (monocular, visual-only); overrides four_dof. Each keyframe then gets a
+  // scale too: the points it made move with it and scale about it.
+  bool seven_dof = false;
   // The query's neighbourhood, corrected directly: keyframes sharing this many points with it.
   int neighbourhood_min_shared = 15;
   // Odometry edges: consecutive keyframes (the previous/next chain) and keyframe pairs sharing
@@ -33,6 +37,9 @@ struct LoopConstraint {
   KeyFrameId query = kNoKeyFrame;
   KeyFrameId candidate = kNoKeyFrame;
   SE3 T_w_query;                   // the corrected pose of the query
+  // Sim(3) loops (verify_keyframe_sim3): distances around the query grow by this factor (its
+  // map scale relative to the candidate's); used by seven_dof only.
+  double scale = 1.0;
   std::vector<LoopMatch> matches;  // query keypoint (camera, keypoint) <-> old map point
 };
 
@@ -46,6 +53,8 @@ struct LoopCorrectionReport {
   int points_fused = 0;          // query points replaced by old ones (Map::replace_point)
   int observations_added = 0;    // query keypoints without a point that got the old one
   double query_correction_m = 0.0;  // translation of the query's correction
+  double min_scale = 1.0;           // seven_dof: the smallest and largest keyframe scale applied
+  double max_scale = 1.0;
   double max_keyframe_shift_m = 0.0;
   PoseGraphReport pose_graph;
   double seconds = 0.0;

@@ -1,6 +1,6 @@
 // Geometric verification of a place candidate for loop closure and relocalization: descriptor
-// matches pooled over all query cameras, multi-camera PnP RANSAC, motion-only BA, guided
-// matching by projection of the candidate's local map, BA again, and the inlier test gamma.
+// matches pooled over all query cameras, multi-camera PnP RANSAC (or, for a monocular map, a
+// Sim(3) between the keyframes' points), motion-only BA, guided matching, BA again, gamma.
 #pragma once
 
 #include <string>
@@ -12,6 +12,7 @@
 #include "geometry/se3.h"
 #include "loop/multi_camera_pnp.h"
 #include "loop/projection_search.h"
+#include "loop/sim3_solver.h"
 #include "map/map.h"
 
 namespace geoflow {
@@ -34,6 +35,9 @@ struct LoopVerifierOptions {
   // (ORB-SLAM: 60 deg).
   double max_view_angle_rad = 60.0 * 3.14159265358979323846 / 180.0;
   MultiCameraPnpOptions pnp;
+  // Monocular maps (verify_keyframe_sim3): the Sim(3) solver's options (its scale_factor, too,
+  // is replaced by the query features' own).
+  Sim3SolverOptions sim3;
   BaOptions ba;  // motion-only BA (its scale_factor is replaced by the query features' own)
 };
 
@@ -42,11 +46,14 @@ struct LoopVerification {
   bool accepted = false;
   KeyFrameId candidate = kNoKeyFrame;
   SE3 T_w_b;                            // the query body pose in the map (when PnP succeeded)
+  // verify_keyframe_sim3: the query's map scale relative to the candidate's (distances around
+  // the query are multiplied by it when the loop is corrected); 1 for PnP verification.
+  double scale = 1.0;
   int num_inliers = 0;                  // after the final BA
   std::vector<int> inliers_per_camera;  // one per query camera
   std::vector<LoopMatch> matches;       // the final inliers, by camera then keypoint
   int num_descriptor_matches = 0;       // BoW-guided matches before PnP
-  int num_pnp_inliers = 0;
+  int num_pnp_inliers = 0;              // PnP, or Sim(3) solver inliers (verify_keyframe_sim3)
   int num_projection_matches = 0;  // added by guided matching
   double seconds = 0.0;            // wall time of the verification
   std::string reason;              // why it was rejected (empty when accepted)
@@ -66,6 +73,13 @@ class LoopVerifier {
   // excludes the query). Throws Error for unknown keyframes or a camera count unlike the rig's.
   LoopVerification verify_keyframe(const Map& map, KeyFrameId query, KeyFrameId candidate) const;
 
+  // Loop closure in a map whose scale is not observable (monocular, visual-only): BoW matches
+  // between the query keyframe's and the candidate keyframe's map points give a Sim(3) (RANSAC,
+  // reprojection inliers in both keyframes, refinement), which places the query next to the
+  // candidate and sets `scale`; then motion-only BA, guided matching of the candidate's local
+  // map, BA and gamma as verify_keyframe. Throws as verify_keyframe.
+  LoopVerification verify_keyframe_sim3(const Map& map, KeyFrameId query, KeyFrameId candidate) const;
+
   // Relocalization: a frame's per-camera features (one per rig camera; each camera with
   // features needs its vocabulary direct index, global.bow_features, e.g. from
   // transform_and_unify) against keyframe `candidate`.
@@ -75,6 +89,12 @@ class LoopVerifier {
  private:
   LoopVerification verify(const Map& map, const std::vector<const FeatureSet*>& query, KeyFrameId candidate,
                           KeyFrameId exclude) const;
+  // From a first pose and its matches: motion-only BA, guided matching of the local map's
+  // points, BA again; fills out's matches, inliers and pose. Returns the rejection reason
+  // (empty when gamma is reached).
+  std::string refine_and_extend(const Map& map, const std::vector<const FeatureSet*>& query,
+                                const std::vector<KeyFrameId>& local, const SE3& T_w_b,
+                                std::vector<LoopMatch> current, LoopVerification* out) const;
 
   const FeatureFrontend& frontend_;
   const Rig& rig_;
