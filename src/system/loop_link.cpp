@@ -59,7 +59,7 @@ LoopCloserOptions loop_closer_options(const SystemConfig& config, const SensorSe
 
 std::unique_ptr<LoopLink> LoopLink::create(const SystemConfig& config, const SensorSetup& setup, bool deterministic,
                                            std::shared_ptr<const Rig> rig, const FeatureFrontend& frontend, Map* map,
-                                           MappingLink* mapping) {
+                                           MappingLink* mapping, std::shared_ptr<const Vocabulary> vocabulary) {
   if (!config.loop.enabled) return nullptr;
   if (config.loop.vocabulary.empty()) {
     spdlog::warn(
@@ -67,7 +67,7 @@ std::unique_ptr<LoopLink> LoopLink::create(const SystemConfig& config, const Sen
         "docs/vocabulary.md for how to train or convert one)");
     return nullptr;
   }
-  auto vocabulary = std::make_shared<const Vocabulary>(load_vocabulary(config.loop.vocabulary));
+  if (!vocabulary) vocabulary = std::make_shared<const Vocabulary>(load_vocabulary(config.loop.vocabulary));
   spdlog::info("loop: vocabulary {} (k {}, L {}, {} words)", config.loop.vocabulary, vocabulary->branching(),
                vocabulary->levels(), vocabulary->num_words());
   const LoopCloserOptions options = loop_closer_options(config, setup, *rig, deterministic);

@@ -26,10 +26,11 @@ class LoopLink {
  public:
   // Null when loop closure is off: loop.enabled false, or no loop.vocabulary (a warning says
   // so). Throws InputError for a vocabulary file that cannot be read. rig, frontend, map and
-  // mapping must outlive the link.
+  // mapping must outlive the link. `vocabulary`: loop.vocabulary already loaded (null: load it).
   static std::unique_ptr<LoopLink> create(const SystemConfig& config, const SensorSetup& setup, bool deterministic,
                                           std::shared_ptr<const Rig> rig, const FeatureFrontend& frontend, Map* map,
-                                          MappingLink* mapping);
+                                          MappingLink* mapping,
+                                          std::shared_ptr<const Vocabulary> vocabulary = nullptr);
   ~LoopLink();
   LoopLink(const LoopLink&) = delete;
   LoopLink& operator=(const LoopLink&) = delete;

@@ -151,6 +151,21 @@ void MappingLink::switch_map(Map* map) {
   events_.emplace_back();
 }
 
+void MappingLink::continue_in_map(Map* map, std::size_t map_index, bool metric, bool imu_initialized) {
+  if (map == nullptr) throw Error("mapping link: null map");
+  if (map_index >= events_.size()) throw Error("mapping link: no map " + std::to_string(map_index));
+  stop();
+  processed_before_ += static_cast<std::size_t>(seen_processed_);
+  seen_processed_ = 0;
+  mapper_.reset();
+  map_ = map;
+  events_.resize(map_index + 1);
+  make_mapper(metric);
+  mapper_->set_imu_initialized(imu_initialized);
+}
+
+void MappingLink::hold_initializer(bool held) { initializer_adapter_->set_held(held); }
+
 std::size_t MappingLink::keyframes_processed() const {
   return processed_before_ + static_cast<std::size_t>(seen_processed_);
 }

@@ -68,6 +68,12 @@ class MappingLink {
   void stop();
   // Continues with a new, empty map (after stop()).
   void switch_map(Map* map);
+  // Continues in a map that already has keyframes (a loaded map, or an older map a newer one
+  // was merged into) as map `map_index`: the maps after it are dropped from the IMU events
+  // (their records were moved into it). metric / imu_initialized: what the map is.
+  void continue_in_map(Map* map, std::size_t map_index, bool metric, bool imu_initialized);
+  // While held, the initializer declines every frame.
+  void hold_initializer(bool held);
   // Events of every map so far (index = map index).
   const std::vector<std::vector<ImuInitializationEvent>>& imu_events_per_map();
 

@@ -20,6 +20,7 @@ void MotionInitializerAdapter::reset() {
 
 bool MotionInitializerAdapter::initialize(const MultiFrame& input, Frame* frame, Map* map, bool* imu_initialized) {
   *imu_initialized = false;  // the local mapper's visual-inertial initialisation follows
+  if (held_) return false;
   InitializationResult result;
   {
     std::lock_guard<std::mutex> lock(map->update_mutex());

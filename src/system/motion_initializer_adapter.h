@@ -22,11 +22,14 @@ class MotionInitializerAdapter : public TrackerInitializer {
   // The keyframes of the last successful initialisation (time order) and whether it was metric.
   const std::vector<KeyFrameId>& keyframes() const { return keyframes_; }
   bool metric() const { return metric_; }
+  // While held, initialize() declines every frame (a loaded map is waiting for relocalization).
+  void set_held(bool held) { held_ = held; }
 
  private:
   Initializer initializer_;
   std::vector<KeyFrameId> keyframes_;
   bool metric_ = false;
+  bool held_ = false;
   std::string last_status_;  // logged when it changes
 };
 

@@ -66,6 +66,19 @@ nlohmann::json to_json(const RunStats& stats) {
                {"query_ms", timing_json(l.query_ms.summary())},
                {"correction_ms", timing_json(l.correction_ms.summary())},
                {"global_ba_ms", timing_json(l.global_ba_ms.summary())}};
+  const SessionRunStats& m = stats.sessions;
+  j["sessions"] = {{"relocalization_active", m.relocalization_active},
+                   {"loaded_map", m.loaded_map},
+                   {"loaded_keyframes", m.loaded_keyframes},
+                   {"relocalization_attempts", m.relocalization_attempts},
+                   {"relocalization_successes", m.relocalization_successes},
+                   {"relocalization_ms", timing_json(m.relocalization_ms.summary())},
+                   {"relocalized_into_loaded_map", m.relocalized_into_loaded_map},
+                   {"first_relocalization_s", m.first_relocalization_s},
+                   {"merge_attempts", m.merge_attempts},
+                   {"merges", m.merges},
+                   {"merge_query_ms", timing_json(m.merge_query_ms.summary())},
+                   {"merge_ms", timing_json(m.merge_ms.summary())}};
   return j;
 }
 
@@ -91,6 +104,18 @@ std::string format_summary(const RunStats& stats) {
                   stats.loop.queries, stats.loop.detected, stats.loop.accepted, stats.loop.rejected,
                   stats.loop.query_ms.summary().median, stats.loop.correction_ms.summary().mean,
                   stats.loop.global_ba_ms.summary().mean);
+    text += buffer;
+  }
+  const SessionRunStats& m = stats.sessions;
+  if (m.loaded_map || m.relocalization_attempts > 0 || m.merges > 0) {
+    std::snprintf(buffer, sizeof(buffer),
+                  "sessions: %s%zu of %zu relocalizations succeeded (%.1f ms mean per attempt), %zu merges "
+                  "(%.0f ms mean)\n",
+                  m.loaded_map ? (m.relocalized_into_loaded_map ? "relocalized into the loaded map; "
+                                                                : "never relocalized into the loaded map; ")
+                               : "",
+                  m.relocalization_successes, m.relocalization_attempts, m.relocalization_ms.summary().mean, m.merges,
+                  m.merge_ms.summary().mean);
     text += buffer;
   }
   for (std::size_t k = 0; k < stats.camera_names.size() && k < stats.tracked_features.size(); ++k) {

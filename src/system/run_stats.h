@@ -32,6 +32,22 @@ struct LoopRunStats {
   Series global_ba_ms;        // per accepted loop with global BA
 };
 
+// Relocalization inside a run (after a tracking loss, into a loaded map) and map merges.
+struct SessionRunStats {
+  bool relocalization_active = false;  // a vocabulary was loaded
+  bool loaded_map = false;             // the run continued a saved map
+  std::size_t loaded_keyframes = 0;    // keyframes of the loaded map at the start
+  std::size_t relocalization_attempts = 0;
+  std::size_t relocalization_successes = 0;
+  Series relocalization_ms;             // per attempt: query, verification, database upkeep
+  bool relocalized_into_loaded_map = false;
+  double first_relocalization_s = -1.0;  // dataset time from the first frame to it (-1: none)
+  std::size_t merge_attempts = 0;        // keyframes of a newer map queried against older ones
+  std::size_t merges = 0;
+  Series merge_query_ms;                 // per merge attempt
+  Series merge_ms;                       // per merge: transform, fusion, seam BA
+};
+
 struct RunStats {
   std::string mode;                  // sensor mode, e.g. "3-camera-inertial"
   bool deterministic = true;
@@ -58,6 +74,7 @@ struct RunStats {
   std::map<std::string, std::size_t> status_counts;  // frames per tracking status
   std::map<std::string, std::size_t> keyframe_reasons;  // keyframes inserted, by the policy rule that fired
   LoopRunStats loop;
+  SessionRunStats sessions;
 
   double frames_per_second() const { return wall_s > 0.0 ? static_cast<double>(frames) / wall_s : 0.0; }
 };
@@ -68,7 +85,10 @@ struct RunStats {
 // ms_per_frame (= stages.frame), tracked_features[] and tracked_points[] of
 // {camera, mean, median, p95, min, max}, status_counts.<status>, keyframe_reasons.<rule>,
 // loop.{active, queries, detected, accepted, rejected} and loop.{query_ms, correction_ms,
-// global_ba_ms}.{count,mean_ms,median_ms,p95_ms,max_ms,total_ms}.
+// global_ba_ms}.{count,mean_ms,median_ms,p95_ms,max_ms,total_ms}, sessions.{relocalization_active,
+// loaded_map, loaded_keyframes, relocalization_attempts, relocalization_successes,
+// relocalized_into_loaded_map, first_relocalization_s, merge_attempts, merges} and
+// sessions.{relocalization_ms, merge_query_ms, merge_ms}.{count,mean_ms,...}.
 nlohmann::json to_json(const RunStats& stats);
 
 // The summary printed at the end of `geoflow run`: frames, keyframes, points, losses, ms/frame.

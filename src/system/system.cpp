@@ -9,12 +9,8 @@
 #include "features/orb/orb_frontend.h"
 #include "imu/imu_propagation.h"
 #include "map/map.h"
-#include "system/frame_record.h"
 #include "system/frontend_options.h"
-#include "system/loop_link.h"
-#include "system/mapping_link.h"
-#include "system/timing_stats.h"
-#include "tracking/tracker.h"
+#include "system/system_impl.h"
 #include "tracking/tracking_options.h"
 
 namespace geoflow {
@@ -54,58 +50,11 @@ std::string status_name(TrackingState state) {
 
 }  // namespace
 
-struct System::Impl {
-  SystemConfig config;
-  SystemSensors sensors;
-  SensorSetup setup;
-  std::shared_ptr<const Rig> rig;
-  ImuNoise noise;
-  bool deterministic = true;
-  std::unique_ptr<FeatureFrontend> frontend;
-  std::vector<std::unique_ptr<Map>> maps;  // the current one is the last
-  std::vector<SE3> maps_to_output;         // each map's world frame in the first map's (as tracked)
-  struct MapTie {
-    bool tied = false;
-    std::size_t record = 0;
-    SE3 pose;  // that record's pose in the output frame
-  };
-  std::vector<MapTie> ties;                // per map: how a map after a loss joins the trajectory
-  std::unique_ptr<MappingLink> mapping;
-  std::unique_ptr<Tracker> tracker;
-  std::unique_ptr<LoopLink> loop;  // null when loop closure is off; destroyed before mapping
-
-  std::vector<FrameRecord> records;
-  RunStats stats;
-  TrackingState last_state = TrackingState::kNotInitialized;
-  bool was_tracking = false;
-  bool need_map_alignment = false;  // a new map's first pose is to be tied to the last output pose
-  SE3 last_output_pose;
-  bool has_last_output_pose = false;
-  // The last IMU-initialised state in the output frame (gravity -z) and the IMU since, to carry
-  // the trajectory across frames without a map after a loss.
-  struct Coast {
-    bool valid = false;
-    int64_t t_ns = 0;
-    NavState state;
-    ImuBias bias;
-    ImuSamples imu;  // samples after t_ns
-  } coast;
-  // The output pose at t_ns: the coast state propagated there when possible, else the last pose.
-  SE3 output_pose_at(int64_t t_ns) const;
-  Stopwatch clock;
-  bool started = false;
-  bool finished = false;
-  std::string last_status = "not_initialized";
-  mutable std::size_t shown_keyframes = 0;  // the progress line's last counts
-  mutable std::size_t shown_points = 0;
-
-  Map* map() { return maps.back().get(); }
-  void start_new_map();
-  FrameEstimate process(const MultiFrame& frame);
-};
-
-System::System(const SystemSensors& sensors, const SystemConfig& config) : impl_(std::make_unique<Impl>()) {
+System::System(const SystemSensors& sensors, const SystemConfig& config, const SessionOptions& sessions)
+    : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
+  if (sessions.relocalization_patience_frames < 0) throw Error("system: relocalization patience must be >= 0 frames");
+  s.sessions = sessions;
   validate_system_config(config);
   if (config.features.frontend != "orb") {
     throw Error("system: features.frontend '" + config.features.frontend + "' is not available (only orb)");
@@ -120,6 +69,7 @@ System::System(const SystemSensors& sensors, const SystemConfig& config) : impl_
 
   s.maps.push_back(std::make_unique<Map>());
   s.maps.back()->set_rig(s.rig);
+  s.map_inertial.push_back(false);
   s.maps_to_output.push_back(SE3());
   s.ties.emplace_back();
 
@@ -135,7 +85,10 @@ System::System(const SystemSensors& sensors, const SystemConfig& config) : impl_
   tracking.max_tracks_per_camera = config.tracking.max_tracks_per_camera;
   if (s.deterministic) tracking.threads = 1;  // one thread: nothing depends on scheduling
   s.tracker = std::make_unique<Tracker>(*s.rig, *s.frontend, tracking, s.noise, s.map(), s.mapping->initializer());
-  s.loop = LoopLink::create(config, s.setup, s.deterministic, s.rig, *s.frontend, s.map(), s.mapping.get());
+  s.load_place_vocabulary();
+  s.loop = LoopLink::create(config, s.setup, s.deterministic, s.rig, *s.frontend, s.map(), s.mapping.get(),
+                            s.vocabulary);
+  s.set_up_relocalization();
   s.stats.loop.active = s.loop != nullptr;
 
   s.stats.mode = s.setup.mode_name();
@@ -145,6 +98,13 @@ System::System(const SystemSensors& sensors, const SystemConfig& config) : impl_
   s.stats.tracked_points.resize(s.rig->size());
   s.stats.maps = 1;
   for (const std::string& name : stage_names()) s.stats.stage_ms[name];
+  s.stats.sessions.relocalization_active = s.relocalizer != nullptr;
+}
+
+System::System(const SystemSensors& sensors, const SystemConfig& config, std::unique_ptr<Map> loaded_map,
+               const SessionOptions& sessions)
+    : System(sensors, config, sessions) {
+  impl_->adopt_loaded_map(std::move(loaded_map));
 }
 
 System::~System() {
@@ -152,8 +112,13 @@ System::~System() {
   if (impl_ && impl_->mapping) impl_->mapping->stop();
 }
 
-SE3 System::Impl::output_pose_at(int64_t t_ns) const {
-  if (!coast.valid || coast.imu.empty() || t_ns <= coast.t_ns) return last_output_pose;
+bool System::Impl::coast_state_at(int64_t t_ns, NavState* state) const {
+  if (!coast.valid) return false;
+  if (t_ns == coast.t_ns) {
+    *state = coast.state;
+    return true;
+  }
+  if (coast.imu.empty() || t_ns < coast.t_ns) return false;
   try {
     const Eigen::Vector3d g_w(0.0, 0.0, -config.imu.gravity_magnitude);
     ImuSamples samples;
@@ -161,17 +126,28 @@ SE3 System::Impl::output_pose_at(int64_t t_ns) const {
     samples.push_back(coast.imu.front());
     samples.front().t_ns = coast.t_ns;  // the rate at the start stands for the first interval
     samples.insert(samples.end(), coast.imu.begin(), coast.imu.end());
-    return propagate_imu(coast.state, coast.t_ns, coast.bias, samples, t_ns, g_w).T_w_b;
+    *state = propagate_imu(coast.state, coast.t_ns, coast.bias, samples, t_ns, g_w);
+    return true;
   } catch (const Error&) {
-    return last_output_pose;  // a gap in the IMU
+    return false;  // a gap in the IMU
   }
 }
 
+SE3 System::Impl::output_pose_at(int64_t t_ns) const {
+  NavState state;
+  return t_ns > coast.t_ns && coast_state_at(t_ns, &state) ? state.T_w_b : last_output_pose;
+}
+
 void System::Impl::start_new_map() {
+  awaiting_relocalization = false;
+  failed_relocalizations = 0;
+  mapping->hold_initializer(false);
   if (loop) loop->wait_until_idle();
   mapping->stop();
+  map_inertial.back() = mapping->imu_initialized();
   maps.push_back(std::make_unique<Map>());
   maps.back()->set_rig(rig);
+  map_inertial.push_back(false);
   maps_to_output.push_back(maps_to_output.back());
   ties.emplace_back();
   mapping->switch_map(map());
@@ -179,8 +155,13 @@ void System::Impl::start_new_map() {
   tracker->start_new_map(map());
   need_map_alignment = has_last_output_pose;
   ++stats.maps;
-  spdlog::warn("system: tracking lost for longer than {} s: starting map {}",
-               tracker->options().max_coast_s, maps.size() - 1);
+  if (has_last_output_pose) {
+    spdlog::warn("system: tracking lost for longer than {} s{}: starting map {}", tracker->options().max_coast_s,
+                 relocalizer ? " and relocalization failed" : "", maps.size() - 1);
+  } else {
+    spdlog::warn("system: no relocalization into the loaded map: starting map {} (merged once it is recognised)",
+                 maps.size() - 1);
+  }
 }
 
 FrameEstimate System::Impl::process(const MultiFrame& input) {
@@ -188,6 +169,7 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   if (!started) {
     clock.restart();
     started = true;
+    first_t_ns = input.t_ns;
   }
   if (input.images.size() != rig->size()) {
     throw Error("system: frame " + std::to_string(input.index) + " has " + std::to_string(input.images.size()) +
@@ -216,6 +198,15 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
       for (KeyFrameId id : ids) loop->on_keyframe(id);
     }
   }
+  if (coast.valid) {
+    for (const ImuSample& sample : in->imu) {
+      if (sample.t_ns > coast.t_ns && (coast.imu.empty() || sample.t_ns > coast.imu.back().t_ns)) coast.imu.push_back(sample);
+    }
+  }
+  remember_imu(in->imu, input.t_ns);
+  bool relocalized = false;
+  KeyFrameId relocalized_keyframe = kNoKeyFrame;
+  if (wants_relocalization(result.state)) relocalized = try_relocalization(&result, &relocalized_keyframe);
   const std::size_t map_index = maps.size() - 1;
   const bool has_pose = result.state == TrackingState::kTracking || result.state == TrackingState::kLost;
 
@@ -241,31 +232,41 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
 
   // Keyframes go to local mapping (inline, or queued for its thread in realtime mode).
   bool made_keyframe = false;
+  KeyFrameId made_id = kNoKeyFrame;
   double mapping_ms = 0.0, local_ba_ms = 0.0;
-  if (result.keyframe.make && result.state == TrackingState::kTracking) {
+  if (relocalized) {
+    made_keyframe = relocalized_keyframe != kNoKeyFrame;
+    if (made_keyframe) {
+      ++stats.keyframes_created;
+      ++stats.keyframe_reasons["relocalization"];
+    }
+  } else if (result.keyframe.make && result.state == TrackingState::kTracking) {
     const MappingLink::InsertReport report = mapping->insert_keyframe(result.frame);
     made_keyframe = report.inserted;
+    made_id = report.id;
     mapping_ms = report.mapping_ms;
     local_ba_ms = report.local_ba_ms;
     if (made_keyframe) {
+      imu_resume_at_next_keyframe = false;  // local mapping estimates its velocity
       if (loop) loop->on_keyframe(report.id);  // after its local mapping (deterministic)
       ++stats.keyframes_created;
       ++stats.keyframe_reasons[keyframe_reason_name(result.keyframe.reason)];
     }
   }
+  if (relocalized && relocalized_keyframe != kNoKeyFrame) {
+    record.reference = relocalized_keyframe;  // the keyframe made of this very frame
+    record.T_ref_b = SE3();
+  }
   record.keyframe = made_keyframe;
-  if (mapping->imu_initialized() && !tracker->imu_initialized()) tracker->set_imu_initialized(true);
+  if (!imu_resume_at_next_keyframe && mapping->imu_initialized() && !tracker->imu_initialized()) {
+    tracker->set_imu_initialized(true);
+  }
 
   // Losses: IMU coasting is inside the tracker; when it runs out, a new map.
   if (result.state == TrackingState::kLost && was_tracking) ++stats.tracking_losses;
   if (result.state == TrackingState::kTracking) was_tracking = true;
   if (result.state == TrackingState::kLost) was_tracking = false;
 
-  if (coast.valid) {
-    for (const ImuSample& sample : in->imu) {
-      if (sample.t_ns > coast.t_ns && (coast.imu.empty() || sample.t_ns > coast.imu.back().t_ns)) coast.imu.push_back(sample);
-    }
-  }
   if (has_pose && need_map_alignment) {
     // Tie the new map to the trajectory so far: its first pose continues the last output pose,
     // carried to this frame's time on the IMU.
@@ -289,14 +290,20 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
     }
   }
   records.push_back(record);
+  // A keyframe of a map started after a loss (or beside a loaded map) is queried against the
+  // map before it: verified, the two merge and tracking goes on in the merged map.
+  if (made_keyframe && !relocalized && maps.size() > 1) try_merge(result.frame, made_id);
 
-  if (result.state == TrackingState::kNeedsNewMap) start_new_map();
+  if (result.state == TrackingState::kNeedsNewMap ||
+      (awaiting_relocalization && result.state == TrackingState::kNotInitialized)) {
+    on_needs_new_map();
+  }
 
   // Statistics.
   ++stats.frames;
   if (has_pose) ++stats.frames_with_pose;
   if (result.state != TrackingState::kTracking && result.state != TrackingState::kNotInitialized) ++stats.frames_lost;
-  last_status = status_name(result.state);
+  last_status = awaiting_relocalization ? "relocalizing" : relocalized ? "relocalized" : status_name(result.state);
   ++stats.status_counts[last_status];
   stats.stage_ms["extraction"].add(result.timings.extraction_ms);
   stats.stage_ms["flow"].add(result.timings.flow_ms);
@@ -321,10 +328,10 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   estimate.index = input.index;
   estimate.t_ns = input.t_ns;
   estimate.has_pose = has_pose;
-  estimate.T_w_b = record.T_w_b;
+  estimate.T_w_b = records.back().T_w_b;
   estimate.status = last_status;
   estimate.keyframe = made_keyframe;
-  estimate.map_index = map_index;
+  estimate.map_index = records.back().map_index;
   return estimate;
 }
 
@@ -422,6 +429,7 @@ ProgressSnapshot System::progress() const {
 }
 
 const Map& System::current_map() const { return *impl_->maps.back(); }
+const Map& System::first_map() const { return *impl_->maps.front(); }
 std::size_t System::num_maps() const { return impl_->maps.size(); }
 
 const SensorSetup& System::setup() const { return impl_->setup; }

@@ -48,10 +48,25 @@ struct FrameEstimate {
   std::size_t map_index = 0;    // 0 for the first map, +1 for each new map after a loss
 };
 
+// How a run meets tracking losses and loaded maps (docs/multi_session.md).
+struct SessionOptions {
+  // Frames with features whose relocalization failed before a new map is started instead
+  // (0.5 s at 20 Hz; 0: map on its own at once and merge once recognised). Black frames do
+  // not count.
+  int relocalization_patience_frames = 10;
+};
+
 class System {
  public:
-  // Throws Error when the configuration is invalid or the rig unusable.
-  System(const SystemSensors& sensors, const SystemConfig& config);
+  // Throws Error when the configuration is invalid or the rig unusable, InputError for a
+  // loop.vocabulary that cannot be read. With a vocabulary, a tracking loss that outlasts the
+  // IMU coasting is first met by relocalization into the current map (docs/multi_session.md).
+  System(const SystemSensors& sensors, const SystemConfig& config, const SessionOptions& sessions = SessionOptions());
+  // A run that continues a saved map (load_map with this rig): it becomes map 0, the session
+  // relocalizes into it and extends it, or maps on its own and merges into it once a keyframe
+  // is verified against it. Needs loop.vocabulary (Error otherwise) and a map with keyframes.
+  System(const SystemSensors& sensors, const SystemConfig& config, std::unique_ptr<Map> loaded_map,
+         const SessionOptions& sessions = SessionOptions());
   ~System();
   System(const System&) = delete;
   System& operator=(const System&) = delete;
@@ -76,6 +91,8 @@ class System {
   // local mapping may run (realtime mode, before finish()).
   const Map& current_map() const;
   std::size_t num_maps() const;
+  // The first map: the loaded one when the run continues a saved map.
+  const Map& first_map() const;
   ProgressSnapshot progress() const;
   const SensorSetup& setup() const;
   const SystemConfig& config() const;
