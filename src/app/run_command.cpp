@@ -33,6 +33,8 @@ struct RunArguments {
   std::string out;
   std::string stats;
   std::string save_map;
+  std::string load_map;    // a saved map to continue (relocalize into, extend, merge with)
+  std::string vocabulary;  // replaces loop.vocabulary
   bool deterministic = false;
   bool pace = false;
   bool no_imu = false;
@@ -56,6 +58,12 @@ void run_pipeline(const RunArguments& args) {
           config->run.mode = "realtime";
         }
         if (args.no_imu) config->imu.use_imu = false;
+        if (!args.vocabulary.empty()) config->loop.vocabulary = args.vocabulary;
+        if (!args.load_map.empty() && config->loop.vocabulary.empty()) {
+          throw Error("run: --load-map " + args.load_map +
+                      " needs a vocabulary to relocalize into the map: --vocabulary FILE or loop.vocabulary in the "
+                      "config (docs/vocabulary.md)");
+        }
         if (args.pace && config->run.mode == "deterministic") {
           throw Error("run: --pace feeds frames at the sensor rate to the realtime threads; it does not go with deterministic mode");
         }
@@ -66,7 +74,17 @@ void run_pipeline(const RunArguments& args) {
   const std::vector<std::string>& notes = setup.notes;
   const std::size_t total = frames_to_run(*reader, args.max_frames, args.dataset);
 
-  System system(sensors, config);
+  std::unique_ptr<Map> loaded;
+  if (!args.load_map.empty()) {
+    // The map must have been built with this rig (load_map compares the calibration fingerprints).
+    loaded = load_map(args.load_map, sensors.rig);
+    if (loaded->num_keyframes() == 0) throw InputError(args.load_map, "the map has no keyframes");
+    std::fprintf(stderr, "run: continuing map %s (%zu keyframes, %zu points)\n", args.load_map.c_str(),
+                 loaded->num_keyframes(), loaded->num_points());
+  }
+  const std::unique_ptr<System> owned = loaded ? std::make_unique<System>(sensors, config, std::move(loaded))
+                                                : std::make_unique<System>(sensors, config);
+  System& system = *owned;
   std::fprintf(stderr, "run: %s (%s), %zu camera(s), %zu frames, mode %s, %s\n", args.dataset.c_str(),
                config.dataset.format.c_str(), sensors.rig.size(), total, system.setup().mode_name().c_str(),
                config.run.mode.c_str());
@@ -159,6 +177,11 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--stats", args->stats, "write timing and tracking statistics as JSON (docs/run.md)");
   cmd->add_option("--save-map", args->save_map,
                   "after the run, save the (last) map with the rig for geoflow localize (docs/localize.md)");
+  cmd->add_option("--load-map", args->load_map,
+                  "continue a saved map: relocalize into it, extend it, or map on its own and merge once it is "
+                  "recognised; the trajectory is in its frame (docs/multi_session.md; needs a vocabulary)");
+  cmd->add_option("--vocabulary", args->vocabulary,
+                  "place-recognition vocabulary (replaces loop.vocabulary): relocalization, loop closure, merging");
   cmd->add_flag("--deterministic", args->deterministic,
                 "run every stage in turn on this thread: bit-identical results run after run");
   cmd->add_flag("--pace", args->pace,
