@@ -57,6 +57,36 @@ void fill_report(const ceres::Solver::Summary& s, PoseGraphReport* r) {
   if (!s.IsSolutionUsable()) throw Error("pose graph optimisation failed: " + s.message);
 }
 
+// Builds and solves a graph of one `Params` block per node on `manifold` (fixed nodes and the
+// gauge node held), one cost function per edge from make_factor(edge index); loop edges get the
+// Cauchy kernel when configured. Leaves *x untouched when there are no edges.
+template <typename Params, typename MakeFactor>
+void solve_on_manifold(const std::vector<PoseGraphNode>& nodes,
+                       const std::vector<PoseGraphEdge>& edges, ceres::Manifold* manifold,
+                       const MakeFactor& make_factor, const PoseGraphOptions& o,
+                       std::vector<Params>* x, PoseGraphReport* report) {
+  std::unique_ptr<ceres::LossFunction> cauchy;
+  if (o.loop_cauchy_scale > 0.0) cauchy = std::make_unique<ceres::CauchyLoss>(o.loop_cauchy_scale);
+  ceres::Problem::Options popt;
+  popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  popt.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(popt);
+  for (std::size_t k = 0; k < nodes.size(); ++k) {
+    problem.AddParameterBlock((*x)[k].data(), static_cast<int>(Params::RowsAtCompileTime),
+                              manifold);
+    if (nodes[k].fixed || static_cast<int>(k) == report->gauge_node)
+      problem.SetParameterBlockConstant((*x)[k].data());
+  }
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    problem.AddResidualBlock(make_factor(e), edges[e].loop ? cauchy.get() : nullptr,
+                             (*x)[edges[e].i].data(), (*x)[edges[e].j].data());
+  }
+  if (edges.empty()) return;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options(o), &problem, &summary);
+  fill_report(summary, report);
+}
+
 }  // namespace
 
 PoseGraphEdge odometry_edge(const std::vector<PoseGraphNode>& nodes, int i, int j,
@@ -79,26 +109,11 @@ PoseGraphReport optimize_pose_graph_6dof(std::vector<PoseGraphNode>* nodes,
   for (std::size_t k = 0; k < nodes->size(); ++k) x[k] = pose_to_params((*nodes)[k].T_w_b);
 
   SE3Manifold manifold;
-  std::unique_ptr<ceres::LossFunction> cauchy;
-  if (o.loop_cauchy_scale > 0.0) cauchy = std::make_unique<ceres::CauchyLoss>(o.loop_cauchy_scale);
-  ceres::Problem::Options popt;
-  popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  popt.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(popt);
-  for (std::size_t k = 0; k < nodes->size(); ++k) {
-    problem.AddParameterBlock(x[k].data(), kPoseParamSize, &manifold);
-    if ((*nodes)[k].fixed || static_cast<int>(k) == report.gauge_node) {
-      problem.SetParameterBlockConstant(x[k].data());
-    }
-  }
-  for (const PoseGraphEdge& e : edges) {
-    problem.AddResidualBlock(new RelativePoseFactor(e.T_i_j, e.information),
-                             e.loop ? cauchy.get() : nullptr, x[e.i].data(), x[e.j].data());
-  }
+  solve_on_manifold(
+      *nodes, edges, &manifold,
+      [&](std::size_t e) { return new RelativePoseFactor(edges[e].T_i_j, edges[e].information); },
+      o, &x, &report);
   if (edges.empty()) return report;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options(o), &problem, &summary);
-  fill_report(summary, &report);
   for (std::size_t k = 0; k < nodes->size(); ++k) (*nodes)[k].T_w_b = pose_from_params(x[k].data());
   return report;
 }
@@ -160,37 +175,27 @@ PoseGraphReport optimize_pose_graph_7dof(std::vector<PoseGraphNode>* nodes,
   for (std::size_t k = 0; k < nodes->size(); ++k) {
     const PoseGraphNode& n = (*nodes)[k];
     if (!(n.scale > 0.0) || !std::isfinite(n.scale)) {
-      throw Error("pose graph: node " + std::to_string(k) + " has a scale that is not finite and > 0");
+      throw Error("pose graph: node " + std::to_string(k) +
+                  " has a scale that is not finite and > 0");
     }
     x[k] = sim3_to_params(sim3_from_se3(n.T_w_b, n.scale));
   }
-  Sim3Manifold manifold;
-  std::unique_ptr<ceres::LossFunction> cauchy;
-  if (o.loop_cauchy_scale > 0.0) cauchy = std::make_unique<ceres::CauchyLoss>(o.loop_cauchy_scale);
-  ceres::Problem::Options popt;
-  popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  popt.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(popt);
-  for (std::size_t k = 0; k < nodes->size(); ++k) {
-    problem.AddParameterBlock(x[k].data(), kSim3ParamSize, &manifold);
-    if ((*nodes)[k].fixed || static_cast<int>(k) == report.gauge_node) {
-      problem.SetParameterBlockConstant(x[k].data());
-    }
-  }
   for (std::size_t e = 0; e < edges.size(); ++e) {
-    const PoseGraphEdge& edge = edges[e];
-    if (!(edge.scale_i_j > 0.0) || !std::isfinite(edge.scale_i_j)) {
-      throw Error("pose graph: edge " + std::to_string(e) + " has a scale that is not finite and > 0");
+    if (!(edges[e].scale_i_j > 0.0) || !std::isfinite(edges[e].scale_i_j)) {
+      throw Error("pose graph: edge " + std::to_string(e) +
+                  " has a scale that is not finite and > 0");
     }
-    problem.AddResidualBlock(
-        make_sim3_pose_graph_factor(sim3_from_se3(edge.T_i_j, edge.scale_i_j), edge.information,
-                                    edge.scale_information),
-        edge.loop ? cauchy.get() : nullptr, x[edge.i].data(), x[edge.j].data());
   }
+  Sim3Manifold manifold;
+  solve_on_manifold(
+      *nodes, edges, &manifold,
+      [&](std::size_t e) {
+        const PoseGraphEdge& edge = edges[e];
+        return make_sim3_pose_graph_factor(sim3_from_se3(edge.T_i_j, edge.scale_i_j),
+                                           edge.information, edge.scale_information);
+      },
+      o, &x, &report);
   if (edges.empty()) return report;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options(o), &problem, &summary);
-  fill_report(summary, &report);
   for (std::size_t k = 0; k < nodes->size(); ++k) {
     const Sim3Transform S = sim3_from_params(x[k].data());
     (*nodes)[k].T_w_b = S.T_target_source;

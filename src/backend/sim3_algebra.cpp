@@ -9,7 +9,8 @@ namespace geoflow {
 Sim3Transform compose(const Sim3Transform& a, const Sim3Transform& b) {
   const SE3& A = a.T_target_source;
   const SE3& B = b.T_target_source;
-  return {SE3(A.quaternion() * B.quaternion(), a.scale * (A.quaternion() * B.translation()) + A.translation()),
+  return {SE3(A.quaternion() * B.quaternion(),
+              a.scale * (A.quaternion() * B.translation()) + A.translation()),
           a.scale * b.scale};
 }
 
@@ -19,7 +20,8 @@ Sim3Transform inverse(const Sim3Transform& a) {
 }
 
 Sim3Transform sim3_boxplus(const Sim3Transform& x, const Vector7d& delta) {
-  const Sim3Transform d{SE3(so3_exp_quat(delta.segment<3>(3)), delta.head<3>()), std::exp(delta(6))};
+  const Sim3Transform d{SE3(so3_exp_quat(delta.segment<3>(3)), delta.head<3>()),
+                        std::exp(delta(6))};
   return compose(x, d);
 }
 

@@ -33,7 +33,8 @@ bool Sim3Manifold::Plus(const double* x, const double* delta, double* x_plus_del
 }
 
 bool Sim3Manifold::PlusJacobian(const double* x, double* jacobian) const {
-  // t' = t + s R rho, q' = q ⊗ Exp(phi) (dq/dphi = 0.5 [qw I + [qv]x; -qv^T]), log s' = log s + sigma.
+  // t' = t + s R rho, q' = q ⊗ Exp(phi) (dq/dphi = 0.5 [qw I + [qv]x; -qv^T]), log s' = log s +
+  // sigma.
   Eigen::Map<Eigen::Matrix<double, 8, 7, Eigen::RowMajor>> J(jacobian);
   const Eigen::Map<const Eigen::Quaterniond> q_raw(x + 3);
   const Eigen::Quaterniond q = q_raw.normalized();

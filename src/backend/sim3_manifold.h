@@ -39,7 +39,8 @@ Eigen::Matrix<double, 7, 8> sim3_minus_jacobian(const double* x);
 // As lift_pose_jacobian (se3_manifold.h): a factor's tangent Jacobian d r / d δ times
 // MinusJacobian(x) is its exact ambient Jacobian. Writes a row-major rows x 8 block.
 template <int Rows>
-void lift_sim3_jacobian(const Eigen::Matrix<double, Rows, 7>& tangent, const double* x, double* ambient) {
+void lift_sim3_jacobian(const Eigen::Matrix<double, Rows, 7>& tangent, const double* x,
+                        double* ambient) {
   Eigen::Map<Eigen::Matrix<double, Rows, 8, Eigen::RowMajor>> J(ambient);
   J.noalias() = tangent * sim3_minus_jacobian(x);
 }

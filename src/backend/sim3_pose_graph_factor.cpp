@@ -45,7 +45,8 @@ struct Sim3Of {
 
 class Sim3EdgeResidual {
  public:
-  Sim3EdgeResidual(const Sim3Transform& S_i_j_measured, const Matrix6d& information, double scale_information) {
+  Sim3EdgeResidual(const Sim3Transform& S_i_j_measured, const Matrix6d& information,
+                   double scale_information) {
     if (!(scale_information > 0.0) || !std::isfinite(scale_information)) {
       throw Error("Sim(3) pose-graph edge: scale information must be finite and > 0");
     }
@@ -60,8 +61,8 @@ class Sim3EdgeResidual {
   bool operator()(const T* x_i, const T* x_j, T* residual) const {
     T m[kSim3ParamSize];
     for (int k = 0; k < kSim3ParamSize; ++k) m[k] = T(measured_inverse_[k]);
-    const Sim3Of<T> E =
-        Sim3Of<T>::from_params(m) * (Sim3Of<T>::from_params(x_i).inverse() * Sim3Of<T>::from_params(x_j));
+    const Sim3Of<T> E = Sim3Of<T>::from_params(m) *
+                        (Sim3Of<T>::from_params(x_i).inverse() * Sim3Of<T>::from_params(x_j));
     Eigen::Matrix<T, 7, 1> e;
     e.template head<3>() = E.t;
     const T q_wxyz[4] = {E.q.w(), E.q.x(), E.q.y(), E.q.z()};
@@ -83,7 +84,8 @@ class Sim3EdgeResidual {
 
 }  // namespace
 
-ceres::CostFunction* make_sim3_pose_graph_factor(const Sim3Transform& S_i_j_measured, const Matrix6d& information,
+ceres::CostFunction* make_sim3_pose_graph_factor(const Sim3Transform& S_i_j_measured,
+                                                 const Matrix6d& information,
                                                  double scale_information) {
   return new ceres::AutoDiffCostFunction<Sim3EdgeResidual, 7, kSim3ParamSize, kSim3ParamSize>(
       new Sim3EdgeResidual(S_i_j_measured, information, scale_information));

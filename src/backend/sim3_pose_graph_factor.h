@@ -13,7 +13,8 @@ namespace geoflow {
 // E = S_i_j_measured^-1 ∘ S_w_i^-1 ∘ S_w_j, whitened by the information blockdiag(information
 // (6x6, order rho, phi), scale_information). Jacobians by Ceres's automatic differentiation.
 // Throws Error for an information that is not symmetric positive definite.
-ceres::CostFunction* make_sim3_pose_graph_factor(const Sim3Transform& S_i_j_measured, const Matrix6d& information,
+ceres::CostFunction* make_sim3_pose_graph_factor(const Sim3Transform& S_i_j_measured,
+                                                 const Matrix6d& information,
                                                  double scale_information);
 
 }  // namespace geoflow

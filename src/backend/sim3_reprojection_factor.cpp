@@ -5,18 +5,22 @@
 
 namespace geoflow {
 
-Eigen::Vector3d sim3_transfer(const Sim3Transform& S_2_1, const Eigen::Vector3d& P, Sim3Transfer direction) {
+Eigen::Vector3d sim3_transfer(const Sim3Transform& S_2_1, const Eigen::Vector3d& P,
+                              Sim3Transfer direction) {
   return direction == Sim3Transfer::kForward ? S_2_1.apply(P) : inverse(S_2_1).apply(P);
 }
 
-bool Sim3ReprojectionFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+bool Sim3ReprojectionFactor::Evaluate(double const* const* parameters, double* residuals,
+                                      double** jacobians) const {
   const Sim3Transform S = sim3_from_params(parameters[0]);
   const Eigen::Vector3d X = sim3_transfer(S, P_, direction_);
   Eigen::Vector2d uv;
   Eigen::Matrix<double, 2, 3> J_X;
-  if (!rig_.project(static_cast<std::size_t>(m_.camera), SE3(), X, &uv, nullptr, jacobians ? &J_X : nullptr)) {
+  if (!rig_.project(static_cast<std::size_t>(m_.camera), SE3(), X, &uv, nullptr,
+                    jacobians ? &J_X : nullptr)) {
     residuals[0] = residuals[1] = kInvalidProjectionResidual;
-    if (jacobians && jacobians[0]) Eigen::Map<Eigen::Matrix<double, 2, 8, Eigen::RowMajor>>(jacobians[0]).setZero();
+    if (jacobians && jacobians[0])
+      Eigen::Map<Eigen::Matrix<double, 2, 8, Eigen::RowMajor>>(jacobians[0]).setZero();
     return true;
   }
   const double w = 1.0 / m_.sigma_px;

@@ -18,7 +18,8 @@ enum class Sim3Transfer {
 };
 
 // Where the observing keyframe's body frame has the point.
-Eigen::Vector3d sim3_transfer(const Sim3Transform& S_2_1, const Eigen::Vector3d& P, Sim3Transfer direction);
+Eigen::Vector3d sim3_transfer(const Sim3Transform& S_2_1, const Eigen::Vector3d& P,
+                              Sim3Transfer direction);
 
 // Residual (m.uv - h_k(I, X)) / m.sigma_px with X = sim3_transfer(S_2_1, P, direction), camera
 // m.camera of the rig, in the observing keyframe's body frame. Parameter block: S_2_1 (8,
@@ -29,7 +30,8 @@ class Sim3ReprojectionFactor final : public ceres::SizedCostFunction<2, 8> {
   Sim3ReprojectionFactor(const Rig& rig, const ReprojectionMeasurement& m, const Eigen::Vector3d& P,
                          Sim3Transfer direction)
       : rig_(rig), m_(m), P_(P), direction_(direction) {}
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
 
  private:
   const Rig& rig_;

@@ -22,7 +22,8 @@
 namespace geoflow {
 namespace {
 
-Sim3Transform random_sim3(std::mt19937_64& rng, double t_scale, double phi_scale, double log_s_scale) {
+Sim3Transform random_sim3(std::mt19937_64& rng, double t_scale, double phi_scale,
+                          double log_s_scale) {
   std::normal_distribution<double> n(0.0, 1.0);
   const Vector6d xi = test::random_tangent(rng, t_scale, phi_scale);
   return {SE3::exp(xi), std::exp(log_s_scale * n(rng))};
@@ -121,7 +122,8 @@ TEST(Sim3PoseGraphFactor, ZeroAtTheMeasurementAndJacobiansMatchNumeric) {
   Sim3Manifold sim3;
   std::mt19937_64 rng(7);
   for (int trial = 0; trial < 10; ++trial) {
-    const Sim3Transform S_w_i = random_sim3(rng, 3.0, 1.0, 0.4), S_w_j = random_sim3(rng, 3.0, 1.0, 0.4);
+    const Sim3Transform S_w_i = random_sim3(rng, 3.0, 1.0, 0.4),
+                        S_w_j = random_sim3(rng, 3.0, 1.0, 0.4);
     const Sim3Transform S_i_j = compose(inverse(S_w_i), S_w_j);
     Matrix6d info = Matrix6d::Identity();
     info(0, 1) = info(1, 0) = 0.3;
@@ -157,22 +159,25 @@ struct ScaleDriftLoop {
   ScaleDriftLoop() {
     for (int k = 0; k < kNodes; ++k) {
       const double a = 2.0 * M_PI * k / kNodes;
-      truth.push_back(SE3(so3_exp(Eigen::Vector3d(0.0, 0.0, a + M_PI / 2)),
-                          Eigen::Vector3d(5.0 * std::cos(a), 5.0 * std::sin(a), 0.2 * std::sin(2 * a))));
+      truth.push_back(
+          SE3(so3_exp(Eigen::Vector3d(0.0, 0.0, a + M_PI / 2)),
+              Eigen::Vector3d(5.0 * std::cos(a), 5.0 * std::sin(a), 0.2 * std::sin(2 * a))));
     }
     nodes.resize(kNodes);
     nodes[0].T_w_b = truth[0];
     nodes[0].fixed = true;
     for (int k = 0; k + 1 < kNodes; ++k) {
       const double s = 1.0 - 0.3 * (k + 1) / (kNodes - 1);
-      SE3 step = truth[static_cast<std::size_t>(k)].inverse() * truth[static_cast<std::size_t>(k + 1)];
+      SE3 step =
+          truth[static_cast<std::size_t>(k)].inverse() * truth[static_cast<std::size_t>(k + 1)];
       step.translation() *= s;
       nodes[static_cast<std::size_t>(k + 1)].T_w_b =
           nodes[static_cast<std::size_t>(k)].T_w_b * step *
           SE3(so3_exp(Eigen::Vector3d(0.0, 0.0, 0.002)), Eigen::Vector3d::Zero());
       final_scale = s;
     }
-    for (int k = 0; k + 1 < kNodes; ++k) edges.push_back(odometry_edge(nodes, k, k + 1, Matrix6d::Identity()));
+    for (int k = 0; k + 1 < kNodes; ++k)
+      edges.push_back(odometry_edge(nodes, k, k + 1, Matrix6d::Identity()));
     // The verified loop: the last keyframe's true pose seen from the first, and its scale.
     PoseGraphEdge loop;
     loop.i = 0;
@@ -186,7 +191,8 @@ struct ScaleDriftLoop {
   double position_rmse() const {
     double sum = 0.0;
     for (int k = 0; k < kNodes; ++k) {
-      sum += (nodes[static_cast<std::size_t>(k)].T_w_b.translation() - truth[static_cast<std::size_t>(k)].translation())
+      sum += (nodes[static_cast<std::size_t>(k)].T_w_b.translation() -
+              truth[static_cast<std::size_t>(k)].translation())
                  .squaredNorm();
     }
     return std::sqrt(sum / kNodes);
@@ -199,8 +205,9 @@ TEST(PoseGraph, SevenDofRemovesScaleDriftThatSixDofCannot) {
   const PoseGraphReport r7 = optimize_pose_graph_7dof(&seven.nodes, seven.edges);
   // The same graph in SE(3): the loop edge without its scale.
   const PoseGraphReport r6 = optimize_pose_graph_6dof(&six.nodes, six.edges);
-  std::printf("scale-drift ring: position RMSE %.3f m; 7-DoF %.3f m (%d iterations), 6-DoF %.3f m\n", before,
-              seven.position_rmse(), r7.iterations, six.position_rmse());
+  std::printf(
+      "scale-drift ring: position RMSE %.3f m; 7-DoF %.3f m (%d iterations), 6-DoF %.3f m\n",
+      before, seven.position_rmse(), r7.iterations, six.position_rmse());
   EXPECT_GT(before, 1.0);
   EXPECT_LT(seven.position_rmse(), 0.15 * before);
   EXPECT_LT(seven.position_rmse(), 0.5 * six.position_rmse());
