@@ -35,6 +35,7 @@ struct RunArguments {
   std::string save_map;
   std::string load_map;    // a saved map to continue (relocalize into, extend, merge with)
   std::string vocabulary;  // replaces loop.vocabulary
+  int relocalization_patience = SessionOptions().relocalization_patience_frames;
   bool deterministic = false;
   bool pace = false;
   bool no_imu = false;
@@ -82,8 +83,10 @@ void run_pipeline(const RunArguments& args) {
     std::fprintf(stderr, "run: continuing map %s (%zu keyframes, %zu points)\n", args.load_map.c_str(),
                  loaded->num_keyframes(), loaded->num_points());
   }
-  const std::unique_ptr<System> owned = loaded ? std::make_unique<System>(sensors, config, std::move(loaded))
-                                                : std::make_unique<System>(sensors, config);
+  SessionOptions sessions;
+  sessions.relocalization_patience_frames = args.relocalization_patience;
+  const std::unique_ptr<System> owned = loaded ? std::make_unique<System>(sensors, config, std::move(loaded), sessions)
+                                                : std::make_unique<System>(sensors, config, sessions);
   System& system = *owned;
   std::fprintf(stderr, "run: %s (%s), %zu camera(s), %zu frames, mode %s, %s\n", args.dataset.c_str(),
                config.dataset.format.c_str(), sensors.rig.size(), total, system.setup().mode_name().c_str(),
@@ -182,6 +185,11 @@ void add_run_command(CLI::App& app) {
                   "recognised; the trajectory is in its frame (docs/multi_session.md; needs a vocabulary)");
   cmd->add_option("--vocabulary", args->vocabulary,
                   "place-recognition vocabulary (replaces loop.vocabulary): relocalization, loop closure, merging");
+  cmd->add_option("--relocalization-patience", args->relocalization_patience,
+                  "frames with features that may fail to relocalize (after a loss, or into --load-map) before a new "
+                  "map starts; 0: map at once and merge once recognised")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--deterministic", args->deterministic,
                 "run every stage in turn on this thread: bit-identical results run after run");
   cmd->add_flag("--pace", args->pace,

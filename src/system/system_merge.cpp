@@ -158,10 +158,12 @@ void System::Impl::merge_into_previous(const RelocalizationAttempt& attempt, Key
   const double ms = merge_clock.elapsed_ms();
   stats.sessions.merge_ms.add(ms);
   spdlog::info("system: keyframe {} verified in map {} ({} inliers): merged {} keyframes and {} points into it "
-               "(yaw {:.2f} deg, {:.3f} m, tilt dropped {:.2f} deg; {} points fused at the seam) in {:.0f} ms",
+               "(yaw {:.2f} deg, {:.3f} m, tilt dropped {:.2f} deg; {} points fused at the seam) in {:.0f} ms (seam "
+               "correction {:.0f} ms, global BA {:.0f} ms)",
                query, into_index, attempt.num_inliers, report.keyframes_moved, report.points_moved,
                Eigen::AngleAxisd(T.rotation()).angle() * 180.0 / 3.14159265358979323846, T.translation().norm(),
-               report.tilt_rad * 180.0 / 3.14159265358979323846, report.seam.points_fused, ms);
+               report.tilt_rad * 180.0 / 3.14159265358979323846, report.seam.points_fused, ms,
+               1e3 * report.seam.seconds, 1e3 * report.global_ba.seconds);
 }
 
 }  // namespace geoflow
