@@ -247,6 +247,23 @@ TEST(Sessions, Session2ContinuesTheLoadedMap) {
   fs::remove(extended);
 }
 
+// Session 2 with every camera black for its first second: nothing to relocalize with (black
+// frames do not use up the patience), so it relocalizes into the loaded map at the first frame
+// with images instead of mapping on its own.
+TEST(Sessions, Session2BlackAtFirstRelocalizesWhenTheImagesCome) {
+  const Session1& s1 = session1();
+  const std::string dataset = test::session2_sequence(kPreset, 10.0);
+  const Rig rig = open_dataset("euroc", dataset, DatasetReaderOptions())->rig();
+  const SessionRun run = run_session(dataset, config_for(rig), s1.map_path, "", SessionOptions(), blackout(0.0, 1.0));
+  ASSERT_TRUE(run.stats.sessions.relocalized_into_loaded_map);
+  EXPECT_GE(run.stats.sessions.first_relocalization_s, 1.0);
+  EXPECT_LT(run.stats.sessions.first_relocalization_s, 1.5);
+  EXPECT_EQ(run.stats.maps, 1u);
+  EXPECT_EQ(run.maps, 1u);
+  const MapFrameAte ate = map_frame_ate(run.trajectory, run.ground_truth);
+  EXPECT_LT(ate.map_frame, 0.05);
+}
+
 // The same session told not to wait for relocalization (patience 0): it maps on its own from
 // its first frames, and once the map is gravity-aligned one of its keyframes is verified
 // against the loaded map: the two merge, and the run ends in one map, in the loaded map's frame.
