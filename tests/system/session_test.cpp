@@ -5,11 +5,13 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include "common/error.h"
 #include "eval/evaluation.h"
@@ -61,11 +63,11 @@ struct SessionRun {
   Trajectory ground_truth;
 };
 
-// Runs the System over a dataset (deterministic), optionally continuing a saved map and
-// saving the first map at the end.
+// Runs the System over a dataset, optionally continuing a saved map and saving the first map at
+// the end; `paced`: frames handed over at the sensor's rate (realtime mode, as geoflow run --pace).
 SessionRun run_session(const std::string& dataset, const SystemConfig& config, const std::string& load,
                        const std::string& save, const SessionOptions& sessions = SessionOptions(),
-                       const std::function<void(MultiFrame*)>& modify = nullptr) {
+                       const std::function<void(MultiFrame*)>& modify = nullptr, bool paced = false) {
   const std::unique_ptr<DatasetReader> reader = open_dataset("euroc", dataset, DatasetReaderOptions());
   const SystemSensors sensors = sensors_from_reader(*reader);
   std::unique_ptr<Map> loaded;
@@ -79,7 +81,11 @@ SessionRun run_session(const std::string& dataset, const SystemConfig& config, c
   std::unique_ptr<System> system = loaded ? std::make_unique<System>(sensors, config, std::move(loaded), sessions)
                                           : std::make_unique<System>(sensors, config, sessions);
   MultiFrame frame;
+  const auto wall_start = std::chrono::steady_clock::now();
+  int64_t first_t_ns = -1;
   while (reader->next(&frame)) {
+    if (first_t_ns < 0) first_t_ns = frame.t_ns;
+    if (paced) std::this_thread::sleep_until(wall_start + std::chrono::nanoseconds(frame.t_ns - first_t_ns));
     if (modify) modify(&frame);
     system->process(frame);
   }
@@ -204,6 +210,20 @@ TEST(Sessions, RelocalizationAfterABlackoutKeepsTheRunInOneMap) {
   const SessionRun without = run_session(dataset, config_for(rig, false), "", "", SessionOptions(), blackout(11.5, 13.0));
   EXPECT_EQ(without.maps, 2u);
   EXPECT_EQ(without.stats.sessions.relocalization_attempts, 0u);
+}
+
+// The same blackout in realtime mode, paced at the cameras' rate (local mapping on its own
+// thread while the tracker relocalizes): the run still ends in one map, through relocalization
+// or a merge. (Unpaced on 2 loaded cores the mapper falls behind and tracking is lost more.)
+TEST(Sessions, RealtimeRunRejoinsItsMapAfterABlackout) {
+  const std::string dataset = session1_sequence();
+  const Rig rig = open_dataset("euroc", dataset, DatasetReaderOptions())->rig();
+  SystemConfig config = config_for(rig);
+  config.run.mode = "realtime";
+  const SessionRun run = run_session(dataset, config, "", "", SessionOptions(), blackout(11.5, 13.0), true);
+  EXPECT_EQ(run.maps, 1u);
+  EXPECT_GE(run.stats.sessions.relocalization_successes + run.stats.sessions.merges, 1u);
+  map_frame_ate(run.trajectory, run.ground_truth);
 }
 
 // Black from 6 to 7.5 s: the rig comes back to a part of the room not mapped yet, so
