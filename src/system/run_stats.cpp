@@ -110,12 +110,12 @@ std::string format_summary(const RunStats& stats) {
   if (m.loaded_map || m.relocalization_attempts > 0 || m.merges > 0) {
     std::snprintf(buffer, sizeof(buffer),
                   "sessions: %s%zu of %zu relocalizations succeeded (%.1f ms mean per attempt), %zu merges "
-                  "(%.0f ms mean)\n",
+                  "(%.0f ms mean) after %zu merge queries (%.1f ms mean)\n",
                   m.loaded_map ? (m.relocalized_into_loaded_map ? "relocalized into the loaded map; "
                                                                 : "never relocalized into the loaded map; ")
                                : "",
                   m.relocalization_successes, m.relocalization_attempts, m.relocalization_ms.summary().mean, m.merges,
-                  m.merge_ms.summary().mean);
+                  m.merge_ms.summary().mean, m.merge_attempts, m.merge_query_ms.summary().mean);
     text += buffer;
   }
   for (std::size_t k = 0; k < stats.camera_names.size() && k < stats.tracked_features.size(); ++k) {
