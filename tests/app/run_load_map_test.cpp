@@ -16,6 +16,7 @@
 #include <string>
 
 #include "cli_runner.h"
+#include "tiny_dataset.h"
 #include "io/trajectory.h"
 
 namespace {
@@ -34,29 +35,13 @@ std::string read_file(const fs::path& p) {
   return s.str();
 }
 
-// The simulated room-stereo recording (3 s, 0.4 resolution) the app tests share, rendered once.
-std::string tiny_dataset() {
-  const fs::path cache = fs::path(GEOFLOW_BIN).parent_path().parent_path() / "test_data" / "app";
-  const fs::path d = cache / "room-stereo_3s_x0.4";
-  if (fs::exists(d / "simulation.txt")) return d.string();
-  fs::create_directories(cache);
-  const fs::path tmp = cache / ("tmp_load_" + std::to_string(::getpid()));
-  const Result r = geoflow("simulate --preset room-stereo --seconds 3 --image-scale 0.4 --threads 2 --out " +
-                           shell_quoted(tmp.string()));
-  EXPECT_EQ(r.exit_code, 0) << r.output;
-  std::error_code ec;
-  fs::rename(tmp, d, ec);  // fails harmlessly when another process got there first
-  fs::remove_all(tmp, ec);
-  return d.string();
-}
-
 class RunLoadMapTest : public ::testing::Test {
  protected:
   // Session 1's map and a small vocabulary trained on its images, once per process.
   static void SetUpTestSuite() {
     dir_ = new fs::path(fs::temp_directory_path() / ("geoflow_loadmap_" + std::to_string(::getpid())));
     fs::create_directories(*dir_);
-    session1_ = new std::string(tiny_dataset());
+    session1_ = new std::string(cli_test::tiny_room_stereo_dataset());
     const Result run = geoflow("run --dataset " + shell_quoted(*session1_) + " --deterministic --quiet --out " +
                                shell_quoted(path("s1.txt")) + " --save-map " + shell_quoted(path("s1.map")));
     ASSERT_EQ(run.exit_code, 0) << run.output;

@@ -191,13 +191,30 @@ std::function<void(MultiFrame*)> blackout(double from_s, double to_s) {
   };
 }
 
+// Session 1 again, with every camera black from `from_s` to `to_s` (deterministic unless realtime,
+// which is paced at the cameras' rate).
+SessionRun session1_with_blackout(double from_s, double to_s, bool vocabulary = true, bool realtime = false) {
+  const std::string dataset = session1_sequence();
+  SystemConfig config = config_for(open_dataset("euroc", dataset, DatasetReaderOptions())->rig(), vocabulary);
+  if (realtime) config.run.mode = "realtime";
+  return run_session(dataset, config, "", "", SessionOptions(), blackout(from_s, to_s), realtime);
+}
+
+std::string session2_dataset() { return test::session2_sequence(kPreset, 10.0); }
+
+// Session 2 continuing session 1's saved map (saving the extended map to `save` unless empty).
+SessionRun session2_continuing_session1(const std::string& save, const SessionOptions& sessions = SessionOptions(),
+                                        const std::function<void(MultiFrame*)>& modify = nullptr) {
+  const std::string dataset = session2_dataset();
+  const SystemConfig config = config_for(open_dataset("euroc", dataset, DatasetReaderOptions())->rig());
+  return run_session(dataset, config, session1().map_path, save, sessions, modify);
+}
+
 // Black from 11.5 to 13 s: the IMU coasts for 1 s, then the rig comes back near its start
 // (0.6 m, 20 deg from the first poses): the run relocalizes into its own map at once instead
 // of starting a second map (which it does without a vocabulary).
 TEST(Sessions, RelocalizationAfterABlackoutKeepsTheRunInOneMap) {
-  const std::string dataset = session1_sequence();
-  const Rig rig = open_dataset("euroc", dataset, DatasetReaderOptions())->rig();
-  const SessionRun run = run_session(dataset, config_for(rig), "", "", SessionOptions(), blackout(11.5, 13.0));
+  const SessionRun run = session1_with_blackout(11.5, 13.0);
   EXPECT_EQ(run.maps, 1u);
   EXPECT_EQ(run.stats.maps, 1u);
   EXPECT_EQ(run.stats.tracking_losses, 1u);
@@ -207,7 +224,7 @@ TEST(Sessions, RelocalizationAfterABlackoutKeepsTheRunInOneMap) {
   const MapFrameAte ate = map_frame_ate(run.trajectory, run.ground_truth);
   EXPECT_LT(ate.se3, 0.03);
   EXPECT_GE(ate.matched_fraction, 0.9);  // no poses between the end of the coasting and the relocalization
-  const SessionRun without = run_session(dataset, config_for(rig, false), "", "", SessionOptions(), blackout(11.5, 13.0));
+  const SessionRun without = session1_with_blackout(11.5, 13.0, false);
   EXPECT_EQ(without.maps, 2u);
   EXPECT_EQ(without.stats.sessions.relocalization_attempts, 0u);
 }
@@ -216,11 +233,7 @@ TEST(Sessions, RelocalizationAfterABlackoutKeepsTheRunInOneMap) {
 // thread while the tracker relocalizes): the run still ends in one map, through relocalization
 // or a merge. (Unpaced on 2 loaded cores the mapper falls behind and tracking is lost more.)
 TEST(Sessions, RealtimeRunRejoinsItsMapAfterABlackout) {
-  const std::string dataset = session1_sequence();
-  const Rig rig = open_dataset("euroc", dataset, DatasetReaderOptions())->rig();
-  SystemConfig config = config_for(rig);
-  config.run.mode = "realtime";
-  const SessionRun run = run_session(dataset, config, "", "", SessionOptions(), blackout(11.5, 13.0), true);
+  const SessionRun run = session1_with_blackout(11.5, 13.0, true, true);
   EXPECT_EQ(run.maps, 1u);
   EXPECT_GE(run.stats.sessions.relocalization_successes + run.stats.sessions.merges, 1u);
   map_frame_ate(run.trajectory, run.ground_truth);
@@ -230,9 +243,7 @@ TEST(Sessions, RealtimeRunRejoinsItsMapAfterABlackout) {
 // relocalization fails and a second map starts; when the rig reaches the first map's places
 // again a keyframe is verified against it and the two maps merge into one.
 TEST(Sessions, AMapStartedAfterALossMergesIntoTheFirst) {
-  const std::string dataset = session1_sequence();
-  const Rig rig = open_dataset("euroc", dataset, DatasetReaderOptions())->rig();
-  const SessionRun run = run_session(dataset, config_for(rig), "", "", SessionOptions(), blackout(6.0, 7.5));
+  const SessionRun run = session1_with_blackout(6.0, 7.5);
   EXPECT_EQ(run.stats.maps, 2u);
   EXPECT_EQ(run.stats.sessions.relocalization_successes, 0u);
   EXPECT_EQ(run.stats.sessions.merges, 1u);
@@ -246,10 +257,8 @@ TEST(Sessions, AMapStartedAfterALossMergesIntoTheFirst) {
 // ground truth without any alignment; the extended map saves and loads again.
 TEST(Sessions, Session2ContinuesTheLoadedMap) {
   const Session1& s1 = session1();
-  const std::string dataset = test::session2_sequence(kPreset, 10.0);
-  const Rig rig = open_dataset("euroc", dataset, DatasetReaderOptions())->rig();
   const std::string extended = (cache_dir() / ("extended_" + std::to_string(::getpid()) + ".map")).string();
-  const SessionRun run = run_session(dataset, config_for(rig), s1.map_path, extended);
+  const SessionRun run = session2_continuing_session1(extended);
   EXPECT_TRUE(run.stats.sessions.loaded_map);
   ASSERT_TRUE(run.stats.sessions.relocalized_into_loaded_map);
   EXPECT_LT(run.stats.sessions.first_relocalization_s, 1.0);
@@ -261,7 +270,8 @@ TEST(Sessions, Session2ContinuesTheLoadedMap) {
   const MapFrameAte ate = map_frame_ate(run.trajectory, run.ground_truth);
   EXPECT_LT(ate.map_frame, 0.05);
   EXPECT_GE(ate.matched_fraction, 0.9);
-  const std::unique_ptr<Map> again = load_map(extended, rig);
+  const std::unique_ptr<Map> again =
+      load_map(extended, open_dataset("euroc", session2_dataset(), DatasetReaderOptions())->rig());
   EXPECT_EQ(again->num_keyframes(), run.first_map_keyframes);
   EXPECT_EQ(again->num_points(), run.first_map_points);
   fs::remove(extended);
@@ -271,10 +281,7 @@ TEST(Sessions, Session2ContinuesTheLoadedMap) {
 // frames do not use up the patience), so it relocalizes into the loaded map at the first frame
 // with images instead of mapping on its own.
 TEST(Sessions, Session2BlackAtFirstRelocalizesWhenTheImagesCome) {
-  const Session1& s1 = session1();
-  const std::string dataset = test::session2_sequence(kPreset, 10.0);
-  const Rig rig = open_dataset("euroc", dataset, DatasetReaderOptions())->rig();
-  const SessionRun run = run_session(dataset, config_for(rig), s1.map_path, "", SessionOptions(), blackout(0.0, 1.0));
+  const SessionRun run = session2_continuing_session1("", SessionOptions(), blackout(0.0, 1.0));
   ASSERT_TRUE(run.stats.sessions.relocalized_into_loaded_map);
   EXPECT_GE(run.stats.sessions.first_relocalization_s, 1.0);
   EXPECT_LT(run.stats.sessions.first_relocalization_s, 1.5);
@@ -289,11 +296,9 @@ TEST(Sessions, Session2BlackAtFirstRelocalizesWhenTheImagesCome) {
 // against the loaded map: the two merge, and the run ends in one map, in the loaded map's frame.
 TEST(Sessions, ASessionMappingOnItsOwnMergesIntoTheLoadedMap) {
   const Session1& s1 = session1();
-  const std::string dataset = test::session2_sequence(kPreset, 10.0);
-  const Rig rig = open_dataset("euroc", dataset, DatasetReaderOptions())->rig();
   SessionOptions at_once;
   at_once.relocalization_patience_frames = 0;
-  const SessionRun run = run_session(dataset, config_for(rig), s1.map_path, "", at_once);
+  const SessionRun run = session2_continuing_session1("", at_once);
   EXPECT_FALSE(run.stats.sessions.relocalized_into_loaded_map);
   EXPECT_EQ(run.stats.maps, 2u);  // the loaded one and the session's own
   EXPECT_EQ(run.stats.sessions.merges, 1u);
