@@ -30,6 +30,12 @@ Rig make_rgbd_rig() {
   return rig;
 }
 
+// The corridor sequence runs a lap in 8/9 of its time and then revisits the start for the rest:
+// loop detection needs several keyframes at the old places (a view in the corridor shares few
+// features with one 1 m away), which the lap's end alone, overlapping its start for a fraction
+// of a second, does not give.
+double corridor_lap_seconds(double seconds) { return seconds * 8.0 / 9.0; }
+
 const std::map<std::string, PresetInfo>& presets() {
   static const std::map<std::string, PresetInfo> table = {
       {"room-mono", {"room, one EuRoC-like 752x480 pinhole camera", Scene::kRoom, 30.0, make_mono_pinhole_rig}},
@@ -41,7 +47,9 @@ const std::map<std::string, PresetInfo>& presets() {
        {"room, Hilti-like rig of five 720x540 pinholes (front stereo, left, right, up)", Scene::kRoom, 30.0,
         make_rig5_pinhole}},
       {"corridor-loop-rig3",
-       {"one loop of a 30 x 12 m corridor ring, three fisheyes", Scene::kCorridor, 60.0, make_rig3_fisheye}},
+       {"a lap of a 30 x 12 m corridor ring and on past the start for an eighth of the time (the revisit that closes "
+        "the loop), three fisheyes",
+        Scene::kCorridor, 60.0, make_rig3_fisheye}},
       {"room-rgbd",
        {"room, 640x480 pinhole with noisy depth (EuRoC cam0 + depth0, and TUM RGB-D files)", Scene::kRoom, 30.0,
         make_rgbd_rig}},
@@ -176,7 +184,8 @@ SequenceSpec make_sequence_preset(const std::string& name, const SequenceOptions
                         ? std::shared_ptr<const SimTrajectory>(
                               make_room_trajectory(MotionStyle::kHandheld, seconds, trajectory_seed, start))
                         : std::shared_ptr<const SimTrajectory>(
-                              make_corridor_loop_trajectory(MotionStyle::kHandheld, seconds, trajectory_seed, start));
+                              make_corridor_loop_trajectory(MotionStyle::kHandheld, seconds, trajectory_seed, start,
+                                                                            corridor_lap_seconds(seconds)));
 
   spec.rig = scale_rig(info.rig(), options.image_scale);
   spec.imu.rate_hz = options.imu_rate_hz;

@@ -438,10 +438,14 @@ std::unique_ptr<SimTrajectory> make_room_trajectory(MotionStyle style, double se
 }
 
 std::unique_ptr<SimTrajectory> make_corridor_loop_trajectory(MotionStyle style, double seconds,
-                                                             uint64_t seed, int64_t start_ns) {
+                                                             uint64_t seed, int64_t start_ns, double lap_seconds) {
   check_seconds(seconds, "make_corridor_loop_trajectory");
+  if (!(lap_seconds <= seconds)) {
+    throw Error("make_corridor_loop_trajectory: the lap of " + std::to_string(lap_seconds) +
+                " s is longer than the sequence of " + std::to_string(seconds) + " s");
+  }
   const TimeWarp warp = warp_for(style);
-  const double tau_end = warp.eval(seconds).f;
+  const double tau_end = warp.eval(lap_seconds > 0.0 ? lap_seconds : seconds).f;
   if (!(tau_end > 0.0)) {
     throw Error("make_corridor_loop_trajectory: seconds must exceed the static start of " +
                 std::to_string(kHandheldStaticSeconds) + " s for handheld motion");

@@ -46,9 +46,11 @@ constexpr double kHandheldBlendSeconds = 2.0;
 std::unique_ptr<SimTrajectory> make_room_trajectory(MotionStyle style, double seconds,
                                                     uint64_t seed, int64_t start_ns = 0);
 
-// Along make_corridor_loop_world's corridor centreline (smooth corners), one full loop in
-// `seconds` (ending where it started, up to the handheld wobble), looking along the corridor.
+// Along make_corridor_loop_world's corridor centreline (smooth corners), looking along the
+// corridor: one full loop in `lap_seconds` (<= 0: in `seconds`, ending where it started, up to
+// the handheld wobble), then on into the next lap until `seconds`.
 std::unique_ptr<SimTrajectory> make_corridor_loop_trajectory(MotionStyle style, double seconds,
-                                                             uint64_t seed, int64_t start_ns = 0);
+                                                             uint64_t seed, int64_t start_ns = 0,
+                                                             double lap_seconds = 0.0);
 
 }  // namespace geoflow

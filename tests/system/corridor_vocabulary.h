@@ -25,7 +25,7 @@ inline std::string corridor_vocabulary_file(int levels = 5, int frames = 40) {
   const fs::path dir = fs::path(GEOFLOW_BINARY_DIR) / "test_data" / "system";
   fs::create_directories(dir);
   const fs::path path =
-      dir / ("vocabulary_corridor2_k10_L" + std::to_string(levels) + "_f" + std::to_string(frames) + "_v1.bin");
+      dir / ("vocabulary_corridor2_k10_L" + std::to_string(levels) + "_f" + std::to_string(frames) + "_v2.bin");
   if (fs::exists(path)) return path.string();
 
   SequenceOptions options;
