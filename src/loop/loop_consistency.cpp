@@ -32,12 +32,11 @@ std::vector<PlaceCandidate> LoopConsistency::update(const Map& map,
                                         [&](KeyFrameId id) { return previous.keyframes.count(id) > 0; });
       if (!overlaps) continue;
       if (previous.count + 1 > g.count) g.count = previous.count + 1;
-      g.accepted = g.accepted || previous.accepted;
     }
-    if (g.count >= required_ && !g.accepted) {
-      g.accepted = true;
-      accepted.push_back(c);
-    }
+    // Proposed at every query while the area stays consistent (ORB-SLAM's rule): a rejected
+    // verification must not end the area's chance, or one false candidate early in a chain of
+    // overlapping groups would silence the true revisit that the chain later reaches.
+    if (g.count >= required_) accepted.push_back(c);
     current.push_back(std::move(g));
   }
   groups_ = std::move(current);

@@ -20,8 +20,8 @@ class LoopConsistency {
   // Feeds the candidates of the next query (in query order). A candidate's group is it and its
   // connected keyframes; it extends every previous group it shares a keyframe with (its count is
   // one more than theirs, the largest wins) or starts a new group. Returns the candidates whose
-  // count reached required_queries (each group accepted once). No candidates: the history is
-  // cleared (ORB-SLAM's rule).
+  // count reached required_queries, at every query while they stay consistent (the caller resets
+  // after a closed loop). No candidates: the history is cleared (ORB-SLAM's rule).
   std::vector<PlaceCandidate> update(const Map& map, const std::vector<PlaceCandidate>& candidates);
   void reset() { groups_.clear(); }
 
@@ -29,7 +29,6 @@ class LoopConsistency {
   struct Group {
     std::set<KeyFrameId> keyframes;
     int count = 0;
-    bool accepted = false;
   };
   int required_;
   int connected_min_shared_;

@@ -226,7 +226,8 @@ TEST(LoopConsistency, AcceptsAfterConsecutiveQueriesInTheSameArea) {
   const auto accepted = consistency.update(m.map, c(1));  // count 3
   ASSERT_EQ(accepted.size(), 1u);
   EXPECT_EQ(accepted[0].keyframe, 1);
-  EXPECT_TRUE(consistency.update(m.map, c(0)).empty());  // accepted once
+  // Still consistent: proposed again (the verification of the first may have failed).
+  EXPECT_EQ(consistency.update(m.map, c(0)).size(), 1u);
   // Another area restarts the count; an empty query clears the history.
   EXPECT_TRUE(consistency.update(m.map, c(3)).empty());
   EXPECT_TRUE(consistency.update(m.map, c(4)).empty());
