@@ -33,6 +33,7 @@ LoopCloser::LoopCloser(Map* map, std::shared_ptr<const Vocabulary> vocabulary, c
     : map_(map),
       vocabulary_(std::move(vocabulary)),
       rig_(std::move(rig)),
+      frontend_(frontend),
       options_(options),
       levels_up_(0),
       verifier_(frontend, checked_rig(rig_), options.verifier),
@@ -121,6 +122,10 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
     ++stats_.rejected;
     return result;
   }
+  if (options_.fuse_neighbourhoods) {
+    result.fusion = fuse_loop_neighbourhoods(map_, *rig_, frontend_, id, loop.candidate, options_.fusion);
+  }
+  result.correction_ms = ms_since(corr_start);
   if (options_.global_ba) {
     const auto ba_start = std::chrono::steady_clock::now();
     result.global_ba = global_bundle_adjust_map(map_, *rig_, inertial, options_.global_ba_options);
@@ -136,9 +141,11 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
   consistency_.reset();
   spdlog::info(
       "loop: keyframe {} closed on keyframe {}: {} inliers, correction {:.3f} m, scale {:.3f} ({} keyframes, {} "
-      "fused points), query {:.1f} ms, correction {:.1f} ms, global BA {:.1f} ms",
+      "fused points, then {} fused and {} observations added over {} keyframes from {} old points), query {:.1f} ms, correction "
+      "{:.1f} ms, global BA {:.1f} ms",
       id, loop.candidate, result.verification.num_inliers, result.correction.query_correction_m, loop.scale,
-      result.correction.keyframes, result.correction.points_fused, result.query_ms, result.correction_ms,
+      result.correction.keyframes, result.correction.points_fused, result.fusion.fused,
+      result.fusion.observations_added, result.fusion.current_keyframes, result.fusion.old_points, result.query_ms, result.correction_ms,
       result.global_ba_ms);
   return result;
 }

@@ -10,6 +10,7 @@
 #include "backend/ba_types.h"
 #include "camera/rig.h"
 #include "features/frontend.h"
+#include "loop/loop_fusion.h"
 #include "features/orb/vocabulary.h"
 #include "loop/loop_consistency.h"
 #include "loop/loop_correction.h"
@@ -40,6 +41,10 @@ struct LoopCloserOptions {
   bool metric_scale = true;
   LoopVerifierOptions verifier;
   LoopCorrectionOptions correction;  // four_dof and seven_dof are set per call
+  // After the correction, the old neighbourhood's points are fused into the query's one, so
+  // that global BA sees the loop through shared points and not through the verifier's few.
+  bool fuse_neighbourhoods = true;
+  LoopFusionOptions fusion;
   bool global_ba = true;
   BaOptions global_ba_options;
 };
@@ -54,6 +59,7 @@ struct LoopQueryResult {
   bool accepted = false;       // one verification passed and the loop was corrected
   LoopVerification verification;  // the accepted one, else the last one run
   LoopCorrectionReport correction;
+  LoopFusionReport fusion;     // the neighbourhoods' points fused after the correction
   MapGlobalBaReport global_ba;
   double query_ms = 0.0;       // descriptors, database, consistency and verification
   double correction_ms = 0.0;  // correct_loop
@@ -98,6 +104,7 @@ class LoopCloser {
   Map* map_;
   std::shared_ptr<const Vocabulary> vocabulary_;
   std::shared_ptr<const Rig> rig_;
+  const FeatureFrontend& frontend_;
   LoopCloserOptions options_;
   int levels_up_;
   LoopVerifier verifier_;

@@ -325,6 +325,18 @@ TEST(LoopCloser, ClosesARenderedRevisitAndRemovesTheDrift) {
   EXPECT_LE(stats.loop_candidates[0], a[7]);
   EXPECT_GE(loop.verification.num_inliers, options.verifier.min_inliers);
   EXPECT_GT(loop.correction.points_fused + loop.correction.observations_added, 20);
+  // Then the first pass's neighbourhood is fused into every revisit keyframe, not only the query.
+  std::printf("fusion: %d fused, %d observations added in %d keyframes from %d old points\n", loop.fusion.fused,
+              loop.fusion.observations_added, loop.fusion.current_keyframes, loop.fusion.old_points);
+  EXPECT_EQ(loop.fusion.current_keyframes, 3);  // the query and the two revisit keyframes before it
+  EXPECT_GT(loop.fusion.fused + loop.fusion.observations_added, 50);
+  int revisit_sharing_old_points = 0;
+  for (KeyFrameId id : {b[0], b[1]}) {
+    bool shares = false;
+    for (const auto& [other, shared] : map.covisible_keyframes(id, 15)) shares = shares || (other <= a.back() && shared > 0);
+    revisit_sharing_old_points += shares;
+  }
+  EXPECT_EQ(revisit_sharing_old_points, 2);
   EXPECT_GT(loop.global_ba.ba.num_used, 0);
   double after = 0.0;
   for (std::size_t j = 0; j < b.size(); ++j) after = std::max(after, error_of(b[j], revisit[j].T_w_b));

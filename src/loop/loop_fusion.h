@@ -1,0 +1,42 @@
+// Map-point fusion across a corrected loop (ORB-SLAM's SearchAndFuse on a rig): the old side's
+// points are projected into every keyframe of the query's neighbourhood and take over its points.
+#pragma once
+
+#include "camera/rig.h"
+#include "features/frontend.h"
+#include "loop/projection_search.h"
+#include "map/map.h"
+
+namespace geoflow {
+
+struct LoopFusionOptions {
+  // Both neighbourhoods: the keyframe and those sharing at least this many points with it.
+  int neighbourhood_min_shared = 15;
+  // At most this many keyframes per side, the most connected first (0 = all).
+  int max_keyframes_per_side = 20;
+  // Tighter than the verifier's guided matching (8 px, ratio 0.9, loose threshold): a wrong fusion
+  // ties two places together for good. ORB-SLAM fuses within 3-4 px at its strict threshold (50
+  // bits for ORB). An infinite max_distance means the front-end's strict threshold.
+  ProjectionSearchOptions search = [] {
+    ProjectionSearchOptions s;
+    s.radius_px = 4.0;
+    s.ratio = 0.8;
+    return s;
+  }();
+};
+
+struct LoopFusionReport {
+  int current_keyframes = 0;  // keyframes of the query's side searched
+  int old_points = 0;         // points of the candidate's side projected
+  int fused = 0;              // current points replaced by an old one
+  int observations_added = 0; // keypoints without a point that took an old one
+};
+
+// Call under no lock (takes map->update_mutex()), after correct_loop moved the query's side into
+// the candidate's frame. Keyframes on both sides are kept apart: one seen from both is old side.
+// A keypoint whose point is already an old-side point is left alone (no merging of old points).
+LoopFusionReport fuse_loop_neighbourhoods(Map* map, const Rig& rig, const FeatureFrontend& frontend,
+                                          KeyFrameId query, KeyFrameId candidate,
+                                          const LoopFusionOptions& options = LoopFusionOptions());
+
+}  // namespace geoflow
