@@ -39,7 +39,7 @@ struct SessionRunStats {
   std::size_t loaded_keyframes = 0;    // keyframes of the loaded map at the start
   std::size_t relocalization_attempts = 0;
   std::size_t relocalization_successes = 0;
-  Series relocalization_ms;             // per attempt: query, verification, database upkeep
+  Series relocalization_ms;             // per attempt: extraction, query, verification, database upkeep
   bool relocalized_into_loaded_map = false;
   double first_relocalization_s = -1.0;  // dataset time from the first frame to it (-1: none)
   std::size_t merge_attempts = 0;        // keyframes of a newer map queried against older ones

@@ -43,7 +43,9 @@ void System::Impl::try_merge(const Frame& frame, KeyFrameId keyframe) {
     for (const KeyFrameCamera& c : kf->cameras) cameras.push_back(c.features);
     T_new_query = kf->T_w_b;
   }
-  const RelocalizationAttempt attempt = merge_finder->relocalize(maps[into_index].get(), &cameras);
+  Stopwatch query_clock;
+  RelocalizationAttempt attempt = merge_finder->relocalize(maps[into_index].get(), &cameras);
+  attempt.ms = query_clock.elapsed_ms();
   ++stats.sessions.merge_attempts;
   stats.sessions.merge_query_ms.add(attempt.ms);
   if (!attempt.success) {

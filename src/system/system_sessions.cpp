@@ -78,12 +78,14 @@ void System::Impl::remember_imu(const ImuSamples& samples, int64_t t_ns) {
 
 bool System::Impl::try_relocalization(TrackingResult* result, KeyFrameId* keyframe) {
   *keyframe = kNoKeyFrame;
+  Stopwatch attempt_clock;
   // A full extraction (more keypoints than the tracker keeps) for the query; the inliers then
   // become links of the tracker's own keypoints at the same places.
   std::vector<FeatureSet> cameras = relocalizer->extract(result->frame);
   const bool has_features =
       std::any_of(cameras.begin(), cameras.end(), [](const FeatureSet& f) { return !f.empty(); });
-  const RelocalizationAttempt attempt = relocalizer->relocalize(map(), &cameras);
+  RelocalizationAttempt attempt = relocalizer->relocalize(map(), &cameras);
+  attempt.ms = attempt_clock.elapsed_ms();  // the extraction included
   ++stats.sessions.relocalization_attempts;
   stats.sessions.relocalization_ms.add(attempt.ms);
   if (!attempt.success) {
