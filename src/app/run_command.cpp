@@ -117,10 +117,11 @@ void run_pipeline(const RunArguments& args) {
   system.finish();
   progress.finish(system.progress());
   if (!args.save_map.empty()) {
-    // The map being built at the end; after a tracking loss its frame is not the trajectory's.
+    // The map being built at the end; when the run ends in several maps (a loss never rejoined,
+    // or a session that never met the loaded map) its frame is not the trajectory's.
     if (system.num_maps() > 1) {
-      std::fprintf(stderr, "run: warning: tracking was lost, %s holds the last of %zu maps only\n",
-                   args.save_map.c_str(), system.num_maps());
+      std::fprintf(stderr, "run: warning: the run ended in %zu maps (never merged), %s holds the last one only\n",
+                   system.num_maps(), args.save_map.c_str());
     }
     save_map(args.save_map, system.current_map(), sensors.rig);
   }

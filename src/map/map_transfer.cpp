@@ -23,11 +23,6 @@ MapIdRemap move_map_contents(Map* from, Map* into) {
   if (from == nullptr || into == nullptr || from == into) throw Error("move_map_contents: two distinct maps needed");
   MapIdRemap remap;
   const std::vector<KeyFrameId> keyframes = from->keyframe_ids();
-  const KeyFrameId newest = into->newest_keyframe();
-  if (!keyframes.empty() && newest != kNoKeyFrame &&
-      from->keyframe(keyframes.front())->t_ns <= into->keyframe(newest)->t_ns) {
-    throw Error("move_map_contents: the moved keyframes must all be later than the receiving map's newest");
-  }
   // Keyframes first, without links (Map::add_keyframe would check them against `into`).
   bool first = true;
   for (KeyFrameId id : keyframes) {

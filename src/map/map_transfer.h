@@ -16,11 +16,11 @@ struct MapIdRemap {
   MapPointId point(MapPointId id) const;     // kNoMapPoint when not moved
 };
 
-// Moves the good keyframes (time order; appended after `into`'s newest, so all of them must be
-// later than it: Error otherwise) and good points of `from` into `into`, with their poses as
+// Moves the good keyframes (id order, appended after `into`'s newest: a second session's clock
+// may even be behind the first's) and good points of `from` into `into`, with their poses as
 // they are, observations, descriptors, IMU pre-integrations (the first moved keyframe keeps
 // none: nothing measured the gap) and viewing statistics. Keyframes lose their `fixed` mark.
-// `from` is left empty. The caller holds both maps' update mutexes.
+// `from` is left empty. The caller holds both maps' update mutexes. Error when from == into.
 MapIdRemap move_map_contents(Map* from, Map* into);
 
 }  // namespace geoflow

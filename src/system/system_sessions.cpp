@@ -135,7 +135,7 @@ bool System::Impl::try_relocalization(TrackingResult* result, KeyFrameId* keyfra
   }
   spdlog::info("system: frame {}: relocalized in map {} at keyframe {} ({} inliers, {} on tracked keypoints, {:.1f} ms){}",
                f.index, maps.size() - 1, attempt.keyframe, attempt.num_inliers, links, attempt.ms,
-               velocity_known ? "" : "; velocity unknown: IMU prediction resumes after the next keyframe");
+               imu_resume_at_next_keyframe ? "; velocity unknown: IMU prediction resumes after the next keyframe" : "");
   if (loaded_map && maps.size() == 1 && !stats.sessions.relocalized_into_loaded_map) {
     stats.sessions.relocalized_into_loaded_map = true;
     stats.sessions.first_relocalization_s = 1e-9 * static_cast<double>(f.t_ns - first_t_ns);

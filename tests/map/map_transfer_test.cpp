@@ -1,5 +1,5 @@
 // move_map_contents: keyframes and points of one map join another with fresh ids, their links,
-// time chain and IMU edges intact, the first moved keyframe without an edge across the gap.
+// keyframe chain and IMU edges intact, the first moved keyframe without an edge across the gap.
 #include "map/map_transfer.h"
 
 #include <gtest/gtest.h>
@@ -78,12 +78,17 @@ TEST(MapTransfer, MovesKeyframesAndPointsWithFreshIdsAndTheirLinks) {
   EXPECT_EQ(ids.keyframe(99), kNoKeyFrame);
 }
 
-TEST(MapTransfer, RefusesKeyframesNotLaterThanTheReceivingMap) {
+// A second session's clock may be behind the first's: its keyframes still join after the
+// receiving map's newest (by id), their own chain intact.
+TEST(MapTransfer, MovesKeyframesOfAnEarlierClockToo) {
   Map into, from;
   fill_map(&into, 10'000'000'000, 0.0);
   fill_map(&from, 1'000'000'000, 5.0);
-  EXPECT_THROW(move_map_contents(&from, &into), Error);
-  EXPECT_EQ(from.num_keyframes(), 2u);  // untouched
+  const MapIdRemap ids = move_map_contents(&from, &into);
+  ASSERT_EQ(into.num_keyframes(), 4u);
+  EXPECT_EQ(into.keyframe(ids.keyframe(0))->previous, 1);
+  EXPECT_EQ(into.keyframe(ids.keyframe(1))->previous, ids.keyframe(0));
+  EXPECT_TRUE(into.keyframe(ids.keyframe(1))->imu_from_previous.has_value());
   EXPECT_THROW(move_map_contents(&into, &into), Error);
 }
 
