@@ -69,6 +69,7 @@ void System::Impl::merge_into_previous(const RelocalizationAttempt& attempt, Key
   Map* from = map();
   Map* into = maps[into_index].get();
   if (loop) loop->wait_until_idle();
+  const bool from_inertial = mapping->imu_initialized();
   mapping->stop();
 
   // The current map's records, baked into final poses in its own frame (its IMU initialisations
@@ -99,7 +100,12 @@ void System::Impl::merge_into_previous(const RelocalizationAttempt& attempt, Key
   const MapMergeOptions options = merge_options(config, setup, *rig, deterministic);
   const MapMergeReport report = merge_maps(into, from, query, attempt.keyframe, attempt.T_w_b, attempt.matches,
                                            *rig, options);
-  if (!report.merged) throw Error("system: map merge failed after its checks passed: " + report.reason);
+  if (!report.merged) {
+    // Nothing was changed: mapping goes on in the current map.
+    spdlog::warn("system: keyframe {} not merged into map {}: {}", query, into_index, report.reason);
+    mapping->continue_in_map(from, from_index, true, from_inertial);
+    return;
+  }
   const SE3& T = report.T_into_from;
 
   // The records follow their keyframes into the merged map.
