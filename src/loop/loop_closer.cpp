@@ -101,7 +101,8 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
   if (consistent.empty()) return result;
   if (!result.verification.accepted) {
     ++stats_.rejected;
-    spdlog::info("loop: keyframe {}: {} consistent candidate(s) rejected ({})", id, consistent.size(),
+    // Debug: a consistent area is proposed at every query until verified, mostly rejected.
+    spdlog::debug("loop: keyframe {}: {} consistent candidate(s) rejected ({})", id, consistent.size(),
                  result.verification.reason);
     return result;
   }
@@ -123,7 +124,8 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
     return result;
   }
   if (options_.fuse_neighbourhoods) {
-    result.fusion = fuse_loop_neighbourhoods(map_, *rig_, frontend_, id, loop.candidate, options_.fusion);
+    result.fusion = fuse_loop_neighbourhoods(map_, *rig_, frontend_, id, loop.candidate, options_.fusion,
+                                             result.correction.directly_corrected);
   }
   result.correction_ms = ms_since(corr_start);
   if (options_.global_ba) {
@@ -137,6 +139,15 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
   stats_.correction_ms.push_back(result.correction_ms);
   stats_.loop_queries.push_back(id);
   stats_.loop_candidates.push_back(loop.candidate);
+  {
+    std::lock_guard<std::mutex> lock(map_->update_mutex());
+    const KeyFrame* q = map_->keyframe(id);
+    const KeyFrame* c = map_->keyframe(loop.candidate);
+    // The candidate is held by the correction: its pose is the one the verification used.
+    stats_.closed.push_back({q != nullptr ? q->t_ns : 0, c != nullptr ? c->t_ns : 0,
+                             result.verification.num_inliers, result.correction.query_correction_m,
+                             c != nullptr ? c->T_w_b.inverse() * loop.T_w_query : SE3()});
+  }
   last_loop_keyframe_ = id;
   consistency_.reset();
   spdlog::info(

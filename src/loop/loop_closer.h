@@ -76,6 +76,16 @@ struct LoopClosingStats {
   std::vector<double> global_ba_ms;   // one per accepted loop with global BA
   std::vector<KeyFrameId> loop_queries;      // accepted loops: query keyframe ...
   std::vector<KeyFrameId> loop_candidates;  // ... and the old keyframe it closed on
+  // The same loops by the keyframes' timestamps (ids change when maps merge; times do not), with
+  // the verification's inliers and the query's correction.
+  struct ClosedLoop {
+    int64_t query_t_ns = 0;
+    int64_t candidate_t_ns = 0;
+    int inliers = 0;
+    double correction_m = 0.0;
+    SE3 T_candidate_query;  // the verified relative pose of the two keyframes' bodies
+  };
+  std::vector<ClosedLoop> closed;
 };
 
 class LoopCloser {

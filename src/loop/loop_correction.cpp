@@ -90,6 +90,7 @@ LoopCorrectionReport correct_loop(Map* map, const LoopConstraint& loop, const Lo
         const Sim3Transform corrected = compose(C, sim3_from_se3(kf.T_w_b));
         nodes[i].T_w_b = corrected.T_target_source;
         nodes[i].scale = corrected.scale;
+        report.directly_corrected[ids[i]] = corrected.T_target_source;
       } else {
         nodes[i].T_w_b = kf.T_w_b;
       }

@@ -3,6 +3,8 @@
 // graph spreads it over the whole map, points and velocities follow, and duplicate points fuse.
 #pragma once
 
+#include <map>
+
 #include <cstdint>
 #include <vector>
 
@@ -56,6 +58,9 @@ struct LoopCorrectionReport {
   double min_scale = 1.0;           // seven_dof: the smallest and largest keyframe scale applied
   double max_scale = 1.0;
   double max_keyframe_shift_m = 0.0;
+  // The neighbourhood's poses moved by the loop's correction alone, before the graph spread the
+  // residual: consistent with the verification, so what fusion projects the old points with.
+  std::map<KeyFrameId, SE3> directly_corrected;
   PoseGraphReport pose_graph;
   double seconds = 0.0;
 };

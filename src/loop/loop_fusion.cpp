@@ -23,7 +23,8 @@ std::vector<KeyFrameId> side_of(const Map& map, KeyFrameId centre, const LoopFus
 }  // namespace
 
 LoopFusionReport fuse_loop_neighbourhoods(Map* map, const Rig& rig, const FeatureFrontend& frontend,
-                                          KeyFrameId query, KeyFrameId candidate, const LoopFusionOptions& options) {
+                                          KeyFrameId query, KeyFrameId candidate, const LoopFusionOptions& options,
+                                          const std::map<KeyFrameId, SE3>& projection_poses) {
   if (map == nullptr) throw Error("fuse_loop_neighbourhoods: null map");
   LoopFusionReport report;
   std::lock_guard<std::mutex> lock(map->update_mutex());
@@ -55,7 +56,9 @@ LoopFusionReport fuse_loop_neighbourhoods(Map* map, const Rig& rig, const Featur
     std::vector<const FeatureSet*> cameras;
     for (const KeyFrameCamera& cam : kf->cameras) cameras.push_back(&cam.features);
     std::vector<LoopMatch> matches;
-    search_by_projection(*map, rig, frontend, cameras, projected, kf->T_w_b, search, &matches);
+    const auto pose = projection_poses.find(id);
+    const SE3& T_w_b = pose != projection_poses.end() ? pose->second : kf->T_w_b;
+    search_by_projection(*map, rig, frontend, cameras, projected, T_w_b, search, &matches);
     for (const LoopMatch& m : matches) {
       const MapPoint* old = map->point(m.point);
       if (old == nullptr || old->bad) continue;  // replaced into another old point meanwhile

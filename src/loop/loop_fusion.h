@@ -2,6 +2,8 @@
 // points are projected into every keyframe of the query's neighbourhood and take over its points.
 #pragma once
 
+#include <map>
+
 #include "camera/rig.h"
 #include "features/frontend.h"
 #include "loop/projection_search.h"
@@ -35,8 +37,12 @@ struct LoopFusionReport {
 // Call under no lock (takes map->update_mutex()), after correct_loop moved the query's side into
 // the candidate's frame. Keyframes on both sides are kept apart: one seen from both is old side.
 // A keypoint whose point is already an old-side point is left alone (no merging of old points).
+// projection_poses: where given, the pose a current keyframe is projected with instead of its
+// T_w_b (LoopCorrectionReport::directly_corrected: after the graph spread the loop's residual,
+// a revisit keyframe can be off by more than the search window).
 LoopFusionReport fuse_loop_neighbourhoods(Map* map, const Rig& rig, const FeatureFrontend& frontend,
                                           KeyFrameId query, KeyFrameId candidate,
-                                          const LoopFusionOptions& options = LoopFusionOptions());
+                                          const LoopFusionOptions& options = LoopFusionOptions(),
+                                          const std::map<KeyFrameId, SE3>& projection_poses = {});
 
 }  // namespace geoflow

@@ -66,6 +66,14 @@ nlohmann::json to_json(const RunStats& stats) {
                {"query_ms", timing_json(l.query_ms.summary())},
                {"correction_ms", timing_json(l.correction_ms.summary())},
                {"global_ba_ms", timing_json(l.global_ba_ms.summary())}};
+  nlohmann::json closed = nlohmann::json::array();
+  for (const LoopRunStats::ClosedLoop& c : l.closed) {
+    closed.push_back({{"query_t_ns", c.query_t_ns},
+                      {"candidate_t_ns", c.candidate_t_ns},
+                      {"inliers", c.inliers},
+                      {"correction_m", c.correction_m}});
+  }
+  j["loop"]["closed"] = closed;
   const SessionRunStats& m = stats.sessions;
   j["sessions"] = {{"relocalization_active", m.relocalization_active},
                    {"loaded_map", m.loaded_map},

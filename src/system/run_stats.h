@@ -3,11 +3,13 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "geometry/se3.h"
 #include "system/timing_stats.h"
 
 namespace geoflow {
@@ -30,6 +32,14 @@ struct LoopRunStats {
   Series query_ms;            // per query: descriptors, database, consistency, verification
   Series correction_ms;       // per accepted loop: pose graph, point correction, fusion
   Series global_ba_ms;        // per accepted loop with global BA
+  struct ClosedLoop {
+    int64_t query_t_ns = 0;      // the query keyframe's time
+    int64_t candidate_t_ns = 0;  // the old keyframe's time
+    int inliers = 0;             // of the verification, over all cameras
+    double correction_m = 0.0;   // how far the correction moved the query
+    SE3 T_candidate_query;       // the verified relative pose of the two keyframes (not in the JSON)
+  };
+  std::vector<ClosedLoop> closed;  // per accepted loop, in order
 };
 
 // Relocalization inside a run (after a tracking loss, into a loaded map) and map merges.
