@@ -37,6 +37,11 @@ LoopCloserOptions loop_closer_options(const SystemConfig& config, const SensorSe
   o.verifier.pnp.max_iterations = l.ransac_iterations;
   o.verifier.pnp.max_angle_rad = pixels_to_angle(rig, l.ransac_threshold_px);
   o.verifier.pnp.seed = static_cast<uint64_t>(config.run.seed);
+  // A single camera without depth has no metric scale of its own: its loops are verified in
+  // Sim(3) and corrected by the 7-DoF graph until the IMU (if any) gives the scale.
+  o.metric_scale = setup.metric_from_vision();
+  o.verifier.sim3.seed = static_cast<uint64_t>(config.run.seed);
+  o.verifier.sim3.max_iterations = l.ransac_iterations;
   o.verifier.ba.scale_factor = config.features.scale_factor;
   o.global_ba = l.global_ba;
   BaOptions& ba = o.global_ba_options;
