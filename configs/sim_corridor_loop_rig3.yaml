@@ -12,7 +12,7 @@ imu:
   use_imu: true
 mapping:
   keyframe_max_interval_s: 0.5
-  local_window_size: 10
+  local_window_size: 20
 loop:
   enabled: true
   retrieval: unified

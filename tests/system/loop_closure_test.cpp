@@ -1,13 +1,15 @@
 // Loop closure in the running System: off (with a warning) without a vocabulary, a bad
 // vocabulary file is an input error, the stats JSON carries the loop counters, and a rendered
 // room run with loop closure on queries every keyframe, accepts no false loop and keeps its
-// accuracy, in deterministic and realtime mode. The corridor loop (the "done when")
-// is kept disabled: see its comment.
+// accuracy, in deterministic and realtime mode; the corridor-loop-rig3 revisit is detected,
+// verified at the right place and corrected (the accuracy target for it is not met and
+// kept disabled: see its comment).
 // The vocabulary (k = 10, L = 5) is trained on another corridor world (corridor_vocabulary.h).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -15,7 +17,6 @@
 #include "common/error.h"
 #include "eval/evaluation.h"
 #include "io/trajectory.h"
-#include "sim/render_sequence.h"
 #include "sim/rig_presets.h"
 #include "sim/sequence_presets.h"
 #include "system/corridor_vocabulary.h"
@@ -36,7 +37,8 @@ std::string rendered(const std::string& preset, double seconds) {
 
 // The steps of test::run_pipeline with a config edited in code.
 test::PipelineRun run_sequence(const std::string& dataset, const std::string& config_file, bool loop_closure,
-                               const std::string& vocabulary, bool deterministic = true) {
+                               const std::string& vocabulary, bool deterministic = true,
+                               Trajectory* ground_truth = nullptr) {
   SystemConfig config = load_system_config(std::string(GEOFLOW_SOURCE_DIR) + "/configs/" + config_file);
   config.run.mode = deterministic ? "deterministic" : "realtime";
   config.loop.enabled = loop_closure;
@@ -53,6 +55,7 @@ test::PipelineRun run_sequence(const std::string& dataset, const std::string& co
   run.stats = system.stats();
   run.mode = system.setup().mode_name();
   run.report = evaluate_trajectory(run.trajectory, reader->ground_truth());
+  if (ground_truth != nullptr) *ground_truth = reader->ground_truth();
   std::printf("loop closure %s: %s\n", loop_closure ? "on" : "off", test::describe_run(run).c_str());
   const LoopRunStats& l = run.stats.loop;
   std::printf("  loops: %zu queries, %zu detected, %zu accepted, %zu rejected; query median %.1f ms max %.1f ms, "
@@ -60,54 +63,6 @@ test::PipelineRun run_sequence(const std::string& dataset, const std::string& co
               l.queries, l.detected, l.accepted, l.rejected, l.query_ms.summary().median, l.query_ms.summary().max,
               l.correction_ms.summary().mean, l.global_ba_ms.summary().mean);
   return run;
-}
-
-// The corridor lap's trajectory goes on past its end (the path is periodic and defined for every
-// t); this one simply ends `extra_s` later, so the rig runs back into the first keyframes' views.
-class ExtendedTrajectory : public SimTrajectory {
- public:
-  ExtendedTrajectory(std::shared_ptr<const SimTrajectory> lap, double extra_s)
-      : lap_(std::move(lap)), end_ns_(lap_->end_ns() + static_cast<int64_t>(extra_s * 1e9)) {}
-  BodyState at(int64_t t_ns) const override { return lap_->at(t_ns); }
-  int64_t start_ns() const override { return lap_->start_ns(); }
-  int64_t end_ns() const override { return end_ns_; }
-
- private:
-  std::shared_ptr<const SimTrajectory> lap_;
-  int64_t end_ns_;
-};
-
-// One corridor lap of lap_s seconds plus extra_s seconds into the second lap, half resolution,
-// rendered once into the test cache.
-std::string corridor_lap_and_more(double lap_s, double extra_s) {
-  namespace fs = std::filesystem;
-  const std::string name = "corridor-loop-rig3_" + std::to_string(static_cast<int>(lap_s)) + "s_plus" +
-                           std::to_string(static_cast<int>(extra_s * 10)) + "ds_seed1_x0.5";
-  const fs::path root = fs::path(GEOFLOW_BINARY_DIR) / "test_data" / "system";
-  const fs::path dir = root / name;
-  if (test::sim_cache_detail::complete(dir)) return dir.string();
-  SequenceOptions options;
-  options.seconds = lap_s;
-  options.seed = 1;
-  options.image_scale = 0.5;
-  SequenceSpec spec = make_sequence_preset("corridor-loop-rig3", options);
-  spec.trajectory = std::make_shared<ExtendedTrajectory>(spec.trajectory, extra_s);
-  fs::create_directories(root);
-  const fs::path tmp = root / (name + ".tmp" + std::to_string(::getpid()));
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
-  RenderSequenceOptions render;
-  render.threads = 2;
-  std::fprintf(stderr, "rendering %s into the test cache (once)\n", name.c_str());
-  render_sequence(spec, tmp.string(), render);
-  if (test::sim_cache_detail::complete(dir)) {
-    fs::remove_all(tmp, ec);
-    return dir.string();
-  }
-  fs::remove_all(dir, ec);
-  fs::rename(tmp, dir, ec);
-  if (ec && !test::sim_cache_detail::complete(dir)) throw Error("cannot move " + tmp.string() + " to " + dir.string());
-  return dir.string();
 }
 
 SystemSensors rig3_sensors() {
@@ -152,6 +107,7 @@ TEST(LoopClosure, StatsJsonCarriesTheLoopCounters) {
   stats.loop.query_ms.add(6.0);
   stats.loop.correction_ms.add(20.0);
   stats.loop.global_ba_ms.add(300.0);
+  stats.loop.closed.push_back({2000, 1000, 77, 0.25, SE3()});
   const nlohmann::json j = to_json(stats);
   EXPECT_TRUE(j["loop"]["active"].get<bool>());
   EXPECT_EQ(j["loop"]["queries"].get<int>(), 12);
@@ -161,18 +117,62 @@ TEST(LoopClosure, StatsJsonCarriesTheLoopCounters) {
   EXPECT_DOUBLE_EQ(j["loop"]["query_ms"]["mean_ms"].get<double>(), 5.0);
   EXPECT_EQ(j["loop"]["correction_ms"]["count"].get<int>(), 1);
   EXPECT_DOUBLE_EQ(j["loop"]["global_ba_ms"]["total_ms"].get<double>(), 300.0);
+  ASSERT_EQ(j["loop"]["closed"].size(), 1u);
+  EXPECT_EQ(j["loop"]["closed"][0]["query_t_ns"].get<int64_t>(), 2000);
+  EXPECT_EQ(j["loop"]["closed"][0]["candidate_t_ns"].get<int64_t>(), 1000);
+  EXPECT_EQ(j["loop"]["closed"][0]["inliers"].get<int>(), 77);
+  EXPECT_DOUBLE_EQ(j["loop"]["closed"][0]["correction_m"].get<double>(), 0.25);
   EXPECT_NE(format_summary(stats).find("loops: 12 queries"), std::string::npos);
 }
 
-// The room is small: every keyframe stays covisible with the earlier ones, so there is nothing to
-// close; loop closure must query every keyframe, accept no false loop and leave the accuracy be.
+// The ground-truth body pose nearest in time to t_ns.
+SE3 pose_at(const Trajectory& truth, int64_t t_ns) {
+  auto it = std::lower_bound(truth.begin(), truth.end(), t_ns,
+                             [](const StampedPose& p, int64_t t) { return p.t_ns < t; });
+  if (it == truth.end()) --it;
+  return it->T_w_b;
+}
+
+// Every accepted loop of the run is a true one: the verified relative pose of its two keyframes
+// agrees with ground truth within max_error_m and max_error_deg, and rests on at least
+// min_inliers matches.
+void expect_true_loops(const test::PipelineRun& run, const Trajectory& truth, double max_error_m,
+                       double max_error_deg, int min_inliers) {
+  ASSERT_EQ(run.stats.loop.closed.size(), run.stats.loop.accepted);
+  for (const LoopRunStats::ClosedLoop& c : run.stats.loop.closed) {
+    const SE3 truth_candidate_query = pose_at(truth, c.candidate_t_ns).inverse() * pose_at(truth, c.query_t_ns);
+    const SE3 error = truth_candidate_query.inverse() * c.T_candidate_query;
+    const double error_m = error.translation().norm();
+    const double error_deg = Eigen::AngleAxisd(error.rotation()).angle() * 180.0 / 3.14159265358979323846;
+    std::printf("loop: query at %.1f s, candidate at %.1f s, %.2f m apart, %d inliers, corrected %.2f m; "
+                "relative pose error %.3f m %.2f deg\n",
+                (c.query_t_ns - truth.front().t_ns) * 1e-9, (c.candidate_t_ns - truth.front().t_ns) * 1e-9,
+                truth_candidate_query.translation().norm(), c.inliers, c.correction_m, error_m, error_deg);
+    EXPECT_LT(error_m, max_error_m);
+    EXPECT_LT(error_deg, max_error_deg);
+    EXPECT_GE(c.inliers, min_inliers);
+  }
+}
+
+// Every keyframe is queried but the first (empty database) and those resting after each loop.
+void expect_every_keyframe_queried(const test::PipelineRun& run) {
+  const std::size_t resting =
+      run.stats.loop.accepted * static_cast<std::size_t>(default_system_config().loop.keyframes_after_loop);
+  EXPECT_GE(run.stats.loop.queries + 1 + resting, run.stats.keyframes_created);
+}
+
+// The room is small and its trajectory comes back near its start: loop closure queries every
+// keyframe, may close a loop on the first keyframes (measured: keyframe 69 on 1, 0.53 m apart,
+// 116 inliers, 3 cm correction; realtime ones 1-1.7 m apart: the fisheyes see the same walls)
+// but no false one, and keeps the accuracy.
 TEST(LoopClosure, RoomRunQueriesEveryKeyframeWithoutFalseLoops) {
+  Trajectory truth;
   const test::PipelineRun on = run_sequence(rendered("room-rig3-fisheye", 15), "sim_room_rig3_fisheye.yaml", true,
-                                            test::corridor_vocabulary_file());
+                                            test::corridor_vocabulary_file(), true, &truth);
   ASSERT_TRUE(on.report);
   EXPECT_TRUE(on.stats.loop.active);
-  EXPECT_GE(on.stats.loop.queries + 1, on.stats.keyframes_created);  // all but the first (empty database)
-  EXPECT_EQ(on.stats.loop.accepted, 0u);
+  expect_every_keyframe_queried(on);
+  expect_true_loops(on, truth, 0.1, 2.0, 30);
   EXPECT_EQ(on.stats.loop.query_ms.size(), on.stats.loop.queries);
   EXPECT_EQ(on.stats.loop.detected, on.stats.loop.accepted + on.stats.loop.rejected);
   EXPECT_LT(on.report->ate_se3.translation_m.rmse, 0.03);
@@ -183,33 +183,69 @@ TEST(LoopClosure, RoomRunQueriesEveryKeyframeWithoutFalseLoops) {
 // depend on the machine's load (on the shared 2 cores, 4-6 cm with loop closure and 27 cm with
 // two tracking losses without it, in one measurement each).
 TEST(LoopClosure, RoomRunRealtimeQueriesEveryKeyframe) {
+  Trajectory truth;
   const test::PipelineRun on = run_sequence(rendered("room-rig3-fisheye", 15), "sim_room_rig3_fisheye.yaml", true,
-                                            test::corridor_vocabulary_file(), false);
+                                            test::corridor_vocabulary_file(), false, &truth);
   ASSERT_TRUE(on.report);
   EXPECT_FALSE(on.stats.deterministic);
-  EXPECT_GE(on.stats.loop.queries + 1, on.stats.keyframes_created);
-  EXPECT_EQ(on.stats.loop.accepted, 0u);
+  expect_every_keyframe_queried(on);
+  expect_true_loops(on, truth, 0.1, 2.0, 30);
   EXPECT_EQ(on.stats.loop.query_ms.size(), on.stats.loop.queries);
 }
 
-// The target: the corridor-loop-rig3 loop closed, ATE with loop closure < 5 cm and half
-// of the ATE without. DISABLED: it fails at retrieval. The preset is exactly one lap (30 s here,
-// 2.6 m/s) ending where it started, whose views re-enter the first keyframes' only in its last
-// ~0.3 s; this test runs the periodic path 4 s further, but still no consistent candidate comes:
-// with this k = 10, L = 5 vocabulary (27k words from 40 multi-frames of another corridor world)
-// the first keyframes score 0.07-0.09 against the revisit, the same as unrelated keyframes (a
-// 77k-word one from 150 multi-frames did no better), and ORB finds 86 matches between images at
-// the same place but 8 between images 0.8 m apart.
-// Measured: ATE 0.89 m (se3) with and without loop closure; ~75 s per run on 2 shared cores.
-TEST(LoopClosure, DISABLED_CorridorLapAndMoreIsClosedAndTheErrorFalls) {
-  const std::string vocabulary = test::corridor_vocabulary_file();
-  const std::string lap = corridor_lap_and_more(30.0, 4.0);
-  const test::PipelineRun off = run_sequence(lap, "sim_corridor_loop_rig3.yaml", false, vocabulary);
-  const test::PipelineRun on = run_sequence(lap, "sim_corridor_loop_rig3.yaml", true, vocabulary);
-  ASSERT_TRUE(off.report && on.report);
-  EXPECT_GE(on.stats.loop.accepted, 1u);
-  EXPECT_LT(on.report->ate_se3.translation_m.rmse, 0.5 * off.report->ate_se3.translation_m.rmse);
-  EXPECT_LT(on.report->ate_se3.translation_m.rmse, 0.05);
+// corridor-loop-rig3 (45 s, half resolution: a 40 s lap of the 76 m ring at 1.9 m/s, then 5 s past
+// the start). Loop closure must find the revisit, verify it at the right place and lower the
+// error; the lap's drift is large (visual-inertial scale runs away on the long straight before the
+// revisit, see docs/loop_closure.md), which is what the closure has to remove.
+// Measured (one deterministic run each, bit-identical across machines): off 0.454 m; on 0.446 m
+// with 2 loops (keyframe 335 on 2, 79 inliers, 0.24 m; 365 on 34, 62 inliers, 0.74 m).
+// ~2.5 min per run on 2 shared cores.
+class CorridorLoop : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const std::string vocabulary = test::corridor_vocabulary_file();
+    const std::string dataset = rendered("corridor-loop-rig3", 45);
+    off_ = new test::PipelineRun(run_sequence(dataset, "sim_corridor_loop_rig3.yaml", false, vocabulary));
+    truth_ = new Trajectory();
+    on_ = new test::PipelineRun(run_sequence(dataset, "sim_corridor_loop_rig3.yaml", true, vocabulary, true, truth_));
+  }
+  static void TearDownTestSuite() {
+    delete off_;
+    delete on_;
+    delete truth_;
+  }
+  static test::PipelineRun* off_;
+  static test::PipelineRun* on_;
+  static Trajectory* truth_;
+};
+test::PipelineRun* CorridorLoop::off_ = nullptr;
+test::PipelineRun* CorridorLoop::on_ = nullptr;
+Trajectory* CorridorLoop::truth_ = nullptr;
+
+TEST_F(CorridorLoop, TheRevisitIsDetectedVerifiedAtTheRightPlaceAndCorrected) {
+  ASSERT_TRUE(off_->report && on_->report);
+  EXPECT_EQ(off_->stats.tracking_losses, 0u);
+  EXPECT_EQ(on_->stats.tracking_losses, 0u);
+  EXPECT_GT(off_->report->ate_se3.translation_m.rmse, 0.2);  // the lap drifted
+  ASSERT_GE(on_->stats.loop.accepted, 1u);
+  // No false loop: each query is in the revisit, its candidate at the same place of the lap.
+  expect_true_loops(*on_, *truth_, 0.1, 2.0, 30);
+  const int64_t lap_end = truth_->front().t_ns + static_cast<int64_t>(40e9);
+  for (const LoopRunStats::ClosedLoop& c : on_->stats.loop.closed) {
+    EXPECT_GT(c.query_t_ns, lap_end - static_cast<int64_t>(2e9));
+  }
+  EXPECT_LT(on_->report->ate_se3.translation_m.rmse, off_->report->ate_se3.translation_m.rmse);
+}
+
+// The target: ATE with loop closure < 5 cm and at most half of the ATE without. DISABLED:
+// not met (see the figures above: 0.446 vs 0.454 m at half resolution; at full resolution 0.177 vs
+// 0.309 m with 5 loops). The loops are right, but the lap's interior keeps the scale error of the
+// straight: neither the 4-DoF pose graph (it keeps the odometry's lengths) nor 20-100 iterations of
+// global visual-inertial BA remove it.
+TEST_F(CorridorLoop, DISABLED_ErrorWithLoopClosureIsBelowFiveCentimetresAndHalved) {
+  ASSERT_TRUE(off_->report && on_->report);
+  EXPECT_LT(on_->report->ate_se3.translation_m.rmse, 0.5 * off_->report->ate_se3.translation_m.rmse);
+  EXPECT_LT(on_->report->ate_se3.translation_m.rmse, 0.05);
 }
 
 }  // namespace
