@@ -14,6 +14,9 @@ struct CliResult {
   std::string output;  // stdout and stderr together
 };
 
+// A path or argument in single quotes for the shell (the tests' paths hold no quote).
+inline std::string shell_quoted(const std::string& s) { return "'" + s + "'"; }
+
 inline CliResult run_geoflow(const std::string& args) {
   const std::string cmd = std::string("'") + GEOFLOW_BIN + "' " + args + " 2>&1";
   CliResult r;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "cli_runner.h"
+#include "tiny_dataset.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -33,7 +34,7 @@ std::string read_file(const fs::path& p) {
   return s.str();
 }
 
-std::string shell_quoted(const std::string& s) { return "'" + s + "'"; }
+using cli_test::shell_quoted;
 
 class LocalizeCommandTest : public ::testing::Test {
  protected:
@@ -43,13 +44,7 @@ class LocalizeCommandTest : public ::testing::Test {
     dir_ = new fs::path(fs::temp_directory_path() / ("geoflow_loccmd_" + std::to_string(::getpid())));
     fs::create_directories(*dir_);
     dataset_ = new std::string(tiny_dataset());
-    const Result run = geoflow("run --dataset " + shell_quoted(*dataset_) + " --deterministic --quiet --out " +
-                               shell_quoted(path("run.txt")) + " --save-map " + shell_quoted(path("room.map")));
-    ASSERT_EQ(run.exit_code, 0) << run.output;
-    EXPECT_NE(run.output.find("map: " + path("room.map")), std::string::npos) << run.output;
-    const Result vocab = geoflow("vocab train --images " + shell_quoted(*dataset_) + " --out " + shell_quoted(path("voc.bin")) +
-                                 " --k 8 --levels 3 --max-images 12 --max-features 300 --threads 2");
-    ASSERT_EQ(vocab.exit_code, 0) << vocab.output;
+    cli_test::save_map_and_train_vocabulary(*dataset_, path("run.txt"), path("room.map"), path("voc.bin"));
   }
   static void TearDownTestSuite() {
     std::error_code ec;
@@ -58,20 +53,7 @@ class LocalizeCommandTest : public ::testing::Test {
     delete dataset_;
   }
   static std::string path(const std::string& name) { return (*dir_ / name).string(); }
-  static std::string tiny_dataset() {
-    const fs::path cache = fs::path(GEOFLOW_BIN).parent_path().parent_path() / "test_data" / "app";
-    const fs::path d = cache / "room-stereo_3s_x0.4";
-    if (fs::exists(d / "simulation.txt")) return d.string();
-    fs::create_directories(cache);
-    const fs::path tmp = cache / ("tmp" + std::to_string(::getpid()));
-    const Result r = geoflow("simulate --preset room-stereo --seconds 3 --image-scale 0.4 --threads 2 --out " +
-                             shell_quoted(tmp.string()));
-    EXPECT_EQ(r.exit_code, 0) << r.output;
-    std::error_code ec;
-    fs::rename(tmp, d, ec);  // fails harmlessly when another process got there first
-    fs::remove_all(tmp, ec);
-    return d.string();
-  }
+  static std::string tiny_dataset() { return cli_test::tiny_room_stereo_dataset(); }
   static std::string localize_args(const std::string& map, const std::string& out) {
     return "localize --map " + shell_quoted(map) + " --dataset " + shell_quoted(*dataset_) + " --vocabulary " +
            shell_quoted(path("voc.bin")) + " --out " + shell_quoted(out) + " --quiet";

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "cli_runner.h"
+#include "tiny_dataset.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -38,22 +39,8 @@ class RunCommandTest : public ::testing::Test {
     delete dir_;
   }
   static std::string path(const std::string& name) { return (*dir_ / name).string(); }
-  // A 3 s stereo sequence at 0.4 resolution, rendered once into the build folder (beside
-  // bin/geoflow) and reused by later runs; rendered into a private folder, then renamed.
-  static std::string tiny_dataset() {
-    const fs::path cache = fs::path(GEOFLOW_BIN).parent_path().parent_path() / "test_data" / "app";
-    const fs::path d = cache / "room-stereo_3s_x0.4";
-    if (fs::exists(d / "simulation.txt")) return d.string();
-    fs::create_directories(cache);
-    const fs::path tmp = cache / ("tmp" + std::to_string(::getpid()));
-    const Result r = geoflow("simulate --preset room-stereo --seconds 3 --image-scale 0.4 --threads 2 --out '" +
-                             tmp.string() + "'");
-    EXPECT_EQ(r.exit_code, 0) << r.output;
-    std::error_code ec;
-    fs::rename(tmp, d, ec);  // fails harmlessly when another process got there first
-    fs::remove_all(tmp, ec);
-    return d.string();
-  }
+  // The shared 3 s stereo recording at 0.4 resolution (tiny_dataset.h).
+  static std::string tiny_dataset() { return cli_test::tiny_room_stereo_dataset(); }
   static fs::path* dir_;
 };
 

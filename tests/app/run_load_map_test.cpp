@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 using Result = cli_test::CliResult;
 Result geoflow(const std::string& args) { return cli_test::run_geoflow(args); }
 
-std::string shell_quoted(const std::string& s) { return "'" + s + "'"; }
+using cli_test::shell_quoted;
 
 std::string read_file(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -42,12 +42,7 @@ class RunLoadMapTest : public ::testing::Test {
     dir_ = new fs::path(fs::temp_directory_path() / ("geoflow_loadmap_" + std::to_string(::getpid())));
     fs::create_directories(*dir_);
     session1_ = new std::string(cli_test::tiny_room_stereo_dataset());
-    const Result run = geoflow("run --dataset " + shell_quoted(*session1_) + " --deterministic --quiet --out " +
-                               shell_quoted(path("s1.txt")) + " --save-map " + shell_quoted(path("s1.map")));
-    ASSERT_EQ(run.exit_code, 0) << run.output;
-    const Result vocab = geoflow("vocab train --images " + shell_quoted(*session1_) + " --out " + shell_quoted(path("voc.bin")) +
-                                 " --k 8 --levels 3 --max-images 12 --max-features 300 --threads 2");
-    ASSERT_EQ(vocab.exit_code, 0) << vocab.output;
+    cli_test::save_map_and_train_vocabulary(*session1_, path("s1.txt"), path("s1.map"), path("voc.bin"));
   }
   static void TearDownTestSuite() {
     std::error_code ec;

@@ -29,4 +29,18 @@ inline std::string tiny_room_stereo_dataset() {
   return d.string();
 }
 
+// `geoflow run --save-map` on a dataset (trajectory and map written where asked) and a small
+// vocabulary (k 8, L 3) trained on its images: what the map-loading command tests start from.
+inline void save_map_and_train_vocabulary(const std::string& dataset, const std::string& trajectory,
+                                          const std::string& map, const std::string& vocabulary) {
+  const CliResult run = run_geoflow("run --dataset " + shell_quoted(dataset) + " --deterministic --quiet --out " +
+                                    shell_quoted(trajectory) + " --save-map " + shell_quoted(map));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("map: " + map), std::string::npos) << run.output;
+  const CliResult vocab = run_geoflow("vocab train --images " + shell_quoted(dataset) + " --out " +
+                                      shell_quoted(vocabulary) +
+                                      " --k 8 --levels 3 --max-images 12 --max-features 300 --threads 2");
+  ASSERT_EQ(vocab.exit_code, 0) << vocab.output;
+}
+
 }  // namespace cli_test

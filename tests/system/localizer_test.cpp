@@ -28,6 +28,7 @@
 #include "sim/sequence_presets.h"
 #include "system/localizer.h"
 #include "system/rig_defaults.h"
+#include "system/session2_sequence.h"
 #include "system/sim_sequences.h"
 #include "system/system.h"
 
@@ -46,32 +47,7 @@ fs::path cache_dir() {
 }
 
 // Session 2 of the preset (seed 1, half resolution), rendered once into the cache.
-std::string session2_sequence() {
-  const fs::path root = fs::path(GEOFLOW_BINARY_DIR) / "test_data" / "system";
-  const std::string name = std::string(kPreset) + "_session2_" + std::to_string(static_cast<int>(kSession2Seconds)) +
-                           "s_seed1_x0.5";
-  const fs::path dir = root / name;
-  if (test::sim_cache_detail::complete(dir)) return dir.string();
-  fs::create_directories(root);
-  const fs::path tmp = root / (name + ".tmp" + std::to_string(::getpid()));
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
-  SequenceOptions options;
-  options.seconds = kSession2Seconds;
-  options.seed = 1;
-  options.image_scale = 0.5;
-  options.session2 = true;
-  RenderSequenceOptions render;
-  render.threads = 2;
-  std::fprintf(stderr, "rendering %s into the test cache (once)\n", name.c_str());
-  render_sequence(make_sequence_preset(kPreset, options), tmp.string(), render);
-  if (!test::sim_cache_detail::complete(dir)) {
-    fs::remove_all(dir, ec);
-    fs::rename(tmp, dir, ec);
-  }
-  fs::remove_all(tmp, ec);
-  return dir.string();
-}
+std::string session2_sequence() { return test::session2_sequence(kPreset, kSession2Seconds); }
 
 // The rig of the mapped dataset (session 1).
 const Rig* map_rig() {
