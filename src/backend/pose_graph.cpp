@@ -57,9 +57,10 @@ void fill_report(const ceres::Solver::Summary& s, PoseGraphReport* r) {
   if (!s.IsSolutionUsable()) throw Error("pose graph optimisation failed: " + s.message);
 }
 
-// Builds and solves a graph of one `Params` block per node on `manifold` (fixed nodes and the
-// gauge node held), one cost function per edge from make_factor(edge index); loop edges get the
-// Cauchy kernel when configured. Leaves *x untouched when there are no edges.
+// Builds and solves a graph of one `Params` block per node on `manifold` (null: Euclidean;
+// fixed nodes and the gauge node held), one cost function per edge from make_factor(edge
+// index); loop edges get the Cauchy kernel when configured. Leaves *x untouched when there are
+// no edges.
 template <typename Params, typename MakeFactor>
 void solve_on_manifold(const std::vector<PoseGraphNode>& nodes,
                        const std::vector<PoseGraphEdge>& edges, ceres::Manifold* manifold,
@@ -132,32 +133,22 @@ PoseGraphReport optimize_pose_graph_4dof(std::vector<PoseGraphNode>* nodes,
     R0[k] = T.rotation();
     x[k] << T.translation(), yaw_of(R0[k]);
   }
-  std::unique_ptr<ceres::LossFunction> cauchy;
-  if (o.loop_cauchy_scale > 0.0) cauchy = std::make_unique<ceres::CauchyLoss>(o.loop_cauchy_scale);
-  ceres::Problem::Options popt;
-  popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(popt);
-  for (std::size_t k = 0; k < n; ++k) {
-    problem.AddParameterBlock(x[k].data(), 4);
-    if ((*nodes)[k].fixed || static_cast<int>(k) == report.gauge_node) {
-      problem.SetParameterBlockConstant(x[k].data());
-    }
-  }
-  for (const PoseGraphEdge& e : edges) {
-    // A yaw change of node i is R_i exp(R_i^T e_z dyaw): restrict the 6x6 information to
-    // [rho; that rotation direction].
-    Eigen::Matrix<double, 6, 4> B = Eigen::Matrix<double, 6, 4>::Zero();
-    B.topLeftCorner<3, 3>().setIdentity();
-    B.block<3, 1>(3, 3) = R0[e.i].transpose() * Eigen::Vector3d::UnitZ();
-    Matrix4d info = B.transpose() * e.information * B;
-    info = 0.5 * (info + info.transpose()).eval();
-    problem.AddResidualBlock(PoseGraph4DofFactor::from_relative_pose(R0[e.i], e.T_i_j, info),
-                             e.loop ? cauchy.get() : nullptr, x[e.i].data(), x[e.j].data());
-  }
+  // Euclidean blocks (no manifold): x, y, z, yaw.
+  solve_on_manifold(
+      *nodes, edges, nullptr,
+      [&](std::size_t k) {
+        const PoseGraphEdge& e = edges[k];
+        // A yaw change of node i is R_i exp(R_i^T e_z dyaw): restrict the 6x6 information to
+        // [rho; that rotation direction].
+        Eigen::Matrix<double, 6, 4> B = Eigen::Matrix<double, 6, 4>::Zero();
+        B.topLeftCorner<3, 3>().setIdentity();
+        B.block<3, 1>(3, 3) = R0[e.i].transpose() * Eigen::Vector3d::UnitZ();
+        Matrix4d info = B.transpose() * e.information * B;
+        info = 0.5 * (info + info.transpose()).eval();
+        return PoseGraph4DofFactor::from_relative_pose(R0[e.i], e.T_i_j, info);
+      },
+      o, &x, &report);
   if (edges.empty()) return report;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options(o), &problem, &summary);
-  fill_report(summary, &report);
   for (std::size_t k = 0; k < n; ++k) {
     const Eigen::Matrix3d R = rotation_about_z(x[k](3) - yaw_of(R0[k])) * R0[k];
     (*nodes)[k].T_w_b = SE3(R, Eigen::Vector3d(x[k].head<3>()));
