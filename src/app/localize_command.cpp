@@ -51,16 +51,12 @@ struct LocalizeArguments {
 LocalizerOptions localizer_options(const SystemConfig& config, const std::string& retrieval,
                                    bool deterministic) {
   LocalizerOptions o;
-  if (deterministic) {
-    // A wall-clock cap would make the result depend on the machine's load.
-    o.ba.max_solver_time_s = std::numeric_limits<double>::max();
-    o.relocalization.verifier.ba.max_solver_time_s = std::numeric_limits<double>::max();
-  }
+  // A wall-clock cap would make the result depend on the machine's load.
+  if (deterministic) o.ba.max_solver_time_s = std::numeric_limits<double>::max();
+  o.relocalization = relocalizer_options_from_config(config, deterministic);
+  // --retrieval, not loop.retrieval, picks the place vector here.
   o.relocalization.retrieval = retrieval == "reference_camera" ? PlaceRetrieval::kReferenceCamera
                                                                 : PlaceRetrieval::kUnified;
-  o.relocalization.candidates = config.loop.candidates;
-  o.relocalization.verifier.min_inliers = config.loop.min_inliers;
-  o.relocalization.verifier.pnp.max_iterations = config.loop.ransac_iterations;
   o.search_radius_px = config.tracking.search_radius_px;
   o.wide_search_radius_px = 2.0 * config.tracking.search_radius_px;
   o.min_tracked_inliers = config.tracking.min_tracked_total;

@@ -1,5 +1,7 @@
 #include "system/relocalizer.h"
 
+#include <limits>
+
 #include <algorithm>
 #include <chrono>
 
@@ -7,6 +9,20 @@
 #include "loop/unified_descriptor.h"
 
 namespace geoflow {
+
+RelocalizerOptions relocalizer_options_from_config(const SystemConfig& config, bool deterministic) {
+  RelocalizerOptions o;
+  o.retrieval = config.loop.retrieval == "reference_camera" ? PlaceRetrieval::kReferenceCamera
+                                                            : PlaceRetrieval::kUnified;
+  o.candidates = config.loop.candidates;
+  o.verifier.min_inliers = config.loop.min_inliers;
+  o.verifier.pnp.max_iterations = config.loop.ransac_iterations;
+  o.verifier.pnp.seed = static_cast<uint64_t>(config.run.seed);
+  o.verifier.ba.scale_factor = config.features.scale_factor;
+  // A wall-clock cap would make the result depend on the machine's load.
+  if (deterministic) o.verifier.ba.max_solver_time_s = std::numeric_limits<double>::max();
+  return o;
+}
 
 int relocalizer_levels_up(const RelocalizerOptions& options, const Vocabulary& vocabulary) {
   if (options.direct_index_levels_up > 0) return options.direct_index_levels_up;

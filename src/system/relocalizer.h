@@ -10,6 +10,7 @@
 #include "features/frontend.h"
 #include "features/orb/vocabulary.h"
 #include "geometry/se3.h"
+#include "io/config.h"
 #include "loop/loop_verifier.h"
 #include "loop/place_database.h"
 #include "map/map.h"
@@ -29,6 +30,10 @@ struct RelocalizerOptions {
   PlaceQueryOptions query;
   LoopVerifierOptions verifier;  // verifier.min_inliers is gamma (config loop.min_inliers)
 };
+
+// The options the configuration means (loop.retrieval, candidates, min_inliers, RANSAC
+// iterations, run.seed); no wall-clock cap on the verifier's BA when deterministic.
+RelocalizerOptions relocalizer_options_from_config(const SystemConfig& config, bool deterministic);
 
 // The direct-index levels_up that `options` means for `vocabulary`.
 int relocalizer_levels_up(const RelocalizerOptions& options, const Vocabulary& vocabulary);

@@ -13,19 +13,11 @@ namespace geoflow {
 
 RelocalizerOptions run_relocalizer_options(const SystemConfig& config, const Vocabulary& vocabulary,
                                            bool deterministic, bool loop_closing) {
-  RelocalizerOptions o;
-  o.retrieval = config.loop.retrieval == "reference_camera" ? PlaceRetrieval::kReferenceCamera
-                                                            : PlaceRetrieval::kUnified;
-  o.candidates = config.loop.candidates;
-  o.verifier.min_inliers = config.loop.min_inliers;
-  o.verifier.pnp.max_iterations = config.loop.ransac_iterations;
-  o.verifier.pnp.seed = static_cast<uint64_t>(config.run.seed);
-  o.verifier.ba.scale_factor = config.features.scale_factor;
+  RelocalizerOptions o = relocalizer_options_from_config(config, deterministic);
   // LoopCloser clamps kDefaultDirectIndexLevelsUp to levels - 2.
   if (loop_closing) {
     o.direct_index_levels_up = std::clamp(kDefaultDirectIndexLevelsUp, 1, std::max(1, vocabulary.levels() - 2));
   }
-  if (deterministic) o.verifier.ba.max_solver_time_s = std::numeric_limits<double>::max();
   return o;
 }
 
