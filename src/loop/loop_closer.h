@@ -10,6 +10,7 @@
 #include "backend/ba_types.h"
 #include "camera/rig.h"
 #include "features/frontend.h"
+#include "loop/closed_loop.h"
 #include "loop/loop_fusion.h"
 #include "features/orb/vocabulary.h"
 #include "loop/loop_consistency.h"
@@ -76,15 +77,7 @@ struct LoopClosingStats {
   std::vector<double> global_ba_ms;   // one per accepted loop with global BA
   std::vector<KeyFrameId> loop_queries;      // accepted loops: query keyframe ...
   std::vector<KeyFrameId> loop_candidates;  // ... and the old keyframe it closed on
-  // The same loops by the keyframes' timestamps (ids change when maps merge; times do not), with
-  // the verification's inliers and the query's correction.
-  struct ClosedLoop {
-    int64_t query_t_ns = 0;
-    int64_t candidate_t_ns = 0;
-    int inliers = 0;
-    double correction_m = 0.0;
-    SE3 T_candidate_query;  // the verified relative pose of the two keyframes' bodies
-  };
+  // The same loops by time, with inliers, correction and relative pose.
   std::vector<ClosedLoop> closed;
 };
 

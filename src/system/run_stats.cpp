@@ -67,7 +67,7 @@ nlohmann::json to_json(const RunStats& stats) {
                {"correction_ms", timing_json(l.correction_ms.summary())},
                {"global_ba_ms", timing_json(l.global_ba_ms.summary())}};
   nlohmann::json closed = nlohmann::json::array();
-  for (const LoopRunStats::ClosedLoop& c : l.closed) {
+  for (const ClosedLoop& c : l.closed) {
     closed.push_back({{"query_t_ns", c.query_t_ns},
                       {"candidate_t_ns", c.candidate_t_ns},
                       {"inliers", c.inliers},

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/se3.h"
+#include "loop/closed_loop.h"
 #include "system/timing_stats.h"
 
 namespace geoflow {
@@ -32,13 +32,6 @@ struct LoopRunStats {
   Series query_ms;            // per query: descriptors, database, consistency, verification
   Series correction_ms;       // per accepted loop: pose graph, point correction, fusion
   Series global_ba_ms;        // per accepted loop with global BA
-  struct ClosedLoop {
-    int64_t query_t_ns = 0;      // the query keyframe's time
-    int64_t candidate_t_ns = 0;  // the old keyframe's time
-    int inliers = 0;             // of the verification, over all cameras
-    double correction_m = 0.0;   // how far the correction moved the query
-    SE3 T_candidate_query;       // the verified relative pose of the two keyframes (not in the JSON)
-  };
   std::vector<ClosedLoop> closed;  // per accepted loop, in order
 };
 

@@ -407,9 +407,7 @@ RunStats System::stats() const {
     for (double ms : l.query_ms) stats.loop.query_ms.add(ms);
     for (double ms : l.correction_ms) stats.loop.correction_ms.add(ms);
     for (double ms : l.global_ba_ms) stats.loop.global_ba_ms.add(ms);
-    for (const LoopClosingStats::ClosedLoop& c : l.closed) {
-      stats.loop.closed.push_back({c.query_t_ns, c.candidate_t_ns, c.inliers, c.correction_m, c.T_candidate_query});
-    }
+    stats.loop.closed = l.closed;
   }
   if (!s.finished && s.started) stats.wall_s = s.clock.elapsed_ms() * 1e-3;
   return stats;

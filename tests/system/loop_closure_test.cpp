@@ -139,7 +139,7 @@ SE3 pose_at(const Trajectory& truth, int64_t t_ns) {
 void expect_true_loops(const test::PipelineRun& run, const Trajectory& truth, double max_error_m,
                        double max_error_deg, int min_inliers) {
   ASSERT_EQ(run.stats.loop.closed.size(), run.stats.loop.accepted);
-  for (const LoopRunStats::ClosedLoop& c : run.stats.loop.closed) {
+  for (const ClosedLoop& c : run.stats.loop.closed) {
     const SE3 truth_candidate_query = pose_at(truth, c.candidate_t_ns).inverse() * pose_at(truth, c.query_t_ns);
     const SE3 error = truth_candidate_query.inverse() * c.T_candidate_query;
     const double error_m = error.translation().norm();
@@ -231,7 +231,7 @@ TEST_F(CorridorLoop, TheRevisitIsDetectedVerifiedAtTheRightPlaceAndCorrected) {
   // No false loop: each query is in the revisit, its candidate at the same place of the lap.
   expect_true_loops(*on_, *truth_, 0.1, 2.0, 30);
   const int64_t lap_end = truth_->front().t_ns + static_cast<int64_t>(40e9);
-  for (const LoopRunStats::ClosedLoop& c : on_->stats.loop.closed) {
+  for (const ClosedLoop& c : on_->stats.loop.closed) {
     EXPECT_GT(c.query_t_ns, lap_end - static_cast<int64_t>(2e9));
   }
   EXPECT_LT(on_->report->ate_se3.translation_m.rmse, off_->report->ate_se3.translation_m.rmse);
