@@ -11,6 +11,7 @@
 
 #include "backend/sim3_algebra.h"
 #include "common/error.h"
+#include "loop/loop_fusion.h"
 
 namespace geoflow {
 namespace {
@@ -177,19 +178,9 @@ LoopCorrectionReport correct_loop(Map* map, const LoopConstraint& loop, const Lo
       throw Error("correct_loop: match names keypoint " + std::to_string(m.keypoint) + " of camera " +
                   std::to_string(m.camera) + ", out of range of keyframe " + std::to_string(loop.query));
     }
-    const MapPoint* old = map->point(m.point);
-    if (old == nullptr || old->bad) continue;
-    const MapPointId current =
-        query->cameras[static_cast<std::size_t>(m.camera)].point_ids[static_cast<std::size_t>(m.keypoint)];
-    if (current == m.point) continue;
-    const MapPoint* cur = current == kNoMapPoint ? nullptr : map->point(current);
-    if (cur != nullptr && !cur->bad) {
-      map->replace_point(current, m.point);
-      ++report.points_fused;
-    } else {
-      map->add_observation(m.point, loop.query, m.camera, m.keypoint);
-      ++report.observations_added;
-    }
+    const PointFusion done = take_old_point(map, loop.query, m.camera, m.keypoint, m.point);
+    if (done == PointFusion::kReplaced) ++report.points_fused;
+    if (done == PointFusion::kObserved) ++report.observations_added;
   }
   report.applied = true;
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

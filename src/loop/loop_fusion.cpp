@@ -22,6 +22,22 @@ std::vector<KeyFrameId> side_of(const Map& map, KeyFrameId centre, const LoopFus
 
 }  // namespace
 
+PointFusion take_old_point(Map* map, KeyFrameId keyframe, int camera, int keypoint, MapPointId old) {
+  const MapPoint* target = map->point(old);
+  if (target == nullptr || target->bad) return PointFusion::kNone;
+  KeyFrameCamera& cam = map->keyframe(keyframe)->cameras[static_cast<std::size_t>(camera)];
+  cam.resize_associations();
+  const MapPointId current = cam.point_ids[static_cast<std::size_t>(keypoint)];
+  if (current == old) return PointFusion::kNone;
+  const MapPoint* cur = current == kNoMapPoint ? nullptr : map->point(current);
+  if (cur != nullptr && !cur->bad) {
+    map->replace_point(current, old);
+    return PointFusion::kReplaced;
+  }
+  map->add_observation(old, keyframe, camera, keypoint);
+  return PointFusion::kObserved;
+}
+
 LoopFusionReport fuse_loop_neighbourhoods(Map* map, const Rig& rig, const FeatureFrontend& frontend,
                                           KeyFrameId query, KeyFrameId candidate, const LoopFusionOptions& options,
                                           const std::map<KeyFrameId, SE3>& projection_poses) {
@@ -60,20 +76,13 @@ LoopFusionReport fuse_loop_neighbourhoods(Map* map, const Rig& rig, const Featur
     const SE3& T_w_b = pose != projection_poses.end() ? pose->second : kf->T_w_b;
     search_by_projection(*map, rig, frontend, cameras, projected, T_w_b, search, &matches);
     for (const LoopMatch& m : matches) {
-      const MapPoint* old = map->point(m.point);
-      if (old == nullptr || old->bad) continue;  // replaced into another old point meanwhile
       KeyFrameCamera& cam = kf->cameras[static_cast<std::size_t>(m.camera)];
       cam.resize_associations();
-      const MapPointId current = cam.point_ids[static_cast<std::size_t>(m.keypoint)];
-      if (current == m.point || old_points.count(current)) continue;
-      const MapPoint* cur = current == kNoMapPoint ? nullptr : map->point(current);
-      if (cur != nullptr && !cur->bad) {
-        map->replace_point(current, m.point);
-        ++report.fused;
-      } else {
-        map->add_observation(m.point, id, m.camera, m.keypoint);
-        ++report.observations_added;
-      }
+      // No merging of two old points.
+      if (old_points.count(cam.point_ids[static_cast<std::size_t>(m.keypoint)])) continue;
+      const PointFusion done = take_old_point(map, id, m.camera, m.keypoint, m.point);
+      if (done == PointFusion::kReplaced) ++report.fused;
+      if (done == PointFusion::kObserved) ++report.observations_added;
     }
   }
   return report;

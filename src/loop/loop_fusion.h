@@ -27,6 +27,15 @@ struct LoopFusionOptions {
   }();
 };
 
+// What take_old_point did.
+enum class PointFusion { kNone, kReplaced, kObserved };
+
+// Keypoint (camera, keypoint) of keyframe `keyframe` takes the old point: a good point it has
+// already is replaced into the old one (Map::replace_point: kReplaced), a keypoint without one
+// becomes an observation of it (kObserved); nothing happens when the old point is gone or bad or
+// the keypoint has it already. Call under map->update_mutex().
+PointFusion take_old_point(Map* map, KeyFrameId keyframe, int camera, int keypoint, MapPointId old);
+
 struct LoopFusionReport {
   int current_keyframes = 0;  // keyframes of the query's side searched
   int old_points = 0;         // points of the candidate's side projected
