@@ -68,10 +68,16 @@ SystemConfig adapt_config_to_rig(const SystemConfig& config, const Rig& rig, std
   adapt(config, "features.max_keypoints_per_camera", &out.features.max_keypoints_per_camera, budget,
         size_text.str(), notes);
 
-  // Flow window: 21 px at EuRoC size, scaled with the image, odd, in [11, 21].
-  int window = std::clamp(static_cast<int>(std::lround(21.0 * linear)), 11, 21);
+  // Flow window: 21 px at EuRoC's focal length, scaled with the focal length (the window's angle),
+  // odd, in [5, 21]. Why the angle: translation-only Lucas-Kanade drifts along a track where the
+  // patch changes scale (a wall sweeping past a side camera), by about the scale change times the
+  // offset of the window's gradient centroid, and that bias accumulates frame after frame. On
+  // corridor-loop-rig3 at half resolution (focal 95 px), measured against the physical points:
+  // the side cameras' mean track error was -0.33 / +0.58 px with 11 px (the size rule), -0.03 /
+  // 0.00 px with 5 px; global VI-BA started at ground truth then moved 0.30 m vs 0.08 m away.
+  int window = std::clamp(static_cast<int>(std::lround(21.0 * focal_ratio)), 5, 21);
   if (window % 2 == 0) ++window;
-  adapt(config, "tracking.klt_window", &out.tracking.klt_window, window, size_text.str(), notes);
+  adapt(config, "tracking.klt_window", &out.tracking.klt_window, window, focal_text.str(), notes);
 
   // Pixel thresholds that stand for angles: scaled by focal length, with floors that keep the
   // search windows wider than the flow noise.

@@ -238,10 +238,11 @@ TEST_F(CorridorLoop, TheRevisitIsDetectedVerifiedAtTheRightPlaceAndCorrected) {
 }
 
 // The target: ATE with loop closure < 5 cm and at most half of the ATE without. DISABLED:
-// not met (see the figures above: 0.446 vs 0.454 m at half resolution; at full resolution 0.177 vs
-// 0.309 m with 5 loops). The loops are right, but the lap's interior keeps the scale error of the
-// straight: neither the 4-DoF pose graph (it keeps the odometry's lengths) nor 20-100 iterations of
-// global visual-inertial BA remove it.
+// not met: 0.206 vs 0.271 m (4 loops) since the flow window follows the focal length (before:
+// 0.446 vs 0.454 m). The loops are right; the lap keeps the straights' scale error (est / true
+// lengths 1.01-1.03 with global VI-BA started at ground truth), left by the flow tracks' drift
+// along the side cameras (rig_defaults.cpp), which neither the 4-DoF pose graph nor global BA
+// removes.
 TEST_F(CorridorLoop, DISABLED_ErrorWithLoopClosureIsBelowFiveCentimetresAndHalved) {
   ASSERT_TRUE(off_->report && on_->report);
   EXPECT_LT(on_->report->ate_se3.translation_m.rmse, 0.5 * off_->report->ate_se3.translation_m.rmse);

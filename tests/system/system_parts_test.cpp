@@ -166,8 +166,7 @@ TEST(RigDefaults, SmallFisheyeImagesScaleDown) {
   EXPECT_GE(c.features.pyramid_levels, 3);
   EXPECT_LT(c.features.max_keypoints_per_camera, 500);
   EXPECT_GE(c.features.max_keypoints_per_camera, 200);
-  EXPECT_EQ(c.tracking.klt_window % 2, 1);
-  EXPECT_LT(c.tracking.klt_window, 21);
+  EXPECT_EQ(c.tracking.klt_window, 5);  // 21 px x 95 / 460, odd: the same angle as at EuRoC
   EXPECT_GE(c.tracking.search_radius_px, 8.0);
   EXPECT_LT(c.mapping.keyframe_parallax_px, 10.0);
   EXPECT_FALSE(notes.empty());
