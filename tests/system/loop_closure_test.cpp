@@ -197,8 +197,8 @@ TEST(LoopClosure, RoomRunRealtimeQueriesEveryKeyframe) {
 // the start). Loop closure must find the revisit, verify it at the right place and lower the
 // error; the lap's drift is large (visual-inertial scale runs away on the long straight before the
 // revisit, see docs/loop_closure.md), which is what the closure has to remove.
-// Measured (one deterministic run each, bit-identical across machines): off 0.454 m; on 0.446 m
-// with 2 loops (keyframe 335 on 2, 79 inliers, 0.24 m; 365 on 34, 62 inliers, 0.74 m).
+// Measured (one deterministic run each, bit-identical across machines): off 0.271 m; on 0.206 m
+// with 4 loops, all at the revisit.
 // ~2.5 min per run on 2 shared cores.
 class CorridorLoop : public ::testing::Test {
  protected:
