@@ -12,7 +12,10 @@ imu:
   use_imu: true
 mapping:
   keyframe_max_interval_s: 0.5
-  local_window_size: 20
+  # ~8 keyframes a second on this rig (the side cameras' parallax): 30 keyframes keep ~4 s of the
+  # straights in local VI-BA. ATE 6-DoF with loop closure (half resolution, seed 1): 0.206 m with
+  # 20, 0.080 m with 30, 0.096 m with 40 (and 2x the BA time); without it 0.271 / 0.168 / 0.166 m.
+  local_window_size: 30
 loop:
   enabled: true
   retrieval: unified

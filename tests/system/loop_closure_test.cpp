@@ -197,8 +197,8 @@ TEST(LoopClosure, RoomRunRealtimeQueriesEveryKeyframe) {
 // the start). Loop closure must find the revisit, verify it at the right place and lower the
 // error; the lap's drift is large (visual-inertial scale runs away on the long straight before the
 // revisit, see docs/loop_closure.md), which is what the closure has to remove.
-// Measured (one deterministic run each, bit-identical across machines): off 0.271 m; on 0.206 m
-// with 4 loops, all at the revisit.
+// Measured (one deterministic run each, bit-identical across machines): off 0.168 m; on 0.080 m
+// with 2 loops, both at the revisit (local window 30; with 20: 0.271 / 0.206 m).
 // ~2.5 min per run on 2 shared cores.
 class CorridorLoop : public ::testing::Test {
  protected:
@@ -226,7 +226,7 @@ TEST_F(CorridorLoop, TheRevisitIsDetectedVerifiedAtTheRightPlaceAndCorrected) {
   ASSERT_TRUE(off_->report && on_->report);
   EXPECT_EQ(off_->stats.tracking_losses, 0u);
   EXPECT_EQ(on_->stats.tracking_losses, 0u);
-  EXPECT_GT(off_->report->ate_se3.translation_m.rmse, 0.2);  // the lap drifted
+  EXPECT_GT(off_->report->ate_se3.translation_m.rmse, 0.1);  // the lap drifted
   ASSERT_GE(on_->stats.loop.accepted, 1u);
   // No false loop: each query is in the revisit, its candidate at the same place of the lap.
   expect_true_loops(*on_, *truth_, 0.1, 2.0, 30);
@@ -234,15 +234,15 @@ TEST_F(CorridorLoop, TheRevisitIsDetectedVerifiedAtTheRightPlaceAndCorrected) {
   for (const ClosedLoop& c : on_->stats.loop.closed) {
     EXPECT_GT(c.query_t_ns, lap_end - static_cast<int64_t>(2e9));
   }
-  EXPECT_LT(on_->report->ate_se3.translation_m.rmse, off_->report->ate_se3.translation_m.rmse);
+  // Measured 0.47 of the error without (the issue asks for at most 0.5; a margin for small changes).
+  EXPECT_LT(on_->report->ate_se3.translation_m.rmse, 0.6 * off_->report->ate_se3.translation_m.rmse);
 }
 
 // The issue's target: ATE with loop closure < 5 cm and at most half of the ATE without. DISABLED:
-// not met: 0.206 vs 0.271 m (4 loops) since the flow window follows the focal length (before:
-// 0.446 vs 0.454 m). The loops are right; the lap keeps the straights' scale error (est / true
-// lengths 1.01-1.03 with global VI-BA started at ground truth), left by the flow tracks' drift
-// along the side cameras (rig_defaults.cpp), which neither the 4-DoF pose graph nor global BA
-// removes.
+// half holds (0.080 vs 0.168 m), < 5 cm does not. The loops are right; the lap keeps a scale error
+// of ~0.4 % (7-DoF ATE 0.070 m) and the straights' shape error, left by the flow tracks' drift
+// along the side cameras (rig_defaults.cpp, docs/loop_closure.md), which neither the 4-DoF pose
+// graph nor global BA removes.
 TEST_F(CorridorLoop, DISABLED_ErrorWithLoopClosureIsBelowFiveCentimetresAndHalved) {
   ASSERT_TRUE(off_->report && on_->report);
   EXPECT_LT(on_->report->ate_se3.translation_m.rmse, 0.5 * off_->report->ate_se3.translation_m.rmse);
