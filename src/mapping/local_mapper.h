@@ -86,8 +86,9 @@ struct LocalMapperOptions {
   // without depth only (its monocular scale refinement), every 10 s up to 75 s: on the 60 s
   // room-mono run the scale error went from 2.1 % to 0.6 %. A rig started from motion stops after
   // the first two and leaves its scale to local VI-BA with its cross-camera points; that holds it
-  // only weakly (corridor-loop-rig3: straights 3-6 % long), but all eight refinements were worse
-  // there (0.87 m ATE against 0.45 m: each re-scales the whole map to one compromise factor).
+  // only weakly (corridor-loop-rig3 with the former 11 px flow window: straights 3-6 % long), but
+  // all eight refinements were worse there (0.87 m ATE against 0.45 m: each re-scales the whole
+  // map to one compromise factor).
   std::vector<double> imu_refine_at_s = {5.0, 15.0, 25.0, 35.0, 45.0, 55.0, 65.0, 75.0};
   std::size_t imu_refinements_for_rigs = 2;
   VisualInertialInitOptions imu_init;  // T_b_c and fix_scale are set by the mapper

@@ -4,7 +4,7 @@
 // show here as a range bias; the lap's scale error (loop_closure_test.cpp) is not from this.
 #include <gtest/gtest.h>
 
-#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <vector>
@@ -21,14 +21,10 @@
 #include "system/rig_defaults.h"
 #include "system/sim_sequences.h"
 #include "system/system.h"
+#include "system/timing_stats.h"
 
 namespace geoflow {
 namespace {
-
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
-}
 
 TEST(CorridorMetric, CrossCameraPointsLieOnTheSurfacesAtTheirTrueRange) {
   SequenceOptions options;
@@ -95,12 +91,12 @@ TEST(CorridorMetric, CrossCameraPointsLieOnTheSurfacesAtTheirTrueRange) {
     }
   }
   ASSERT_GT(relative.size(), 200u);
-  const double median = percentile(relative, 0.5);
+  const double median = quantile(relative, 0.5);
   std::printf("cross-camera points %zu: range error median %+.4f, p25 %+.4f, p75 %+.4f\n", relative.size(),
-              median, percentile(relative, 0.25), percentile(relative, 0.75));
+              median, quantile(relative, 0.25), quantile(relative, 0.75));
   // Unbiased to 2 %: a baseline or model error of that size would be a 2 % scale error.
   EXPECT_LT(std::abs(median), 0.02);
-  EXPECT_LT(percentile(relative, 0.75) - percentile(relative, 0.25), 0.25);
+  EXPECT_LT(quantile(relative, 0.75) - quantile(relative, 0.25), 0.25);
 }
 
 }  // namespace

@@ -195,8 +195,8 @@ TEST(LoopClosure, RoomRunRealtimeQueriesEveryKeyframe) {
 
 // corridor-loop-rig3 (45 s, half resolution: a 40 s lap of the 76 m ring at 1.9 m/s, then 5 s past
 // the start). Loop closure must find the revisit, verify it at the right place and lower the
-// error; the lap's drift is large (visual-inertial scale runs away on the long straight before the
-// revisit, see docs/loop_closure.md), which is what the closure has to remove.
+// error; the lap's drift is along-track scale on the straights (left by the flow tracks' drift,
+// see docs/loop_closure.md), which is what the closure has to remove.
 // Measured (one deterministic run each, bit-identical across machines): off 0.168 m; on 0.080 m
 // with 2 loops, both at the revisit (local window 30; with 20: 0.271 / 0.206 m).
 // ~2.5 min per run on 2 shared cores.
