@@ -139,6 +139,7 @@ LoopCorrectionReport correct_loop(Map* map, const LoopConstraint& loop, const Lo
                                           : optimize_pose_graph_6dof(&nodes, edges, options.pose_graph);
 
   std::lock_guard<std::mutex> lock(map->update_mutex());
+  map->note_world_correction();
   // Per keyframe, the world correction the graph found; applied to the current state so that a
   // refinement made meanwhile is kept.
   // A Sim(3) for seven_dof (the keyframe's points scale about it), else rigid.

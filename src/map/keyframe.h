@@ -43,6 +43,10 @@ struct KeyFrame {
   GlobalDescriptor unified_descriptor;  // A({v_k}) for place recognition (filled by loop module)
   bool fixed = false;                   // held constant by every optimisation (map origin)
   bool bad = false;                     // culled
+  // Set when culled: the keyframe before it then and the pose relative to it, so that frames
+  // tracked against this keyframe can still follow the map (Map::followed_pose).
+  KeyFrameId culled_parent = kNoKeyFrame;
+  SE3 T_parent_b;
 
   std::size_t num_cameras() const { return cameras.size(); }
   // Number of keypoints with a map point, over all cameras (bad points included).

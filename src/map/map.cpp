@@ -200,9 +200,27 @@ bool Map::erase_keyframe(KeyFrameId kf_id) {
     }
   }
   kf->bad = true;
+  kf->culled_parent = prev->id;
+  kf->T_parent_b = prev->T_w_b.inverse() * kf->T_w_b;
   kf->previous = kNoKeyFrame;
   kf->next = kNoKeyFrame;
   return true;
+}
+
+bool Map::followed_pose(KeyFrameId kf_id, SE3* T_w_b) const {
+  SE3 T_parent_kf;  // kf_id relative to the keyframe reached so far
+  for (std::size_t hops = 0; hops <= keyframes_.size(); ++hops) {
+    const KeyFrame* kf = keyframe(kf_id);
+    if (kf == nullptr) return false;
+    if (!kf->bad) {
+      *T_w_b = kf->T_w_b * T_parent_kf;
+      return true;
+    }
+    if (kf->culled_parent == kNoKeyFrame) return false;
+    T_parent_kf = kf->T_parent_b * T_parent_kf;
+    kf_id = kf->culled_parent;
+  }
+  return false;  // a cycle (never made by erase_keyframe)
 }
 
 void Map::replace_point(MapPointId from, MapPointId into) {

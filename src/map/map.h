@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -59,6 +60,10 @@ class Map {
   // (no previous), the newest one (no next: the tracker's pre-integration starts there) and
   // fixed keyframes are never erased: returns false for them and for unknown or bad ids.
   bool erase_keyframe(KeyFrameId kf);
+  // The pose keyframe kf has now: its own while good; a culled one follows the keyframe it was
+  // culled beside (culled_parent * T_parent_b, recursively). False for unknown ids and chains
+  // that end in an unknown keyframe.
+  bool followed_pose(KeyFrameId kf, SE3* T_w_b) const;
   // Moves every observation of `from` to `into` (loop fusion), then erases `from`.
   void replace_point(MapPointId from, MapPointId into);
   // Recomputes a point's representative descriptor (the observation descriptor with the least
@@ -94,6 +99,12 @@ class Map {
   MapPointId next_point_id() const { return next_point_id_; }
   void set_next_ids(KeyFrameId next_keyframe, MapPointId next_point);
 
+  // Counts the corrections that moved the map's content in its world frame at once (a loop
+  // correction): poses tracked before and after one are in different frames. Atomic, so a
+  // record can read it without the update lock.
+  uint64_t world_revision() const { return world_revision_.load(); }
+  void note_world_correction() { ++world_revision_; }
+
   const std::map<KeyFrameId, std::unique_ptr<KeyFrame>>& all_keyframes() const { return keyframes_; }
   const std::map<MapPointId, std::unique_ptr<MapPoint>>& all_points() const { return points_; }
 
@@ -104,6 +115,7 @@ class Map {
   MapPointId next_point_id_ = 0;
   std::shared_ptr<const Rig> rig_;
   mutable std::mutex update_mutex_;
+  std::atomic<uint64_t> world_revision_{0};
 };
 
 }  // namespace geoflow

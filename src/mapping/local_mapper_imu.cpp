@@ -107,6 +107,15 @@ void LocalMapper::try_imu_initialization() {
     kf.bias = result.bias;
     if (kf.imu_from_previous) kf.imu_from_previous->reintegrate(result.bias);
   }
+  // Culled keyframes keep their place beside their parent: the relative translation of the
+  // camera-0 frames scales like the map.
+  const SE3 T_c0_b = T_b_c0.inverse();
+  for (const auto& [id, kf] : map_->all_keyframes()) {
+    if (!kf->bad || kf->culled_parent == kNoKeyFrame) continue;
+    SE3 T_pc = T_c0_b * kf->T_parent_b * T_b_c0;
+    T_pc.translation() *= event.scale;
+    kf->T_parent_b = T_b_c0 * T_pc * T_c0_b;
+  }
   for (const auto& [pid, p] : map_->all_points()) p->P_w = event.scale * (event.R * p->P_w);
   for (MapPointId pid : map_->point_ids()) map_->update_point_statistics(pid);
   {

@@ -1,5 +1,6 @@
 #include "system/frame_record.h"
 
+#include <map>
 #include <mutex>
 
 namespace geoflow {
@@ -11,33 +12,62 @@ Trajectory refine_frame_poses(const std::vector<FrameRecord>& records, const std
     if (m.map != nullptr) locks.emplace_back(m.map->update_mutex());
   }
   const SE3 T_c0_b = T_b_c0.inverse();
-  // Final poses in each record's map frame. Per map, the last correction (refined pose *
-  // carried tracked pose^-1) stands in for frames whose keyframe is gone; identity at first.
-  std::vector<SE3> refined(records.size());
-  std::vector<SE3> correction(maps.size());
+  // Final poses in each record's map frame. A record whose keyframe is gone takes the correction
+  // (refined pose * carried tracked pose^-1) of a neighbour (see the header); identity when none.
+  std::vector<SE3> refined(records.size()), carried(records.size()), correction(records.size());
+  std::vector<uint8_t> followed(records.size(), 0);  // refined from its reference keyframe
   for (std::size_t i = 0; i < records.size(); ++i) {
     const FrameRecord& r = records[i];
     if (!r.has_pose) continue;
-    refined[i] = r.T_w_b;
+    refined[i] = carried[i] = r.T_w_b;
     if (r.map_index >= maps.size()) continue;
     const MapFrameOfReference& m = maps[r.map_index];
     // The tracked pose carried into the map's current frame, and the scale since.
-    SE3 carried = r.T_w_b;
     double scale = 1.0;
     for (std::size_t g = r.imu_generation; g < m.imu_events.size(); ++g) {
-      carried = m.imu_events[g].transform_pose(carried);
+      carried[i] = m.imu_events[g].transform_pose(carried[i]);
       scale *= m.imu_events[g].scale;
     }
-    const KeyFrame* kf = (m.map == nullptr || r.reference == kNoKeyFrame) ? nullptr : m.map->keyframe(r.reference);
-    if (kf != nullptr && !kf->bad) {
+    SE3 T_w_kf;
+    if (m.map != nullptr && r.reference != kNoKeyFrame && m.map->followed_pose(r.reference, &T_w_kf)) {
       // Relative pose of the camera-0 frames: rotation unchanged, translation scaled.
       SE3 T_ckf_cb = T_c0_b * r.T_ref_b * T_b_c0;
       T_ckf_cb.translation() *= scale;
-      refined[i] = kf->T_w_b * T_b_c0 * T_ckf_cb * T_c0_b;
-      correction[r.map_index] = refined[i] * carried.inverse();
-    } else {
-      refined[i] = correction[r.map_index] * carried;
+      refined[i] = T_w_kf * T_b_c0 * T_ckf_cb * T_c0_b;
+      correction[i] = refined[i] * carried[i].inverse();
+      followed[i] = 1;
     }
+  }
+  // Nearest followed record before (then after) each record: of the same map and revision, and
+  // of the same map in any revision (the former fallback).
+  constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+  auto same_world = [&](std::size_t a, std::size_t b) {
+    return records[a].map_index == records[b].map_index && records[a].world_revision == records[b].world_revision;
+  };
+  std::vector<std::size_t> before_same(records.size(), kNone), before_map(records.size(), kNone);
+  std::vector<std::size_t> after_same(records.size(), kNone);
+  std::map<std::size_t, std::size_t> last_of_map;
+  std::size_t last = kNone;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    if (!records[i].has_pose) continue;
+    if (last != kNone && same_world(last, i)) before_same[i] = followed[last] ? last : before_same[last];
+    const auto it = last_of_map.find(records[i].map_index);
+    if (it != last_of_map.end()) before_map[i] = it->second;
+    if (followed[i]) last_of_map[records[i].map_index] = i;
+    last = i;
+  }
+  last = kNone;
+  for (std::size_t i = records.size(); i-- > 0;) {
+    if (!records[i].has_pose) continue;
+    if (last != kNone && same_world(last, i)) after_same[i] = followed[last] ? last : after_same[last];
+    last = i;
+  }
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    if (!records[i].has_pose || followed[i] || records[i].map_index >= maps.size()) continue;
+    const std::size_t from = before_same[i] != kNone ? before_same[i]
+                             : after_same[i] != kNone ? after_same[i]
+                                                      : before_map[i];
+    refined[i] = (from != kNone ? correction[from] : SE3()) * carried[i];
   }
   std::vector<SE3> T_out_w(maps.size());
   for (std::size_t m = 0; m < maps.size(); ++m) {

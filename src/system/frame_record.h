@@ -22,6 +22,7 @@ struct FrameRecord {
   KeyFrameId reference = kNoKeyFrame;      // the keyframe it was tracked against
   SE3 T_ref_b;                             // pose relative to that keyframe at tracking time
   std::size_t imu_generation = 0;          // IMU initialisations of its map before it was tracked
+  uint64_t world_revision = 0;             // its map's Map::world_revision() when it was tracked
   bool keyframe = false;                   // made into a keyframe
 };
 
@@ -41,9 +42,13 @@ struct MapFrameOfReference {
 
 // Final body poses of `records` (those with a pose). A frame follows its reference keyframe
 // (T_w_kf_now * T_ref_b, the relative translation measured at camera 0 and scaled by every IMU
-// initialisation after the frame) while the keyframe is still good; otherwise it takes the
-// correction of the nearest earlier frame of the same map that had one, applied to its tracked
-// pose carried through the later IMU initialisations; then each map's output transform applies.
+// initialisation after the frame), where a culled keyframe stands where it follows its parent
+// (Map::followed_pose); when the keyframe is unknown it takes the
+// correction (final pose * carried tracked pose^-1) of the nearest frame of the same map and
+// world revision that had one, earlier first, then later (a loop correction between two frames
+// puts their tracked poses in different frames), else of the nearest earlier frame of the map;
+// applied to its tracked pose carried through the later IMU initialisations. Then each map's
+// output transform applies.
 // Takes each map's update mutex.
 Trajectory refine_frame_poses(const std::vector<FrameRecord>& records, const std::vector<MapFrameOfReference>& maps,
                               const SE3& T_b_c0);

@@ -220,6 +220,7 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   record.T_w_b = result.frame.T_w_b;
   record.reference = result.frame.reference_keyframe;
   record.imu_generation = mapping->imu_events().size();
+  record.world_revision = map()->world_revision();
   if (has_pose && record.reference != kNoKeyFrame) {
     std::lock_guard<std::mutex> lock(map()->update_mutex());
     const KeyFrame* kf = map()->keyframe(record.reference);
@@ -255,6 +256,11 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   }
   if (relocalized && relocalized_keyframe != kNoKeyFrame) {
     record.reference = relocalized_keyframe;  // the keyframe made of this very frame
+    record.T_ref_b = SE3();
+  } else if (made_keyframe && made_id != kNoKeyFrame) {
+    // The frame is that keyframe: it follows it exactly, instead of the previous keyframe plus
+    // a relative pose measured while the map around them was still moving.
+    record.reference = made_id;
     record.T_ref_b = SE3();
   }
   record.keyframe = made_keyframe;

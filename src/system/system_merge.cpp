@@ -114,6 +114,7 @@ void System::Impl::merge_into_previous(const RelocalizationAttempt& attempt, Key
     FrameRecord& r = records[i];
     r.map_index = into_index;
     r.imu_generation = generation;
+    r.world_revision = into->world_revision();  // its pose is moved into `into`'s frame as it is now
     if (!r.has_pose) continue;
     const auto b = baked_at.find(r.t_ns);
     const SE3 pose = b != baked_at.end() ? b->second : r.T_w_b;

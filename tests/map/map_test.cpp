@@ -240,6 +240,34 @@ TEST(MapTest, EraseKeyframeRelinksAndMergesImu) {
   EXPECT_FALSE(map.erase_keyframe(ids[2]));
 }
 
+TEST(MapTest, CulledKeyframesFollowTheirParentChain) {
+  Map map;
+  KeyFrameId ids[4];
+  for (int k = 0; k < 4; ++k) {
+    auto kf = make_keyframe(100'000'000LL * k, 1, 4, static_cast<uint64_t>(k + 1));
+    kf->T_w_b = SE3(Eigen::AngleAxisd(0.1 * k, Eigen::Vector3d::UnitZ()).toRotationMatrix(),
+                    Eigen::Vector3d(1.0 * k, 0.2 * k, 0.0));
+    ids[k] = map.add_keyframe(std::move(kf));
+  }
+  const SE3 T1 = map.keyframe(ids[1])->T_w_b, T2 = map.keyframe(ids[2])->T_w_b;
+  // 1 is culled beside 0; then 2 beside 0 (its previous by then): a chain 2 -> 0 and 1 -> 0.
+  ASSERT_TRUE(map.erase_keyframe(ids[1]));
+  ASSERT_TRUE(map.erase_keyframe(ids[2]));
+  EXPECT_EQ(map.keyframe(ids[1])->culled_parent, ids[0]);
+  EXPECT_EQ(map.keyframe(ids[2])->culled_parent, ids[0]);
+  // A correction moves keyframe 0: the culled ones move with it, rigidly.
+  const SE3 C(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()).toRotationMatrix(), Eigen::Vector3d(0, 1, 2));
+  map.keyframe(ids[0])->T_w_b = C * map.keyframe(ids[0])->T_w_b;
+  SE3 followed;
+  ASSERT_TRUE(map.followed_pose(ids[1], &followed));
+  EXPECT_LT((followed.matrix() - (C * T1).matrix()).norm(), 1e-9);
+  ASSERT_TRUE(map.followed_pose(ids[2], &followed));
+  EXPECT_LT((followed.matrix() - (C * T2).matrix()).norm(), 1e-9);
+  ASSERT_TRUE(map.followed_pose(ids[3], &followed));  // good: its own pose
+  EXPECT_LT((followed.matrix() - map.keyframe(ids[3])->T_w_b.matrix()).norm(), 1e-12);
+  EXPECT_FALSE(map.followed_pose(99, &followed));
+}
+
 TEST(MapTest, ReplacePointMovesObservationsAndCounters) {
   Map map;
   const KeyFrameId a = map.add_keyframe(make_keyframe(0, 1, 4, 1));

@@ -85,25 +85,45 @@ TEST(RefineFramePoses, ScaleOfALaterImuInitialisationAppliesToTheRelativePose) {
   expect_near(refine_frame_poses(records, maps, T_b_c0)[0].T_w_b, e.transform_pose(tracked));
 }
 
-TEST(RefineFramePoses, CulledKeyframeFallsBackToTheLastCorrection) {
+TEST(RefineFramePoses, FramesOfACulledKeyframeFollowItsParent) {
   Map map;
-  const SE3 a = pose(0.0, 0.0, 0.0, 0.0), b = pose(0.0, 1.0, 0.0, 0.0), c = pose(0.0, 2.0, 0.0, 0.0);
+  const SE3 a = pose(0.0, 0.0, 0.0, 0.0), b = pose(0.1, 1.0, 0.0, 0.0), c = pose(0.0, 2.0, 0.0, 0.0);
   const KeyFrameId ka = add_keyframe(&map, 0, a);
   const KeyFrameId kb = add_keyframe(&map, 50'000'000, b);
   const KeyFrameId kc = add_keyframe(&map, 100'000'000, c);
-  std::vector<FrameRecord> records = {record(0, a, ka, a), record(1, b, kb, b), record(2, c, kb, b)};
-  records[2].reference = kb;
-  // kb gets culled; the first frame's keyframe moved by a known shift.
-  const SE3 shift(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.0, 0.5, 0.0));
+  const SE3 between = pose(0.05, 1.5, 0.1, 0.0);
+  std::vector<FrameRecord> records = {record(0, a, ka, a), record(1, b, kb, b), record(2, between, kb, b)};
+  // kb is culled, then a correction moves the rest of the map (ka, kc) by a known motion.
+  ASSERT_TRUE(map.erase_keyframe(kb));
+  const SE3 shift = pose(0.2, 0.0, 0.5, 0.0);
   map.keyframe(ka)->T_w_b = shift * a;
   map.keyframe(kc)->T_w_b = shift * c;
-  ASSERT_TRUE(map.erase_keyframe(kb));
   std::vector<MapFrameOfReference> maps(1);
   maps[0].map = &map;
   const Trajectory t = refine_frame_poses(records, maps, SE3());
   ASSERT_EQ(t.size(), 3u);
-  expect_near(t[1].T_w_b, shift * b);  // the correction of frame 0
-  expect_near(t[2].T_w_b, shift * c);
+  expect_near(t[1].T_w_b, shift * b);  // where kb stands beside ka
+  expect_near(t[2].T_w_b, shift * between);
+}
+
+TEST(RefineFramePoses, FramesWithoutKeyframeTakeTheCorrectionOfTheirWorldRevision) {
+  // Frames 1 and 2 lost their keyframe link; a loop correction (world revision 1) moved the map
+  // by `shift` between them: frame 1 was tracked in the old frame, frame 2 in the corrected one.
+  Map map;
+  const SE3 a = pose(0.0, 0.0, 0.0, 0.0), c = pose(0.0, 3.0, 0.0, 0.0);
+  const SE3 shift = pose(0.3, 0.4, -0.2, 0.0);
+  const KeyFrameId ka = add_keyframe(&map, 0, shift * a);
+  const KeyFrameId kc = add_keyframe(&map, 150'000'000, c);
+  const SE3 f1 = pose(0.0, 1.0, 0.0, 0.0), f2 = pose(0.0, 2.0, 0.0, 0.0);
+  std::vector<FrameRecord> records = {record(0, a, ka, a), record(1, f1, kNoKeyFrame, SE3()),
+                                      record(2, shift * f2, kNoKeyFrame, SE3()), record(3, c, kc, c)};
+  records[2].world_revision = records[3].world_revision = 1;
+  std::vector<MapFrameOfReference> maps(1);
+  maps[0].map = &map;
+  const Trajectory t = refine_frame_poses(records, maps, SE3());
+  ASSERT_EQ(t.size(), 4u);
+  expect_near(t[1].T_w_b, shift * f1);  // frame 0's correction (same revision, earlier)
+  expect_near(t[2].T_w_b, shift * f2);  // frame 3's (same revision, later): none more
 }
 
 TEST(RefineFramePoses, TiedMapContinuesTheTrajectory) {
