@@ -102,6 +102,8 @@ void visit_config(SystemConfig& c, ConfigVisitor& v) {
   v.field("klt_levels", c.tracking.klt_levels, closed(0, 8), "pyramid levels above the image");
   v.field("klt_max_iterations", c.tracking.klt_max_iterations, closed(1, 1000), "");
   v.field("klt_forward_backward_px", c.tracking.klt_forward_backward_px, above(0.0), "forward-backward flow check");
+  v.field("anchor_alignment", c.tracking.anchor_alignment,
+          "align map-point tracks to the warped patch where they began (no flow drift)");
   v.field("epipolar_threshold_deg", c.tracking.epipolar_threshold_deg, above(0.0, 45.0), "cross-view bearing to epipolar plane angle");
   v.field("reprojection_threshold_px", c.tracking.reprojection_threshold_px, above(0.0), "inlier threshold of motion-only BA and PnP");
   v.field("search_radius_px", c.tracking.search_radius_px, above(0.0), "stage 1 search window");

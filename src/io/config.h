@@ -60,6 +60,7 @@ struct TrackingConfig {
   int klt_levels = 3;                  // pyramid levels above the image
   int klt_max_iterations = 30;
   double klt_forward_backward_px = 1.0;  // a flow track must come back within this
+  bool anchor_alignment = true;        // refine map-point tracks against their anchor image
   double epipolar_threshold_deg = 0.5;  // cross-view check: bearing angle to the epipolar plane
   double reprojection_threshold_px = 3.0;  // inlier threshold of motion-only BA and PnP
   double search_radius_px = 15.0;      // stage 1 window around the predicted projection

@@ -51,6 +51,15 @@ nlohmann::json to_json(const RunStats& stats) {
   }
   j["tracked_features"] = features;
   j["tracked_points"] = points;
+  for (const auto& [key, series] : {std::make_pair("anchor_aligned", &stats.anchor_aligned),
+                                    std::make_pair("anchor_reset", &stats.anchor_reset)}) {
+    nlohmann::json per_camera = nlohmann::json::array();
+    for (std::size_t k = 0; k < stats.camera_names.size(); ++k) {
+      const SeriesSummary a = k < series->size() ? (*series)[k].summary() : SeriesSummary();
+      per_camera.push_back(count_json(stats.camera_names[k], a));
+    }
+    j[key] = per_camera;
+  }
   nlohmann::json status = nlohmann::json::object();
   for (const auto& [name, count] : stats.status_counts) status[name] = count;
   j["status_counts"] = status;

@@ -74,6 +74,9 @@ struct RunStats {
   // tracked map points per frame.
   std::vector<Series> tracked_features;
   std::vector<Series> tracked_points;
+  // Per camera and frame: map-point tracks aligned to their anchor patch, and re-anchored.
+  std::vector<Series> anchor_aligned;
+  std::vector<Series> anchor_reset;
   std::map<std::string, std::size_t> status_counts;  // frames per tracking status
   std::map<std::string, std::size_t> keyframe_reasons;  // keyframes inserted, by the policy rule that fired
   LoopRunStats loop;
@@ -85,7 +88,8 @@ struct RunStats {
 // Keys: mode, deterministic, cameras[], frames, frames_with_pose, frames_lost, tracking_losses,
 // maps, keyframes, keyframes_created, points, wall_s, frames_per_second,
 // stages.<name>.{count,mean_ms,median_ms,p95_ms,max_ms,total_ms} for every stage_names() entry,
-// ms_per_frame (= stages.frame), tracked_features[] and tracked_points[] of
+// ms_per_frame (= stages.frame), tracked_features[], tracked_points[], anchor_aligned[] and
+// anchor_reset[] of
 // {camera, mean, median, p95, min, max}, status_counts.<status>, keyframe_reasons.<rule>,
 // loop.{active, queries, detected, accepted, rejected} and loop.{query_ms, correction_ms,
 // global_ba_ms}.{count,mean_ms,median_ms,p95_ms,max_ms,total_ms}, sessions.{relocalization_active,

@@ -96,6 +96,8 @@ System::System(const SystemSensors& sensors, const SystemConfig& config, const S
   for (const RigCamera& c : s.rig->cameras()) s.stats.camera_names.push_back(c.name);
   s.stats.tracked_features.resize(s.rig->size());
   s.stats.tracked_points.resize(s.rig->size());
+  s.stats.anchor_aligned.resize(s.rig->size());
+  s.stats.anchor_reset.resize(s.rig->size());
   s.stats.maps = 1;
   for (const std::string& name : stage_names()) s.stats.stage_ms[name];
   s.stats.sessions.relocalization_active = s.relocalizer != nullptr;
@@ -326,6 +328,8 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   for (std::size_t k = 0; k < rig->size() && k < result.cameras.size(); ++k) {
     stats.tracked_features[k].add(result.cameras[k].tracks);
     stats.tracked_points[k].add(result.cameras[k].map_points);
+    stats.anchor_aligned[k].add(result.cameras[k].anchor_aligned);
+    stats.anchor_reset[k].add(result.cameras[k].anchor_reset);
   }
   last_state = result.state;
   stats.stage_ms["frame"].add(frame_clock.elapsed_ms());

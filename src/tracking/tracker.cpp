@@ -155,6 +155,8 @@ TrackingResult Tracker::process(const MultiFrame& input) {
       }
     });
   }
+  // Map-point tracks aligned to their anchor patches (bounded error instead of flow drift).
+  if (mapped) refine_against_anchors(ctx, &work, &result);
   t0.add_to(&result.timings.flow_ms, &result.timings.cpu.flow_ms);
 
   // ---- Stage 1: bounded search of the guided tracks.
@@ -396,6 +398,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
     if (result.initialized_now) {
       has_last_ = true;
       adopt_state(frame, imu_init);
+      update_anchors(frame, false, work);
       trim_imu_buffer(frame.t_ns - kNotInitializedImuKeepNs);
       t_begin.add_to(&result.timings.total_ms, &result.timings.cpu.total_ms);
       return result;
@@ -404,6 +407,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
 
   // ---- Remember this frame.
   result.state = state_;
+  update_anchors(frame, mapped && state_ == TrackingState::kTracking, work);
   if (has_last_) before_last_ = std::make_pair(last_.t_ns, last_.T_w_b);
   last_ = frame;
   has_last_ = true;

@@ -64,6 +64,8 @@ struct CameraTrackingStats {
   int epipolar_rejected = 0;  // cross-view check
   int ba_outliers = 0;
   int stage2_outliers = 0;  // tracks cut by the 2D-2D check
+  int anchor_aligned = 0;   // map-point tracks refined against their anchor patch
+  int anchor_reset = 0;     // ... re-anchored instead (scale out of range, failed alignment)
   bool ran_detection = false;
   bool lost = false;  // fewer than min_tracked_per_camera tracks
 };
@@ -129,6 +131,15 @@ class Tracker {
     std::vector<int> camera_tracks;
   };
 
+  // Where a track's anchor patch is (tracker_anchors.cpp): the image it was anchored in, its
+  // pixel there and the camera pose then (in the current world frame).
+  struct TrackAnchor {
+    cv::Mat image;
+    Eigen::Vector2f uv = Eigen::Vector2f::Zero();
+    SE3 T_w_c;
+    bool pose_known = false;  // false before there was a map: re-anchored at first use
+  };
+
   // Runs fn(k) for every camera, on options_.threads threads (1 = inline).
   void for_each_camera(const std::function<void(std::size_t)>& fn) const;
   std::vector<cv::Mat> gray_images(const MultiFrame& input) const;
@@ -149,6 +160,13 @@ class Tracker {
   void run_stage2(const MultiFrame& input, const TrackerFrameContext& ctx,
                   std::vector<TrackerCameraWork>* work, TrackingResult* result) const;
   KeyframeDecision keyframe_decision(const Frame& frame, int map_inliers) const;
+  // Aligns the flowed map-point tracks to their anchors at the predicted pose, and marks the
+  // tracks to re-anchor (tracker_anchors.cpp).
+  void refine_against_anchors(const TrackerFrameContext& ctx, std::vector<TrackerCameraWork>* work,
+                              TrackingResult* result) const;
+  // Anchors of the output frame's tracks: kept, new for new tracks, or re-anchored here.
+  void update_anchors(const Frame& frame, bool pose_known,
+                      const std::vector<TrackerCameraWork>& work);
   // Rotation of camera k from body pose b to body pose a: p_ca = R p_cb (+ t).
   Eigen::Matrix3d camera_rotation(std::size_t k, const SE3& T_w_a, const SE3& T_w_b) const;
   static float depth_at(const cv::Mat& depth, const Eigen::Vector2f& uv);
@@ -180,6 +198,7 @@ class Tracker {
   // Track id -> the map point whose link to it was rejected: that link is not re-adopted from
   // the keyframes (another point, e.g. a new triangulation, may be).
   std::unordered_map<int64_t, MapPointId> dropped_links_;
+  std::vector<std::unordered_map<int64_t, TrackAnchor>> anchors_;  // per camera, by track id
   float scale_factor_ = 1.2f;
 };
 

@@ -208,6 +208,7 @@ void Tracker::run_stage2(const MultiFrame& input, const TrackerFrameContext& ctx
     }
     TrackerCameraWork kept;
     kept.visible = std::move(w.visible);
+    kept.reanchor = std::move(w.reanchor);
     for (std::size_t i = 0; i < w.size(); ++i) {
       if (!keep[i]) continue;
       kept.add(w.keypoints[i], w.track_ids[i], w.point_ids[i], w.prev_index[i],

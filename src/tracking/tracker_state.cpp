@@ -65,6 +65,7 @@ void Tracker::reset() {
   last_information_.reset();
   imu_buffer_.clear();
   dropped_links_.clear();
+  anchors_.clear();
   reference_ = ReferenceInfo();
   imu_from_keyframe_.reset();
   frames_since_keyframe_ = 0;
@@ -89,6 +90,9 @@ void Tracker::start_new_map(Map* map) {
   before_last_.reset();
   pose_history_.clear();
   dropped_links_.clear();
+  for (auto& camera : anchors_) {
+    for (auto& [id, anchor] : camera) anchor.pose_known = false;  // another world frame
+  }
   if (initializer_ != nullptr) initializer_->reset();
 }
 
@@ -262,6 +266,9 @@ bool Tracker::sync_with_map(LocalMap* local) {
       last_.v_w = C.rotation() * last_.v_w;
       if (before_last_) before_last_->second = C * before_last_->second;
       for (auto& p : pose_history_) p.second = C * p.second;
+      for (auto& camera : anchors_) {
+        for (auto& [id, anchor] : camera) anchor.T_w_c = C * anchor.T_w_c;
+      }
     }
   }
   if (changed) rebuild_imu_from_keyframe();

@@ -26,6 +26,7 @@ struct TrackerCameraWork {
   std::vector<bool> inlier;
   FeatureSet detections;
   std::vector<MapPointId> visible;  // local-map points predicted inside this image
+  std::vector<int64_t> reanchor;    // track ids whose anchor moves to this frame
 
   void add(const Keypoint& kp, int64_t track, MapPointId point, int prev, float err) {
     keypoints.push_back(kp);

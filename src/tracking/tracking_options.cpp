@@ -28,6 +28,12 @@ void validate_tracking_options(const TrackingOptions& o) {
   require(finite_positive(o.klt_forward_backward_px), "klt_forward_backward_px", "must be > 0");
   require(std::isfinite(o.klt_min_eigen) && o.klt_min_eigen >= 0.0, "klt_min_eigen",
           "must be >= 0");
+  require(o.anchor_half_size >= 2 && o.anchor_half_size <= 16, "anchor_half_size",
+          "must be in [2, 16]");
+  require(o.anchor_min_zncc >= -1.0 && o.anchor_min_zncc <= 1.0, "anchor_min_zncc",
+          "must be in [-1, 1]");
+  require(o.anchor_max_scale > 1.0 && o.anchor_max_scale <= 2.0, "anchor_max_scale",
+          "must be in (1, 2]");
   require(o.max_tracks_per_camera >= 1, "max_tracks_per_camera", "must be >= 1");
   require(o.detect_below_ratio > 0.0 && o.detect_below_ratio <= 1.0, "detect_below_ratio",
           "must be in (0, 1]");
@@ -79,6 +85,7 @@ TrackingOptions tracking_options_from_config(const SystemConfig& config) {
   o.klt_levels = t.klt_levels;
   o.klt_max_iterations = t.klt_max_iterations;
   o.klt_forward_backward_px = t.klt_forward_backward_px;
+  o.anchor_alignment = t.anchor_alignment;
   o.epipolar_threshold_deg = t.epipolar_threshold_deg;
   o.reprojection_threshold_px = t.reprojection_threshold_px;
   o.search_radius_px = t.search_radius_px;

@@ -36,6 +36,16 @@ struct TrackingOptions {
   double klt_forward_backward_px = 1.0;  // the backward flow must come back within this
   double klt_min_eigen = 1e-4;           // OpenCV's minEigThreshold (flat patches fail)
 
+  // Drift-free refinement of map-point tracks (patch_alignment.h): the patch of the image where
+  // a track was anchored, warped by pose and depth, is aligned to the current image after the
+  // flow. Frame-to-frame flow drifts (a random walk, plus a bias where the patch changes scale);
+  // against the anchor the error stays bounded. A track is re-anchored where the predicted
+  // patch scale leaves [1 / anchor_max_scale, anchor_max_scale] or the alignment fails.
+  bool anchor_alignment = true;
+  int anchor_half_size = 4;         // patch of 2 x this pixels square
+  double anchor_min_zncc = 0.8;     // normalised cross-correlation an aligned patch must reach
+  double anchor_max_scale = 1.25;
+
   // Track budget per camera: new features are detected when fewer than
   // detect_below_ratio * max_tracks_per_camera tracks survive, up to max_tracks_per_camera.
   int max_tracks_per_camera = 180;

@@ -195,11 +195,11 @@ TEST(LoopClosure, RoomRunRealtimeQueriesEveryKeyframe) {
 
 // corridor-loop-rig3 (45 s, half resolution: a 40 s lap of the 76 m ring at 1.9 m/s, then 5 s past
 // the start). Loop closure must find the revisit, verify it at the right place and lower the
-// error; the lap's drift is along-track scale on the straights (left by the flow tracks' drift,
-// see docs/loop_closure.md), which is what the closure has to remove.
-// Measured (one deterministic run each, bit-identical across machines): off 0.168 m; on 0.080 m
-// with 2 loops, both at the revisit (local window 30; with 20: 0.271 / 0.206 m).
-// ~2.5 min per run on 2 shared cores.
+// error; the lap's drift is along-track scale on the straights, which is what the closure has to
+// remove (docs/loop_closure.md).
+// Measured (one deterministic run each, bit-identical across machines): off 0.143 m; on 0.039 m
+// with 2 loops, both at the revisit (flow only, without the tracker's anchor alignment: 0.168 /
+// 0.051 m). ~2.5 min per run on 2 shared cores.
 class CorridorLoop : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -234,18 +234,13 @@ TEST_F(CorridorLoop, TheRevisitIsDetectedVerifiedAtTheRightPlaceAndCorrected) {
   for (const ClosedLoop& c : on_->stats.loop.closed) {
     EXPECT_GT(c.query_t_ns, lap_end - static_cast<int64_t>(2e9));
   }
-  // Measured 0.47 of the error without (the issue asks for at most 0.5; a margin for small changes).
-  EXPECT_LT(on_->report->ate_se3.translation_m.rmse, 0.6 * off_->report->ate_se3.translation_m.rmse);
+  // Measured 0.27 of the error without.
+  EXPECT_LT(on_->report->ate_se3.translation_m.rmse, 0.5 * off_->report->ate_se3.translation_m.rmse);
 }
 
-// The issue's target: ATE with loop closure < 5 cm and at most half of the ATE without. DISABLED:
-// half holds (0.080 vs 0.168 m), < 5 cm does not. The loops are right; the lap keeps a scale error
-// of ~0.4 % (7-DoF ATE 0.070 m) and the straights' shape error, left by the flow tracks' drift
-// along the side cameras (rig_defaults.cpp, docs/loop_closure.md), which neither the 4-DoF pose
-// graph nor global BA removes.
-TEST_F(CorridorLoop, DISABLED_ErrorWithLoopClosureIsBelowFiveCentimetresAndHalved) {
-  ASSERT_TRUE(off_->report && on_->report);
-  EXPECT_LT(on_->report->ate_se3.translation_m.rmse, 0.5 * off_->report->ate_se3.translation_m.rmse);
+// The issue's target: ATE with loop closure < 5 cm (measured 3.9 cm; 7-DoF 3.9 cm, scale 0.9997).
+TEST_F(CorridorLoop, ErrorWithLoopClosureIsBelowFiveCentimetres) {
+  ASSERT_TRUE(on_->report);
   EXPECT_LT(on_->report->ate_se3.translation_m.rmse, 0.05);
 }
 

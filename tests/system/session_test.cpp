@@ -193,11 +193,12 @@ std::function<void(MultiFrame*)> blackout(double from_s, double to_s) {
 
 // Session 1 again, with every camera black from `from_s` to `to_s` (deterministic unless realtime,
 // which is paced at the cameras' rate).
-SessionRun session1_with_blackout(double from_s, double to_s, bool vocabulary = true, bool realtime = false) {
+SessionRun session1_with_blackout(double from_s, double to_s, bool vocabulary = true, bool realtime = false,
+                                  const SessionOptions& sessions = SessionOptions()) {
   const std::string dataset = session1_sequence();
   SystemConfig config = config_for(open_dataset("euroc", dataset, DatasetReaderOptions())->rig(), vocabulary);
   if (realtime) config.run.mode = "realtime";
-  return run_session(dataset, config, "", "", SessionOptions(), blackout(from_s, to_s), realtime);
+  return run_session(dataset, config, "", "", sessions, blackout(from_s, to_s), realtime);
 }
 
 std::string session2_dataset() { return test::session2_sequence(kPreset, 10.0); }
@@ -239,11 +240,14 @@ TEST(Sessions, RealtimeRunRejoinsItsMapAfterABlackout) {
   map_frame_ate(run.trajectory, run.ground_truth);
 }
 
-// Black from 6 to 7.5 s: the rig comes back to a part of the room not mapped yet, so
-// relocalization fails and a second map starts; when the rig reaches the first map's places
-// again a keyframe is verified against it and the two maps merge into one.
+// Black from 6 to 7.5 s, with no relocalization patience (--relocalization-patience 0): a second
+// map starts at once; when a keyframe of it is verified against the first map, the two maps
+// merge into one. (With the default patience of 10 frames the run has relocalized into the first
+// map here since the tracker's anchor alignment; before, relocalization failed and it merged.)
 TEST(Sessions, AMapStartedAfterALossMergesIntoTheFirst) {
-  const SessionRun run = session1_with_blackout(6.0, 7.5);
+  SessionOptions no_patience;
+  no_patience.relocalization_patience_frames = 0;
+  const SessionRun run = session1_with_blackout(6.0, 7.5, true, false, no_patience);
   EXPECT_EQ(run.stats.maps, 2u);
   EXPECT_EQ(run.stats.sessions.relocalization_successes, 0u);
   EXPECT_EQ(run.stats.sessions.merges, 1u);

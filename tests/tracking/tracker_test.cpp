@@ -109,6 +109,9 @@ struct RunSetup {
   // Called after frame i was tracked (the test's stand-in for the mapper); may edit the map,
   // and returns the body pose the truth becomes in the (possibly moved) world.
   std::function<void(std::size_t, Tracker*, Map*)> after_frame;
+  // Called with each frame's result before after_frame.
+  std::function<void(std::size_t, const TrackingResult&, const Map&)> on_result;
+  bool anchor_alignment = true;
   SE3 world_correction;  // truth poses are compared as world_correction * T_w_b from correct_from
                          // on
   std::size_t correct_from = 1u << 30;
@@ -123,6 +126,7 @@ TrackerRun run_tracker(const RunSetup& s) {
   TrackingOptions options;
   options.use_imu = s.use_imu;
   options.threads = s.threads;
+  options.anchor_alignment = s.anchor_alignment;
   GroundTruthInitializer init(scene, s.init_at, s.imu_initialized, s.velocity_error);
   init.link_every = s.link_every;
   init.corrupt_every = s.corrupt_every;
@@ -137,6 +141,7 @@ TrackerRun run_tracker(const RunSetup& s) {
     const SE3 d = truth.inverse() * r.frame.T_w_b;
     run.position_error.push_back(d.translation().norm());
     run.rotation_error.push_back(Eigen::AngleAxisd(d.quaternion()).angle() / kDeg);
+    if (s.on_result) s.on_result(i, r, map);
     run.results.push_back(std::move(r));
     if (s.after_frame) s.after_frame(i, &tracker, &map);
   }
@@ -205,6 +210,52 @@ TEST(Tracker, TracksRenderedFisheyeFramesWithTheImu) {
               *std::max_element(run.rotation_error.begin(), run.rotation_error.end()));
   print_timings("3 fisheye 640x480, IMU", run, 1);
   cv::setNumThreads(cv_threads);
+}
+
+TEST(Tracker, AnchorAlignmentKeepsMapPointTracksOnTheirPoints) {
+  // 1.5 s against the ground-truth map of one frame (no mapper): the pixel error of every
+  // map-point track against its point's true projection, with and without the anchor refinement.
+  const test::SimScene& scene = test::shared_fisheye_scene();
+  auto run_with = [&](bool anchors, int* aligned) {
+    RunSetup s;
+    s.start = s.init_at = moving();
+    s.frames = 30;
+    s.anchor_alignment = anchors;
+    std::vector<double> errors;
+    s.on_result = [&](std::size_t i, const TrackingResult& r, const Map& map) {
+      if (i + 1 < s.start + s.frames) {
+        if (i > s.start) {
+          for (const CameraTrackingStats& c : r.cameras) *aligned += c.anchor_aligned;
+        }
+        return;
+      }
+      for (std::size_t k = 0; k < r.frame.cameras.size(); ++k) {
+        const FrameCamera& c = r.frame.cameras[k];
+        for (std::size_t j = 0; j < c.size(); ++j) {
+          const MapPoint* p = c.point_ids[j] == kNoMapPoint ? nullptr : map.point(c.point_ids[j]);
+          Eigen::Vector2d truth;
+          if (p == nullptr || !scene.rig().project(k, scene.pose(i), p->P_w, &truth)) continue;
+          errors.push_back((truth - c.keypoints[j].uv.cast<double>()).norm());
+        }
+      }
+    };
+    run_tracker(s);
+    std::sort(errors.begin(), errors.end());
+    return errors;
+  };
+  int aligned_on = 0, aligned_off = 0;
+  const std::vector<double> on = run_with(true, &aligned_on);
+  const std::vector<double> off = run_with(false, &aligned_off);
+  ASSERT_GT(on.size(), 100u);
+  ASSERT_GT(off.size(), 100u);
+  const double median_on = on[on.size() / 2], median_off = off[off.size() / 2];
+  std::printf("map-point tracks after 30 frames: median error %.3f px aligned (%zu tracks, %d "
+              "alignments), %.3f px flow only (%zu tracks)\n",
+              median_on, on.size(), aligned_on, median_off, off.size());
+  EXPECT_EQ(aligned_off, 0);
+  EXPECT_GT(aligned_on, 28 * 100);
+  EXPECT_LT(median_on, 0.7 * median_off);
+  EXPECT_LT(median_on, 0.3);
 }
 
 TEST(Tracker, WithoutImuTheConstantVelocityPredictionIsCorrectedByStage1) {

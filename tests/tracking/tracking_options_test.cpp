@@ -34,6 +34,12 @@ TEST(TrackingOptions, DefaultsAreValidAndBadValuesAreNamed) {
   o = TrackingOptions();
   o.epipolar_threshold_deg = 0.0;
   expect_named(o, "epipolar_threshold_deg");
+  o = TrackingOptions();
+  o.anchor_max_scale = 1.0;
+  expect_named(o, "anchor_max_scale");
+  o = TrackingOptions();
+  o.anchor_half_size = 1;
+  expect_named(o, "anchor_half_size");
 }
 
 TEST(TrackingOptions, TakenFromTheSystemConfiguration) {
@@ -47,7 +53,9 @@ TEST(TrackingOptions, TakenFromTheSystemConfiguration) {
   c.mapping.local_window_size = 7;
   c.imu.use_imu = false;
   c.run.seed = 1234;
+  c.tracking.anchor_alignment = false;
   const TrackingOptions o = tracking_options_from_config(c);
+  EXPECT_FALSE(o.anchor_alignment);
   EXPECT_EQ(o.klt_window, 15);
   EXPECT_EQ(o.search_radius_px, 9.0);
   EXPECT_EQ(o.min_tracked_total, 42);
