@@ -167,6 +167,8 @@ class Tracker {
   // Anchors of the output frame's tracks: kept, new for new tracks, or re-anchored here.
   void update_anchors(const Frame& frame, bool pose_known,
                       const std::vector<TrackerCameraWork>& work);
+  // Anchor poses no longer apply (another world frame): each track re-anchors at its next use.
+  void forget_anchor_poses();
   // Rotation of camera k from body pose b to body pose a: p_ca = R p_cb (+ t).
   Eigen::Matrix3d camera_rotation(std::size_t k, const SE3& T_w_a, const SE3& T_w_b) const;
   static float depth_at(const cv::Mat& depth, const Eigen::Vector2f& uv);

@@ -93,4 +93,10 @@ void Tracker::update_anchors(const Frame& frame, bool pose_known,
   }
 }
 
+void Tracker::forget_anchor_poses() {
+  for (auto& camera : anchors_) {
+    for (auto& [id, anchor] : camera) anchor.pose_known = false;
+  }
+}
+
 }  // namespace geoflow

@@ -90,9 +90,7 @@ void Tracker::start_new_map(Map* map) {
   before_last_.reset();
   pose_history_.clear();
   dropped_links_.clear();
-  for (auto& camera : anchors_) {
-    for (auto& [id, anchor] : camera) anchor.pose_known = false;  // another world frame
-  }
+  forget_anchor_poses();  // another world frame
   if (initializer_ != nullptr) initializer_->reset();
 }
 
@@ -127,6 +125,7 @@ void Tracker::adopt_state(const Frame& frame, bool imu_initialized) {
   imu_just_initialized_ = false;
   before_last_.reset();
   pose_history_.assign(1, {frame.t_ns, frame.T_w_b});
+  forget_anchor_poses();  // the state may be in another world frame (relocalization)
   last_information_.reset();
   reference_ = ReferenceInfo();
   imu_from_keyframe_.reset();
