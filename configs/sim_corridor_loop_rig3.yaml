@@ -13,8 +13,10 @@ imu:
 mapping:
   keyframe_max_interval_s: 0.5
   # ~8 keyframes a second on this rig (the side cameras' parallax): 30 keyframes keep ~4 s of the
-  # straights in local VI-BA. ATE 6-DoF with loop closure (half resolution, seed 1): 0.206 m with
-  # 20, 0.080 m with 30, 0.096 m with 40 (and 2x the BA time); without it 0.271 / 0.168 / 0.166 m.
+  # straights in local VI-BA. ATE 6-DoF with loop closure (half resolution, seed 1): 0.145 m with
+  # the default 10, 0.043 m with 20, 0.039 m with 30 (0.143 m without loop closure). Before the
+  # tracker's anchor alignment and the output fix: 0.206 m with 20, 0.080 m with 30, 0.096 m with
+  # 40 (at 2x the BA time).
   local_window_size: 30
 loop:
   enabled: true
