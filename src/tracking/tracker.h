@@ -1,6 +1,7 @@
 // The multi-camera tracker: per multi-frame, IMU (or constant-velocity) prediction, Stage 1
-// (pose-guided flow, descriptor re-attachment, cross-view check), motion-only BA, Stage 2
-// (2D-2D check per camera), keyframe decision, and the state machine around them.
+// (pose-guided flow refined against each track's anchor patch, descriptor re-attachment,
+// cross-view check), motion-only BA, Stage 2 (2D-2D check per camera), keyframe decision, and
+// the state machine around them.
 #pragma once
 
 #include <Eigen/Core>

@@ -181,7 +181,10 @@ TEST(LoopClosure, RoomRunQueriesEveryKeyframeWithoutFalseLoops) {
 // The same in realtime mode: the loop thread pauses local mapping for each query; nothing
 // deadlocks and every keyframe is still queried by finish(). No accuracy bound: realtime runs
 // depend on the machine's load (on the shared 2 cores, 4-6 cm with loop closure and 27 cm with
-// two tracking losses without it, in one measurement each).
+// two tracking losses without it, in one measurement each). The loops must still be at the right
+// place, but within 30 cm: the verified pose is relative to a local map that realtime mapping
+// may not have settled (2 of 12 unloaded runs here accepted a loop 13-21 cm off; a wrong place
+// is metres off).
 TEST(LoopClosure, RoomRunRealtimeQueriesEveryKeyframe) {
   Trajectory truth;
   const test::PipelineRun on = run_sequence(rendered("room-rig3-fisheye", 15), "sim_room_rig3_fisheye.yaml", true,
@@ -189,7 +192,7 @@ TEST(LoopClosure, RoomRunRealtimeQueriesEveryKeyframe) {
   ASSERT_TRUE(on.report);
   EXPECT_FALSE(on.stats.deterministic);
   expect_every_keyframe_queried(on);
-  expect_true_loops(on, truth, 0.1, 2.0, 30);
+  expect_true_loops(on, truth, 0.3, 2.0, 30);
   EXPECT_EQ(on.stats.loop.query_ms.size(), on.stats.loop.queries);
 }
 
