@@ -225,7 +225,7 @@ test::PipelineRun* CorridorLoop::off_ = nullptr;
 test::PipelineRun* CorridorLoop::on_ = nullptr;
 Trajectory* CorridorLoop::truth_ = nullptr;
 
-TEST_F(CorridorLoop, TheRevisitIsDetectedVerifiedAtTheRightPlaceAndCorrected) {
+TEST_F(CorridorLoop, TheRevisitIsDetectedVerifiedAtTheRightPlaceAndCorrectedBelowFiveCentimetres) {
   ASSERT_TRUE(off_->report && on_->report);
   EXPECT_EQ(off_->stats.tracking_losses, 0u);
   EXPECT_EQ(on_->stats.tracking_losses, 0u);
@@ -237,13 +237,10 @@ TEST_F(CorridorLoop, TheRevisitIsDetectedVerifiedAtTheRightPlaceAndCorrected) {
   for (const ClosedLoop& c : on_->stats.loop.closed) {
     EXPECT_GT(c.query_t_ns, lap_end - static_cast<int64_t>(2e9));
   }
-  // Measured 0.27 of the error without.
+  // The target: at most half the error without (measured 0.27) and < 5 cm (measured
+  // 3.9 cm; 7-DoF 3.9 cm, scale 0.9997). One test: ctest runs each test in its own process, and
+  // the fixture's two runs take ~5 min.
   EXPECT_LT(on_->report->ate_se3.translation_m.rmse, 0.5 * off_->report->ate_se3.translation_m.rmse);
-}
-
-// The target: ATE with loop closure < 5 cm (measured 3.9 cm; 7-DoF 3.9 cm, scale 0.9997).
-TEST_F(CorridorLoop, ErrorWithLoopClosureIsBelowFiveCentimetres) {
-  ASSERT_TRUE(on_->report);
   EXPECT_LT(on_->report->ate_se3.translation_m.rmse, 0.05);
 }
 
