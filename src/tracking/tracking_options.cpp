@@ -1,5 +1,6 @@
 #include "tracking/tracking_options.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -86,6 +87,11 @@ TrackingOptions tracking_options_from_config(const SystemConfig& config) {
   o.klt_max_iterations = t.klt_max_iterations;
   o.klt_forward_backward_px = t.klt_forward_backward_px;
   o.anchor_alignment = t.anchor_alignment;
+  // The anchor patch spans about the flow window (itself derived from the focal length): 8 x 8
+  // for the small fisheyes' 5-9 px windows, 20 x 20 for EuRoC-sized pinholes' 21 px. With 8 x 8
+  // on those, room-stereo's stereo-inertial ATE was 2.2 cm (1.4 cm flow only, 1.6 cm with 20 x 20);
+  // with 20 x 20 on the 5-camera rig's 9 px window, 0.55 cm (0.31 cm with 8 x 8).
+  o.anchor_half_size = std::max(4, t.klt_window / 2);
   o.epipolar_threshold_deg = t.epipolar_threshold_deg;
   o.reprojection_threshold_px = t.reprojection_threshold_px;
   o.search_radius_px = t.search_radius_px;

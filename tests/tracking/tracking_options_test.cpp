@@ -56,6 +56,9 @@ TEST(TrackingOptions, TakenFromTheSystemConfiguration) {
   c.tracking.anchor_alignment = false;
   const TrackingOptions o = tracking_options_from_config(c);
   EXPECT_FALSE(o.anchor_alignment);
+  EXPECT_EQ(o.anchor_half_size, 7);  // half the flow window
+  c.tracking.klt_window = 5;
+  EXPECT_EQ(tracking_options_from_config(c).anchor_half_size, 4);
   EXPECT_EQ(o.klt_window, 15);
   EXPECT_EQ(o.search_radius_px, 9.0);
   EXPECT_EQ(o.min_tracked_total, 42);
