@@ -36,13 +36,14 @@ struct TrackingOptions {
   double klt_forward_backward_px = 1.0;  // the backward flow must come back within this
   double klt_min_eigen = 1e-4;           // OpenCV's minEigThreshold (flat patches fail)
 
-  // Drift-free refinement of map-point tracks (patch_alignment.h): the patch of the image where
+  // Refinement of map-point tracks (patch_alignment.h): the patch of the image where
   // a track was anchored, warped by pose and depth, is aligned to the current image after the
   // flow. Frame-to-frame flow drifts (a random walk, plus a bias where the patch changes scale);
   // against the anchor the error stays bounded. A track is re-anchored where the predicted
   // patch scale leaves [1 / anchor_max_scale, anchor_max_scale] or the alignment fails.
   bool anchor_alignment = true;
-  int anchor_half_size = 4;         // patch of 2 x this pixels square
+  // Patch of 2 x this pixels square; from a configuration max(4, klt_window / 2).
+  int anchor_half_size = 4;
   double anchor_min_zncc = 0.8;     // normalised cross-correlation an aligned patch must reach
   double anchor_max_scale = 1.25;
 
