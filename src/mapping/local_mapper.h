@@ -113,6 +113,11 @@ struct ImuInitializationEvent {
   Eigen::Vector3d transform_velocity(const Eigen::Vector3d& v_old) const { return scale * (R * v_old); }
 };
 
+// A body pose relative to another body pose (T_a_b) after the map is scaled by `scale`: the
+// camera-0 frames keep their relative rotation and their translation scales (body positions
+// follow through the lever arm T_b_c0), as ImuInitializationEvent::transform_pose moves them.
+SE3 scale_relative_body_pose(const SE3& T_a_b, double scale, const SE3& T_b_c0);
+
 struct LocalMappingStats {
   int64_t keyframes_inserted = 0;
   int64_t keyframes_processed = 0;

@@ -15,6 +15,12 @@ SE3 ImuInitializationEvent::transform_pose(const SE3& T_w_b_old) const {
   return T_new_c * T_b_c0.inverse();
 }
 
+SE3 scale_relative_body_pose(const SE3& T_a_b, double scale, const SE3& T_b_c0) {
+  SE3 T_ca_cb = T_b_c0.inverse() * T_a_b * T_b_c0;
+  T_ca_cb.translation() *= scale;
+  return T_b_c0 * T_ca_cb * T_b_c0.inverse();
+}
+
 std::size_t LocalMapper::imu_refinements_planned() const {
   const bool monocular = rig_->size() == 1 && !options_.ba.use_depth;
   const std::size_t n = options_.imu_refine_at_s.size();
@@ -109,12 +115,9 @@ void LocalMapper::try_imu_initialization() {
   }
   // Culled keyframes keep their place beside their parent: the relative translation of the
   // camera-0 frames scales like the map.
-  const SE3 T_c0_b = T_b_c0.inverse();
   for (const auto& [id, kf] : map_->all_keyframes()) {
-    if (!kf->bad || kf->culled_parent == kNoKeyFrame) continue;
-    SE3 T_pc = T_c0_b * kf->T_parent_b * T_b_c0;
-    T_pc.translation() *= event.scale;
-    kf->T_parent_b = T_b_c0 * T_pc * T_c0_b;
+    if (kf->bad && kf->culled_parent != kNoKeyFrame)
+      kf->T_parent_b = scale_relative_body_pose(kf->T_parent_b, event.scale, T_b_c0);
   }
   for (const auto& [pid, p] : map_->all_points()) p->P_w = event.scale * (event.R * p->P_w);
   for (MapPointId pid : map_->point_ids()) map_->update_point_statistics(pid);

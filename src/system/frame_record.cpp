@@ -11,7 +11,6 @@ Trajectory refine_frame_poses(const std::vector<FrameRecord>& records, const std
   for (const MapFrameOfReference& m : maps) {
     if (m.map != nullptr) locks.emplace_back(m.map->update_mutex());
   }
-  const SE3 T_c0_b = T_b_c0.inverse();
   // Final poses in each record's map frame. A record whose keyframe is gone takes the correction
   // (refined pose * carried tracked pose^-1) of a neighbour (see the header); identity when none.
   std::vector<SE3> refined(records.size()), carried(records.size()), correction(records.size());
@@ -30,10 +29,7 @@ Trajectory refine_frame_poses(const std::vector<FrameRecord>& records, const std
     }
     SE3 T_w_kf;
     if (m.map != nullptr && r.reference != kNoKeyFrame && m.map->followed_pose(r.reference, &T_w_kf)) {
-      // Relative pose of the camera-0 frames: rotation unchanged, translation scaled.
-      SE3 T_ckf_cb = T_c0_b * r.T_ref_b * T_b_c0;
-      T_ckf_cb.translation() *= scale;
-      refined[i] = T_w_kf * T_b_c0 * T_ckf_cb * T_c0_b;
+      refined[i] = T_w_kf * scale_relative_body_pose(r.T_ref_b, scale, T_b_c0);
       correction[i] = refined[i] * carried[i].inverse();
       followed[i] = 1;
     }

@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/SVD>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "common/error.h"
@@ -21,6 +22,19 @@ bool sample(const cv::Mat& image, double u, double v, double* out) {
   const uint8_t* r0 = image.ptr<uint8_t>(v0) + u0;
   const uint8_t* r1 = image.ptr<uint8_t>(v0 + 1) + u0;
   *out = (1.0 - b) * ((1.0 - a) * r0[0] + a * r0[1]) + b * ((1.0 - a) * r1[0] + a * r1[1]);
+  return true;
+}
+
+// The m x m patch of `image` centred on uv (offsets -m/2 + 0.5 .. m/2 - 0.5), row-major; false
+// when a sample leaves the image.
+bool sample_patch(const cv::Mat& image, const Eigen::Vector2d& uv, int m, std::vector<double>* out) {
+  out->resize(static_cast<std::size_t>(m * m));
+  for (int r = 0; r < m; ++r) {
+    for (int c = 0; c < m; ++c) {
+      const double du = c - 0.5 * m + 0.5, dv = r - 0.5 * m + 0.5;  // exact half-integers
+      if (!sample(image, uv.x() + du, uv.y() + dv, &(*out)[r * m + c])) return false;
+    }
+  }
   return true;
 }
 
@@ -114,19 +128,12 @@ PatchAlignment align_warped_patch(const cv::Mat& anchor_image, const Eigen::Vect
 
   const Eigen::Vector2d start = *uv_cur;
   Eigen::Vector2d uv = start;
-  std::vector<double> img(J.size());
+  std::vector<double> img;
   bool converged = false;
   for (int it = 0; it < options.max_iterations; ++it) {
+    if (!sample_patch(current_image, uv, m, &img)) return PatchAlignment::kOutOfImage;
     Eigen::Vector3d b = Eigen::Vector3d::Zero();
-    for (int r = 0; r < m; ++r) {
-      for (int c = 0; c < m; ++c) {
-        double v;
-        if (!sample(current_image, uv.x() + offset(c + 1), uv.y() + offset(r + 1), &v))
-          return PatchAlignment::kOutOfImage;
-        img[r * m + c] = v;
-        b += J[r * m + c] * (v - t_in[r * m + c]);
-      }
-    }
+    for (std::size_t i = 0; i < img.size(); ++i) b += J[i] * (img[i] - t_in[i]);
     // Solves for the template shift and the (total) brightness offset; the template's centre
     // is then at uv - shift.
     const Eigen::Vector3d x = solver.solve(b);
@@ -141,15 +148,10 @@ PatchAlignment align_warped_patch(const cv::Mat& anchor_image, const Eigen::Vect
   if (!converged) return PatchAlignment::kDiverged;
 
   // Zero-mean normalised cross-correlation at the final position.
+  if (!sample_patch(current_image, uv, m, &img)) return PatchAlignment::kOutOfImage;
   double si = 0.0, st = 0.0;
   for (std::size_t i = 0; i < img.size(); ++i) {
-    double v;
-    if (!sample(current_image, uv.x() + offset(static_cast<int>(i) % m + 1),
-                uv.y() + offset(static_cast<int>(i) / m + 1), &v)) {
-      return PatchAlignment::kOutOfImage;
-    }
-    img[i] = v;
-    si += v;
+    si += img[i];
     st += t_in[i];
   }
   si /= static_cast<double>(img.size());
