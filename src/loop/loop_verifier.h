@@ -10,7 +10,7 @@
 #include "camera/rig.h"
 #include "features/frontend.h"
 #include "geometry/se3.h"
-#include "loop/multi_camera_pnp.h"
+#include "backend/multi_camera_pnp.h"
 #include "loop/projection_search.h"
 #include "loop/sim3_solver.h"
 #include "map/map.h"

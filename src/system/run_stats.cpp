@@ -66,6 +66,9 @@ nlohmann::json to_json(const RunStats& stats) {
   nlohmann::json reasons = nlohmann::json::object();
   for (const auto& [name, count] : stats.keyframe_reasons) reasons[name] = count;
   j["keyframe_reasons"] = reasons;
+  nlohmann::json recovery = nlohmann::json::object();
+  for (const auto& [name, count] : stats.tracking_recovery) recovery[name] = count;
+  j["tracking_recovery"] = recovery;
   const LoopRunStats& l = stats.loop;
   j["loop"] = {{"active", l.active},
                {"queries", l.queries},

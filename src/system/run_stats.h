@@ -79,6 +79,9 @@ struct RunStats {
   std::vector<Series> anchor_reset;
   std::map<std::string, std::size_t> status_counts;  // frames per tracking status
   std::map<std::string, std::size_t> keyframe_reasons;  // keyframes inserted, by the policy rule that fired
+  // Frames whose motion-only BA failed, by how the tracker's re-search ended (TrackingResult::recovery),
+  // and frames whose prediction the flow replaced ("repredicted").
+  std::map<std::string, std::size_t> tracking_recovery;
   LoopRunStats loop;
   SessionRunStats sessions;
 

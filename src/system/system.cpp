@@ -188,6 +188,18 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   }
 
   TrackingResult result = tracker->process(*in);
+  if (spdlog::should_log(spdlog::level::debug)) {
+    std::string cams;
+    for (const CameraTrackingStats& c : result.cameras) {
+      cams += fmt::format(" [tracks {} flowed {} det {} reatt {} s1rej {} epi {} baout {} s2out {} pts {} rec {}]", c.tracks,
+                          c.flowed, c.detected, c.reattached, c.stage1_rejected, c.epipolar_rejected, c.ba_outliers,
+                          c.stage2_outliers, c.map_points, c.recovered);
+    }
+    spdlog::debug("track {} t {:.3f}: {} inliers {}{}{}{}", input.index,
+                  1e-9 * static_cast<double>(input.t_ns - first_t_ns), tracking_state_name(result.state),
+                  result.map_inliers, result.repredicted ? " repredicted" : "",
+                  result.recovery.empty() ? "" : " recovery " + result.recovery, cams);
+  }
   if (result.initialized_now) {
     mapping->on_initialized(result.frame);
     if (loop) {
@@ -318,6 +330,9 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   stats.stage_ms["stage1"].add(result.timings.stage1_ms);
   stats.stage_ms["stage2"].add(result.timings.stage2_ms);
   stats.stage_ms["motion_ba"].add(result.timings.motion_ba_ms);
+  stats.stage_ms["recovery"].add(result.timings.recovery_ms);
+  if (!result.recovery.empty()) ++stats.tracking_recovery[result.recovery];
+  if (result.repredicted) ++stats.tracking_recovery["repredicted"];
   stats.stage_ms["tracking"].add(result.timings.total_ms);
   // CPU time of the tracker call on this thread: what it costs on one core, whatever the load.
   stats.stage_ms["tracking_cpu"].add(result.timings.cpu.total_ms);

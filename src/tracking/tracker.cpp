@@ -155,6 +155,9 @@ TrackingResult Tracker::process(const MultiFrame& input) {
       }
     });
   }
+  // A prediction the flow contradicts is replaced by the flow's own pose.
+  if (mapped && !first)
+    result.repredicted = repredict_from_flow(&ctx, &work, mix_seed(options_.seed, input.index, 999));
   // Map-point tracks aligned to their anchor patches (bounded error instead of flow drift).
   if (mapped) refine_against_anchors(ctx, &work, &result);
   t0.add_to(&result.timings.flow_ms, &result.timings.cpu.flow_ms);
@@ -288,6 +291,10 @@ TrackingResult Tracker::process(const MultiFrame& input) {
   t0 = StageTimer();
   run_motion_ba(input, &ctx, &work, &result);
   t0.add_to(&result.timings.motion_ba_ms, &result.timings.cpu.motion_ba_ms);
+  if (mapped && !ctx.good) {
+    recover_tracking(input, &ctx, &work, &result);
+    t0.add_to(&result.timings.recovery_ms, &result.timings.cpu.recovery_ms);
+  }
   run_stage2(input, ctx, &work, &result);
   t0.add_to(&result.timings.stage2_ms, &result.timings.cpu.stage2_ms);
 

@@ -9,10 +9,12 @@
 #include <functional>
 #include <optional>
 #include <random>
+#include <string>
 #include <unordered_map>
 #include <unordered_set>
 #include <vector>
 
+#include "backend/multi_camera_pnp.h"
 #include "camera/rig.h"
 #include "features/frontend.h"
 #include "imu/preintegration.h"
@@ -48,6 +50,7 @@ struct StageTimes {
       0.0;  // prediction, map snapshot, guided seeds and checks, re-attachment, cross-view
   double stage2_ms = 0.0;  // 2D-2D RANSAC per camera
   double motion_ba_ms = 0.0;
+  double recovery_ms = 0.0;  // re-search of the local map after a failed motion-only BA
   double total_ms = 0.0;
 };
 
@@ -67,6 +70,7 @@ struct CameraTrackingStats {
   int stage2_outliers = 0;  // tracks cut by the 2D-2D check
   int anchor_aligned = 0;   // map-point tracks refined against their anchor patch
   int anchor_reset = 0;     // ... re-anchored instead (scale out of range, failed alignment)
+  int recovered = 0;        // map points found again by the recovery search
   bool ran_detection = false;
   bool lost = false;  // fewer than min_tracked_per_camera tracks
 };
@@ -88,6 +92,12 @@ struct TrackingResult {
   int motion_ba_iterations = 0;  // solver iterations over all rounds
   bool used_imu = false;         // IMU propagation and the IMU factor were used
   bool initialized_now = false;  // the initializer succeeded on this frame
+  // The flowed map-point tracks disagreed with the prediction: the prediction was replaced by
+  // their own PnP pose before the bounded search.
+  bool repredicted = false;
+  // Motion-only BA failed and the local map was searched again: "" (not needed), "projection"
+  // (in a window grown by the motion), "descriptors" (without a pose prior), "failed".
+  std::string recovery;
 };
 
 class Tracker {
@@ -161,6 +171,23 @@ class Tracker {
   void run_stage2(const MultiFrame& input, const TrackerFrameContext& ctx,
                   std::vector<TrackerCameraWork>* work, TrackingResult* result) const;
   KeyframeDecision keyframe_decision(const Frame& frame, int map_inliers) const;
+  // Multi-camera PnP + RANSAC at the motion-BA inlier threshold; success needs
+  // min_tracked_total inliers and half of the correspondences (tracker_recovery.cpp).
+  MultiCameraPnpResult solve_pnp(const std::vector<PnpCorrespondence>& correspondences,
+                                 uint64_t seed) const;
+  // When most flowed map-point tracks end outside the search radius of their predicted
+  // projections, the prediction (a constant-velocity guess after a sudden turn, the zero motion
+  // of a new map) is wrong rather than the flow: their PnP pose becomes the prediction and the
+  // guided projections are recomputed. True when it replaced the prediction.
+  bool repredict_from_flow(TrackerFrameContext* ctx, std::vector<TrackerCameraWork>* work,
+                           uint64_t seed) const;
+  // After a failed motion-only BA, before the frame is lost (ORB-SLAM's motion-model search,
+  // then its reference-keyframe search): full detections are matched to the local map by
+  // projection at the prediction in a window grown by the predicted image motion, else by
+  // descriptor alone; a PnP pose from those matches seeds a guided search in the normal
+  // window, whose matches replace the frame's map links, and motion-only BA runs again.
+  bool recover_tracking(const MultiFrame& input, TrackerFrameContext* ctx,
+                        std::vector<TrackerCameraWork>* work, TrackingResult* result);
   // Aligns the flowed map-point tracks to their anchors at the predicted pose, and marks the
   // tracks to re-anchor (tracker_anchors.cpp).
   void refine_against_anchors(const TrackerFrameContext& ctx, std::vector<TrackerCameraWork>* work,

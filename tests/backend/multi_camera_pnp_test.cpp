@@ -1,7 +1,7 @@
 // Multi-camera PnP on feature-level simulator observations of a three-fisheye rig: exact pose
 // without noise, millimetres with 1 px noise, 30 % outliers, a camera without correspondences,
 // the central (one camera) case, determinism for a seed and clean failures.
-#include "loop/multi_camera_pnp.h"
+#include "backend/multi_camera_pnp.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "loop/multi_camera_pnp.h"
+#include "backend/multi_camera_pnp.h"
 
 // OpenGV's headers are Eigen-heavy templates; keep any of their warnings out of -Werror.
 #pragma GCC diagnostic push
