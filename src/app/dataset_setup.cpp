@@ -24,7 +24,13 @@ std::string detect_format(const std::string& dir) {
   if (!fs::is_directory(dir, ec)) throw InputError(dir, "dataset folder not found");
   if (fs::is_directory(fs::path(dir) / "mav0", ec) || fs::is_directory(fs::path(dir) / "cam0", ec)) return "euroc";
   if (fs::is_regular_file(fs::path(dir) / "rgb.txt", ec)) return "tum";
-  throw InputError(dir, "not a dataset folder: expected mav0/ (EuRoC ASL) or rgb.txt (TUM RGB-D); give --format");
+  if (fs::is_regular_file(fs::path(dir) / "calib.txt", ec) && fs::is_regular_file(fs::path(dir) / "times.txt", ec) &&
+      fs::is_directory(fs::path(dir) / "image_0", ec)) {
+    return "kitti";
+  }
+  throw InputError(dir,
+                   "not a dataset folder: expected mav0/ (EuRoC ASL), rgb.txt (TUM RGB-D) or calib.txt + times.txt + "
+                   "image_0/ (KITTI odometry sequence); give --format");
 }
 
 Rig calibration_override(const std::string& path, const Rig& dataset_rig) {

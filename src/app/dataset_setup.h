@@ -37,7 +37,8 @@ ConfiguredDataset open_configured_dataset(const DatasetArguments& args,
 
 // Whether the configuration file set `key` (e.g. "dataset.format").
 bool config_sets(const SystemConfig& config, const std::string& key);
-// euroc when DIR/mav0 or DIR/cam0 exists, tum when DIR/rgb.txt does; InputError otherwise.
+// euroc when DIR/mav0 or DIR/cam0 exists, tum when DIR/rgb.txt does, kitti when DIR/calib.txt,
+// DIR/times.txt and DIR/image_0/ do; InputError otherwise.
 std::string detect_format(const std::string& dir);
 // The rig of a --calib file; it must have the dataset's cameras and image sizes (InputError).
 Rig calibration_override(const std::string& path, const Rig& dataset_rig);

@@ -187,8 +187,8 @@ void add_localize_command(CLI::App& app) {
       "localize", "Localize a dataset in a saved map (geoflow run --save-map): relocalization, then tracking on the map");
   cmd->add_option("--map", args->map, "map file written by geoflow run --save-map")->required();
   cmd->add_option("--dataset", args->dataset, "dataset folder (same rig as the map)")->required();
-  cmd->add_option("--format", args->format, "euroc | tum (default: the config's, else detected from the folder)")
-      ->check(CLI::IsMember({"euroc", "tum"}));
+  cmd->add_option("--format", args->format, "euroc | tum | kitti (default: the config's, else detected from the folder)")
+      ->check(CLI::IsMember({"euroc", "tum", "kitti"}));
   cmd->add_option("--calib", args->calib, "Kalibr camchain.yaml replacing the dataset's calibration");
   cmd->add_option("--config", args->config, "YAML configuration (configs/*.yaml)");
   cmd->add_option("--vocabulary", args->vocabulary, "ORB vocabulary (geoflow vocab train; text or binary)")

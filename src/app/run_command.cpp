@@ -171,8 +171,8 @@ void add_run_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "run", "Run visual-inertial SLAM on a dataset (EuRoC ASL with 1-N cameras, TUM RGB-D) and write the trajectory");
   cmd->add_option("--dataset", args->dataset, "dataset folder")->required();
-  cmd->add_option("--format", args->format, "euroc | tum (default: the config's, else detected from the folder)")
-      ->check(CLI::IsMember({"euroc", "tum"}));
+  cmd->add_option("--format", args->format, "euroc | tum | kitti (default: the config's, else detected from the folder)")
+      ->check(CLI::IsMember({"euroc", "tum", "kitti"}));
   cmd->add_option("--calib", args->calib, "Kalibr camchain.yaml replacing the dataset's calibration");
   cmd->add_option("--config", args->config,
                   "YAML configuration (configs/*.yaml); without one, defaults scaled to the calibration");

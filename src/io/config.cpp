@@ -69,7 +69,8 @@ void visit_config(SystemConfig& c, ConfigVisitor& v) {
   v.field("threads", c.run.threads, closed(0, 256), "worker threads; 0 = hardware concurrency");
 
   v.section("dataset", "input recording");
-  v.field("format", c.dataset.format, {"euroc", "tum"}, "euroc (ASL folders, N cameras) | tum (TUM RGB-D)");
+  v.field("format", c.dataset.format, {"euroc", "tum", "kitti"},
+          "euroc (ASL folders, N cameras) | tum (TUM RGB-D) | kitti (KITTI odometry sequence)");
   v.field("sync_tolerance_ms", c.dataset.sync_tolerance_ms, closed(0.0, 1000.0), "camera timestamps within this form one multi-frame");
   v.field("depth_tolerance_ms", c.dataset.depth_tolerance_ms, closed(0.0, 1000.0), "depth <-> image association window");
   v.field("start_s", c.dataset.start_s, at_least(0.0), "skip frames before first frame + start_s");

@@ -20,7 +20,7 @@ struct RunConfig {
 };
 
 struct DatasetConfig {
-  std::string format = "euroc";        // euroc | tum
+  std::string format = "euroc";        // euroc | tum | kitti
   double sync_tolerance_ms = 2.0;      // camera timestamps within this form one multi-frame
   double depth_tolerance_ms = 20.0;    // depth <-> image association (TUM associate.py: 20 ms)
   double start_s = 0.0;                // skip frames before first frame + start_s

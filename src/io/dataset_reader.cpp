@@ -2,6 +2,7 @@
 
 #include "common/error.h"
 #include "io/euroc_reader.h"
+#include "io/kitti_odometry_reader.h"
 #include "io/tum_rgbd_reader.h"
 
 namespace geoflow {
@@ -17,7 +18,8 @@ std::unique_ptr<DatasetReader> open_dataset(const std::string& format, const std
                                             const DatasetReaderOptions& options) {
   if (format == "euroc") return std::make_unique<EurocReader>(path, options);
   if (format == "tum") return std::make_unique<TumRgbdReader>(path, options);
-  throw InputError(path, "unknown dataset format '" + format + "' (known: euroc, tum)");
+  if (format == "kitti") return std::make_unique<KittiOdometryReader>(path, options);
+  throw InputError(path, "unknown dataset format '" + format + "' (known: euroc, tum, kitti)");
 }
 
 }  // namespace geoflow

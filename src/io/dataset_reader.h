@@ -52,7 +52,7 @@ class DatasetReader {
  public:
   virtual ~DatasetReader() = default;
 
-  virtual std::string format() const = 0;  // "euroc" or "tum"
+  virtual std::string format() const = 0;  // "euroc", "tum" or "kitti"
   virtual const std::string& path() const = 0;
 
   virtual const RigCalibration& calibration() const = 0;
@@ -81,7 +81,7 @@ class DatasetReader {
   virtual const SyncReport& sync_report() const = 0;
 };
 
-// format "euroc" or "tum" (InputError otherwise).
+// format "euroc", "tum" or "kitti" (InputError otherwise).
 std::unique_ptr<DatasetReader> open_dataset(const std::string& format, const std::string& path,
                                             const DatasetReaderOptions& options = {});
 

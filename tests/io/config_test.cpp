@@ -153,7 +153,7 @@ TEST(SystemConfigErrors, RangesTypesChoicesAndConsistency) {
       {"features:\n  frontend: sift\n", "features.frontend: must be one of orb | nn, got 'sift'", 2},
       {"features:\n  fast_threshold: high\n", "features.fast_threshold: expected an integer, got 'high'", 2},
       {"dataset:\n  sync_tolerance_ms: -1\n", "dataset.sync_tolerance_ms: must be in [0.0, 1000.0]", 2},
-      {"dataset:\n  format: kitti\n", "must be one of euroc | tum", 2},
+      {"dataset:\n  format: kitty\n", "must be one of euroc | tum | kitti", 2},
       {"imu:\n  gyroscope_noise_density: -1e-4\n", "imu.gyroscope_noise_density: must be > 0.0", 2},
       {"imu:\n  use_imu: 3\n", "imu.use_imu: expected true or false", 2},
       {"loop:\n  min_inliers: .nan\n", "loop.min_inliers", 2},

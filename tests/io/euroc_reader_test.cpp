@@ -139,8 +139,8 @@ TEST(EurocReader, AcceptsTheMav0FolderItselfAndOpenDataset) {
   EXPECT_EQ(reader.num_frames(), static_cast<std::size_t>(spec.num_frames));
   std::unique_ptr<DatasetReader> generic = open_dataset("euroc", dir.path().string());
   EXPECT_EQ(generic->num_cameras(), 1u);
-  const InputError e = expect_input_error([&] { open_dataset("kitti", dir.path().string()); });
-  EXPECT_NE(what(e).find("unknown dataset format 'kitti'"), std::string::npos);
+  const InputError e = expect_input_error([&] { open_dataset("kitty", dir.path().string()); });
+  EXPECT_NE(what(e).find("unknown dataset format 'kitty'"), std::string::npos);
 }
 
 TEST(EurocReader, CamchainOverridesSensorYamlFiles) {
