@@ -37,6 +37,38 @@ std::string ate_line(const char* label, const AteResult& a, bool with_scale) {
   return line + "\n";
 }
 
+std::string kitti_lines(const KittiMetricResult& k) {
+  std::string lengths;
+  for (double l : k.lengths_m) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%s%g", lengths.empty() ? "" : ",", l);
+    lengths += buf;
+  }
+  std::string out = "KITTI metric: lengths " + (lengths.empty() ? std::string("none") : lengths) + " m (" +
+                    (k.lengths_given ? "given"
+                     : k.devkit_lengths ? "the devkit's that fit the path"
+                                        : "path shorter than 100 m: 10% to 80% of it") +
+                    "), first poses every " + std::to_string(k.step) + "\n";
+  char buf[256];
+  if (k.count == 0) {
+    out += "KITTI metric: no sub-sequences (trajectory too short)\n";
+    return out;
+  }
+  std::snprintf(buf, sizeof(buf), "KITTI metric: trans err %.6f %%  rot err %.6f deg/100m  (%zu sub-sequences)\n",
+                k.translation_percent, k.rotation_deg_per_100m, k.count);
+  out += buf;
+  for (const KittiLengthError& e : k.per_length) {
+    if (e.count == 0) {
+      std::snprintf(buf, sizeof(buf), "KITTI %g m: no sub-sequences\n", e.length_m);
+    } else {
+      std::snprintf(buf, sizeof(buf), "KITTI %g m: sub-sequences %zu  trans err %.6f %%  rot err %.6f deg/100m\n",
+                    e.length_m, e.count, e.translation_percent, e.rotation_deg_per_100m);
+    }
+    out += buf;
+  }
+  return out;
+}
+
 }  // namespace
 
 EvaluationReport evaluate_trajectory(const Trajectory& est, const Trajectory& gt, const EvaluationOptions& options) {
@@ -80,6 +112,7 @@ EvaluationReport evaluate_trajectory(const Trajectory& est, const Trajectory& gt
   if (options.alignment == AlignmentMode::kNone) r.ate_none = compute_ate(pe, pg, AlignmentMode::kNone);
   r.rpe_scale = options.alignment == AlignmentMode::kSim3 ? r.ate_sim3.S_gt_est.scale : 1.0;
   r.rpe = compute_rpe(pe, pg, options.rpe_lengths_m, r.rpe_scale);
+  if (options.kitti_metric) r.kitti = compute_kitti_metric(pe, pg, options.kitti_lengths_m, 10, r.rpe_scale);
   return r;
 }
 
@@ -111,6 +144,24 @@ nlohmann::json to_json(const EvaluationReport& r) {
                         {"rot_median_deg", value_or_null(n, s.rotation_deg.median)},
                         {"rot_max_deg", value_or_null(n, s.rotation_deg.max)}});
   }
+  if (r.kitti) {
+    const KittiMetricResult& k = *r.kitti;
+    nlohmann::json kj;
+    kj["lengths_m"] = k.lengths_m;
+    kj["devkit_lengths"] = k.devkit_lengths;
+    kj["step"] = k.step;
+    kj["count"] = k.count;
+    kj["trans_err_percent"] = value_or_null(k.count, k.translation_percent);
+    kj["rot_err_deg_per_100m"] = value_or_null(k.count, k.rotation_deg_per_100m);
+    kj["per_length"] = nlohmann::json::array();
+    for (const KittiLengthError& e : k.per_length) {
+      kj["per_length"].push_back({{"length_m", e.length_m},
+                                  {"count", e.count},
+                                  {"trans_err_percent", value_or_null(e.count, e.translation_percent)},
+                                  {"rot_err_deg_per_100m", value_or_null(e.count, e.rotation_deg_per_100m)}});
+    }
+    j["kitti"] = kj;
+  }
   return j;
 }
 
@@ -140,6 +191,7 @@ std::string format_report(const EvaluationReport& r) {
     }
     out += buf;
   }
+  if (r.kitti) out += kitti_lines(*r.kitti);
   return out;
 }
 

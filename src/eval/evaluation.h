@@ -11,6 +11,7 @@
 
 #include "eval/association.h"
 #include "eval/ate.h"
+#include "eval/kitti_metric.h"
 #include "eval/rpe.h"
 #include "io/trajectory.h"
 
@@ -22,6 +23,10 @@ struct EvaluationOptions {
   // kNone adds the unaligned ATE. SE3 and Sim3 ATE are always computed.
   AlignmentMode alignment = AlignmentMode::kSE3;
   std::vector<double> rpe_lengths_m = {1.0, 2.0, 5.0, 10.0};
+  // KITTI's relative metric (on for KITTI ground truth), with the primary alignment's scale like
+  // the RPE; lengths empty = kitti_segment_lengths of the matched ground-truth path.
+  bool kitti_metric = false;
+  std::vector<double> kitti_lengths_m;
 };
 
 struct EvaluationReport {
@@ -38,6 +43,7 @@ struct EvaluationReport {
   std::optional<AteResult> ate_none;  // only when alignment == kNone
   double rpe_scale = 1.0;
   std::vector<RpeSegmentResult> rpe;
+  std::optional<KittiMetricResult> kitti;  // only with options.kitti_metric
 };
 
 // Throws geoflow::Error when fewer than 3 poses match (the message gives both time ranges) or
@@ -49,11 +55,14 @@ EvaluationReport evaluate_trajectory(const Trajectory& est, const Trajectory& gt
 // gt_count,gt_fraction}, gt_length_m, ate.{se3,sim3[,none]}.{rmse,mean,median,max,scale,
 // rot_rmse_deg,rot_mean_deg,rot_median_deg,rot_max_deg}, rpe_scale, rpe[] of {length_m, count,
 // trans_rmse_m, trans_mean_m, trans_median_m, trans_max_m, rot_rmse_deg, rot_mean_deg,
-// rot_median_deg, rot_max_deg} (statistics null when count is 0).
+// rot_median_deg, rot_max_deg} (statistics null when count is 0), and with the KITTI metric
+// kitti.{lengths_m, devkit_lengths, step, count, trans_err_percent, rot_err_deg_per_100m,
+// per_length[] of {length_m, count, trans_err_percent, rot_err_deg_per_100m}} (null when count 0).
 nlohmann::json to_json(const EvaluationReport& report);
 
 // Human-readable lines: matched, "ATE 6-DoF (SE3)", "ATE 7-DoF (Sim3)", ["ATE none"], one
-// "RPE <L> m" line per length. Same numbers as the JSON, printed with 6 decimals.
+// "RPE <L> m" line per length, ["KITTI ..." lines]. Same numbers as the JSON, printed with 6
+// decimals.
 std::string format_report(const EvaluationReport& report);
 
 }  // namespace geoflow
