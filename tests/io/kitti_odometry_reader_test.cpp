@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/features2d.hpp>
+
 #include "io/kitti_files.h"
 #include "io_test_util.h"
 
@@ -382,6 +384,86 @@ TEST(KittiOdometryReaderRealData, Sequence90Piece) {
   EXPECT_EQ(frame.images[0].type(), CV_8UC1);
   EXPECT_EQ(frame.images[1].cols, 1241);
   EXPECT_EQ(frame.t_ns, 0);
+}
+
+// Descriptor matches a -> b that pass Lowe's ratio test.
+std::vector<cv::DMatch> ratio_matches(const cv::Mat& da, const cv::Mat& db) {
+  cv::BFMatcher matcher(cv::NORM_HAMMING);
+  std::vector<std::vector<cv::DMatch>> knn;
+  matcher.knnMatch(da, db, knn, 2);
+  std::vector<cv::DMatch> out;
+  for (const auto& m : knn) {
+    if (m.size() == 2 && m[0].distance < 0.7f * m[1].distance) out.push_back(m[0]);
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 1e9;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// The conventions end to end on real images: points triangulated from the stereo pair of frame 0
+// with the reader's rig, moved by the ground truth to frame 1 (1 m further) and projected with
+// the rig, land on the features matched in frame 1 (measured: median 1.4 px over 65 matches). An
+// inverted pose file (T_c0_w: 60 px), a wrong baseline or focal length would put them far away.
+TEST(KittiOdometryReaderRealData, StereoRigAndGroundTruthAgreeWithTheImages) {
+  const std::string sequence = GEOFLOW_SHARED_DIR "/data/kitti_odometry_piece/sequences/90";
+  if (!fs::exists(sequence + "/calib.txt")) GTEST_SKIP() << "real KITTI odometry piece not found at " << sequence;
+  KittiOdometryReader reader(sequence);
+  ASSERT_TRUE(reader.has_ground_truth());
+  MultiFrame f0, f1;
+  ASSERT_TRUE(reader.next(&f0));
+  ASSERT_TRUE(reader.next(&f1));
+  cv::Ptr<cv::ORB> orb = cv::ORB::create(2000);
+  std::vector<cv::KeyPoint> kl, kr, k1;
+  cv::Mat dl, dr, d1;
+  orb->detectAndCompute(f0.images[0], cv::noArray(), kl, dl);
+  orb->detectAndCompute(f0.images[1], cv::noArray(), kr, dr);
+  orb->detectAndCompute(f1.images[0], cv::noArray(), k1, d1);
+
+  const Rig& rig = reader.rig();
+  const double fx = rig.model(0).intrinsics()[0];
+  const double baseline = rig.T_b_c(1).translation().x();
+  // Rectified pair: matches share the row, and the right image sees points further left.
+  std::vector<Eigen::Vector3d> points(kl.size(), Eigen::Vector3d::Zero());
+  std::vector<bool> has_point(kl.size(), false);
+  std::size_t same_row = 0, positive_disparity = 0;
+  const std::vector<cv::DMatch> stereo = ratio_matches(dl, dr);
+  for (const cv::DMatch& m : stereo) {
+    const cv::Point2f a = kl[static_cast<std::size_t>(m.queryIdx)].pt, b = kr[static_cast<std::size_t>(m.trainIdx)].pt;
+    if (std::abs(a.y - b.y) > 1.5f) continue;
+    ++same_row;
+    const double disparity = a.x - b.x;
+    if (disparity <= 0.0) continue;
+    ++positive_disparity;
+    const double depth = fx * baseline / disparity;
+    if (depth < 3.0 || depth > 40.0) continue;
+    Eigen::Vector3d bearing;
+    ASSERT_TRUE(rig.model(0).unproject(Eigen::Vector2d(a.x, a.y), &bearing));
+    points[static_cast<std::size_t>(m.queryIdx)] = bearing / bearing.z() * depth;
+    has_point[static_cast<std::size_t>(m.queryIdx)] = true;
+  }
+  ASSERT_GT(stereo.size(), 200u);
+  EXPECT_GT(same_row, stereo.size() * 7 / 10);
+  EXPECT_GT(positive_disparity, same_row * 9 / 10);
+
+  const SE3& T_w_0 = reader.ground_truth()[0].T_w_b;
+  const SE3& T_w_1 = reader.ground_truth()[1].T_w_b;
+  EXPECT_GT((T_w_1.translation() - T_w_0.translation()).norm(), 0.9);  // ~1 m per frame
+  std::vector<double> err, err_inverted;
+  for (const cv::DMatch& m : ratio_matches(dl, d1)) {
+    const std::size_t i = static_cast<std::size_t>(m.queryIdx);
+    if (!has_point[i]) continue;
+    const Eigen::Vector2d seen(k1[static_cast<std::size_t>(m.trainIdx)].pt.x, k1[static_cast<std::size_t>(m.trainIdx)].pt.y);
+    Eigen::Vector2d uv;
+    if (rig.project(0, T_w_1, T_w_0 * points[i], &uv)) err.push_back((uv - seen).norm());
+    if (rig.project(0, T_w_1.inverse(), T_w_0.inverse() * points[i], &uv)) err_inverted.push_back((uv - seen).norm());
+  }
+  ASSERT_GT(err.size(), 40u);
+  EXPECT_LT(median(err), 3.0);
+  EXPECT_GT(median(err_inverted), 10.0);
 }
 
 }  // namespace
