@@ -2,14 +2,15 @@
 # Runs `geoflow run --deterministic` on every real recording found in the shared data folder,
 # scores it with `geoflow eval --json` where there is ground truth, and prints one table.
 # Usage: scripts/eval_real_data.sh [BUILD_DIR] [SHARED_DATA_DIR]   (defaults: build, ../shared/data,
-# both relative to the repository root). Outputs go to a new temporary folder; inputs are only read.
+# relative to the repository root; given paths are relative to the current folder). Outputs go to a
+# new temporary folder; inputs are only read.
 set -uo pipefail
 
 REPO=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-BUILD_DIR=${1:-build}
-DATA_DIR=${2:-../shared/data}
-case $BUILD_DIR in /*) ;; *) BUILD_DIR="$REPO/$BUILD_DIR" ;; esac
-case $DATA_DIR in /*) ;; *) DATA_DIR="$REPO/$DATA_DIR" ;; esac
+BUILD_DIR=${1:-$REPO/build}
+DATA_DIR=${2:-$REPO/../shared/data}
+case $BUILD_DIR in /*) ;; *) BUILD_DIR="$PWD/$BUILD_DIR" ;; esac
+case $DATA_DIR in /*) ;; *) DATA_DIR="$PWD/$DATA_DIR" ;; esac
 GEOFLOW="$BUILD_DIR/bin/geoflow"
 if [ ! -x "$GEOFLOW" ]; then
   echo "eval_real_data: $GEOFLOW not found; build first (make build)" >&2
@@ -28,6 +29,8 @@ if [ -z "$PYTHON" ]; then
 fi
 OUT=$(mktemp -d "${TMPDIR:-/tmp}/geoflow_real_data.XXXXXX")
 echo "eval_real_data: outputs in $OUT" >&2
+COMMIT=$(git -C "$REPO" rev-parse --short HEAD 2>/dev/null || echo unknown)
+echo "geoflow $COMMIT ($GEOFLOW), data $DATA_DIR, every run --deterministic"
 
 # name | dataset folder (relative to DATA_DIR) | config ("" = none) | ground truth ("" = none)
 RECORDINGS=(
