@@ -148,6 +148,44 @@ TEST(Evaluation, JsonHasTheDocumentedKeysAndSameNumbers) {
   EXPECT_NE(text.find(expected), std::string::npos) << text;
 }
 
+TEST(Evaluation, KittiMetricOnlyWhenAskedWithTheSameNumbersInJsonAndText) {
+  const Trajectory gt = make_ground_truth();
+  const Trajectory est = make_estimate(gt, 1.0, 0.0, 9);
+  EXPECT_FALSE(evaluate_trajectory(est, gt).kitti.has_value());
+  EXPECT_FALSE(to_json(evaluate_trajectory(est, gt)).contains("kitti"));
+  EvaluationOptions opt;
+  opt.kitti_metric = true;
+  const EvaluationReport r = evaluate_trajectory(est, gt, opt);
+  ASSERT_TRUE(r.kitti.has_value());
+  // A rigidly moved noise-free estimate: no relative error. The 33 m curve takes the short-path lengths.
+  EXPECT_FALSE(r.kitti->devkit_lengths);
+  EXPECT_EQ(r.kitti->lengths_m.size(), 8u);
+  ASSERT_GT(r.kitti->count, 0u);
+  EXPECT_LT(r.kitti->translation_percent, 1e-6);
+  EXPECT_LT(r.kitti->rotation_deg_per_100m, 1e-6);
+  const nlohmann::json j = nlohmann::json::parse(to_json(r).dump());
+  EXPECT_EQ(j["kitti"]["lengths_m"].get<std::vector<double>>(), r.kitti->lengths_m);
+  EXPECT_EQ(j["kitti"]["devkit_lengths"], false);
+  EXPECT_EQ(j["kitti"]["step"], 10);
+  EXPECT_EQ(j["kitti"]["count"].get<std::size_t>(), r.kitti->count);
+  EXPECT_DOUBLE_EQ(j["kitti"]["trans_err_percent"].get<double>(), r.kitti->translation_percent);
+  EXPECT_DOUBLE_EQ(j["kitti"]["rot_err_deg_per_100m"].get<double>(), r.kitti->rotation_deg_per_100m);
+  ASSERT_EQ(j["kitti"]["per_length"].size(), 8u);
+  EXPECT_EQ(j["kitti"]["per_length"][0]["count"].get<std::size_t>(), r.kitti->per_length[0].count);
+  const std::string text = format_report(r);
+  EXPECT_NE(text.find("KITTI metric: lengths "), std::string::npos) << text;
+  EXPECT_NE(text.find("path shorter than 100 m"), std::string::npos) << text;
+  EXPECT_NE(text.find("sub-sequences)"), std::string::npos) << text;
+
+  // Lengths longer than the path: the keys stay, the figures are null.
+  opt.kitti_lengths_m = {1000.0};
+  const nlohmann::json none = to_json(evaluate_trajectory(est, gt, opt));
+  EXPECT_EQ(none["kitti"]["count"], 0);
+  EXPECT_TRUE(none["kitti"]["trans_err_percent"].is_null());
+  EXPECT_TRUE(none["kitti"]["per_length"][0]["rot_err_deg_per_100m"].is_null());
+  EXPECT_NE(format_report(evaluate_trajectory(est, gt, opt)).find("KITTI metric: no sub-sequences"), std::string::npos);
+}
+
 TEST(Evaluation, TooFewMatchesExplainsTimeRanges) {
   const Trajectory gt = make_ground_truth();
   Trajectory est = make_estimate(gt, 1.0, 0.0, 9);
