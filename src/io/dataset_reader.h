@@ -28,6 +28,9 @@ struct MultiFrame {
   // (16-bit value / depth_scale), 0 = no measurement, and an empty Mat for a camera without a
   // depth image at this time (listed in the sync report).
   std::vector<cv::Mat> depth;
+  // Each depth image's own timestamp, one per entry of `depth` (a Kinect's depth and colour
+  // frames are associated within a tolerance, up to ~17 ms apart on TUM RGB-D).
+  std::vector<int64_t> depth_t_ns;
   // IMU samples with t_prev < t <= t_ns, t_prev the previous synchronized frame of the dataset
   // (all earlier samples for the first one): consecutive frames partition the IMU timeline.
   ImuSamples imu;

@@ -153,7 +153,10 @@ EurocReader::EurocReader(const std::string& dataset_dir, const DatasetReaderOpti
     if (!is_file(depth_dir / "data.csv")) continue;
     if (!has_depth_) {
       has_depth_ = true;
-      for (FrameFiles& f : frames_) f.depth.assign(num_cameras, "");
+      for (FrameFiles& f : frames_) {
+        f.depth.assign(num_cameras, "");
+        f.depth_t_ns = f.camera_t_ns;
+      }
     }
     const std::vector<EurocImageEntry> depth_entries = read_euroc_image_csv((depth_dir / "data.csv").string());
     std::vector<int64_t> depth_stamps;
@@ -164,6 +167,7 @@ EurocReader::EurocReader(const std::string& dataset_dir, const DatasetReaderOpti
     for (std::size_t i = 0; i < frames_.size(); ++i) {
       if (match[i] >= 0) {
         frames_[i].depth[k] = (depth_dir / "data" / depth_entries[static_cast<std::size_t>(match[i])].filename).string();
+        frames_[i].depth_t_ns[k] = depth_entries[static_cast<std::size_t>(match[i])].t_ns;
       } else {
         report_.missing_depth.push_back({k, frame_stamps[i], frames_[i].images[k],
                                          "no depth" + std::to_string(k) + " image within " +

@@ -131,6 +131,7 @@ bool FileDatasetReader::next(MultiFrame* frame) {
     for (std::size_t k = 0; k < files.images.size(); ++k) {
       const bool present = k < files.depth.size() && !files.depth[k].empty();
       out.depth.push_back(present ? load_depth(files.depth[k], k) : cv::Mat());
+      out.depth_t_ns.push_back(k < files.depth_t_ns.size() ? files.depth_t_ns[k] : files.camera_t_ns.at(k));
     }
   }
   const std::size_t imu_begin = i == 0 ? 0 : imu_end_[i - 1];

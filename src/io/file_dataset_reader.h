@@ -15,6 +15,7 @@ struct FrameFiles {
   std::vector<int64_t> camera_t_ns;
   std::vector<std::string> images;  // one path per camera
   std::vector<std::string> depth;   // one path per camera ("" = none) when the dataset has depth
+  std::vector<int64_t> depth_t_ns;  // their timestamps (empty: the camera's own)
 };
 
 class FileDatasetReader : public DatasetReader {

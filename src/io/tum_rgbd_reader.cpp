@@ -178,7 +178,10 @@ TumRgbdReader::TumRgbdReader(const std::string& dataset_dir, const DatasetReader
     f.t_ns = rgb[i].t_ns;
     f.camera_t_ns = {rgb[i].t_ns};
     f.images = {image};
-    if (has_depth_) f.depth = {(dir / depth[static_cast<std::size_t>(match[i])].path).string()};
+    if (has_depth_) {
+      f.depth = {(dir / depth[static_cast<std::size_t>(match[i])].path).string()};
+      f.depth_t_ns = {depth[static_cast<std::size_t>(match[i])].t_ns};
+    }
     frames_.push_back(std::move(f));
   }
 

@@ -27,6 +27,10 @@ struct FrameCamera {
   cv::Mat descriptors;
   cv::Mat image;                        // the camera's 8-bit image (shared, not copied)
   cv::Mat depth_image;                  // CV_32F metres, empty without depth
+  // Rotation of this camera from the image's time to the depth image's (p_depth = R p_image):
+  // the two are taken up to ~17 ms apart, and during a fast turn that moves the depth image by
+  // pixels; the depth of a keypoint is read where its ray was at the depth image's time.
+  Eigen::Matrix3d R_depth_image = Eigen::Matrix3d::Identity();
   std::size_t size() const { return keypoints.size(); }
 };
 

@@ -112,14 +112,7 @@ KeyFrameCamera KeyFrameBuilder::build_camera(const FrameCamera& in, std::size_t 
       for (const Keypoint& kp : fresh.keypoints) {
         out.track_ids.push_back(-1);
         out.point_ids.push_back(kNoMapPoint);
-        float d = 0.0f;
-        if (has_depth) {
-          const int u = std::clamp(static_cast<int>(std::lround(kp.uv.x())), 0, in.depth_image.cols - 1);
-          const int v = std::clamp(static_cast<int>(std::lround(kp.uv.y())), 0, in.depth_image.rows - 1);
-          d = in.depth_image.at<float>(v, u);
-          if (!std::isfinite(d) || d < 0.0f) d = 0.0f;
-        }
-        out.depth.push_back(d);
+        out.depth.push_back(has_depth ? sample_valid_depth(in.depth_image, model, in.R_depth_image, kp.uv, options_.depth_validity) : 0.0f);
       }
     }
   }

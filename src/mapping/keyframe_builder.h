@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "camera/rig.h"
+#include "depth/depth_sampling.h"
 #include "features/frontend.h"
 #include "map/frame.h"
 #include "map/keyframe.h"
@@ -25,6 +26,8 @@ struct KeyFrameBuilderOptions {
   // Pyramid of the front-end, written into the FeatureSet when no detection run reports it.
   int pyramid_levels = 8;
   float scale_factor = 1.2f;
+  // Depth of the fresh detections (the tracker's keypoints come with theirs).
+  DepthValidity depth_validity;
 };
 
 class KeyFrameBuilder {

@@ -32,6 +32,8 @@ LocalMapperOptions local_mapper_options(const MappingLinkOptions& options, const
   o.triangulation.max_depth_m = c.depth.max_depth_m;
   o.builder.pyramid_levels = c.features.pyramid_levels;
   o.builder.scale_factor = static_cast<float>(c.features.scale_factor);
+  o.builder.depth_validity.min_depth_m = c.depth.min_depth_m;
+  o.builder.depth_validity.max_depth_m = c.depth.max_depth_m;
   (void)rig;
   return o;
 }

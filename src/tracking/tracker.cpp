@@ -350,6 +350,7 @@ TrackingResult Tracker::process(const MultiFrame& input) {
   if (mapped && imu_from_keyframe_ && imu_from_keyframe_->dt() > 0.0)
     frame.imu_from_keyframe = imu_from_keyframe_;
   frame.cameras.resize(nc);
+  const std::vector<Eigen::Matrix3d> R_depth = depth_rotations(input, frame.T_w_b);
   for (std::size_t k = 0; k < nc; ++k) {
     TrackerCameraWork& w = work[k];
     FrameCamera& c = frame.cameras[k];
@@ -361,8 +362,9 @@ TrackingResult Tracker::process(const MultiFrame& input) {
     c.depth.assign(c.keypoints.size(), 0.0f);
     if (input.depth.size() == nc) {
       c.depth_image = input.depth[k];
+      c.R_depth_image = R_depth[k];
       for (std::size_t i = 0; i < c.size(); ++i)
-        c.depth[i] = depth_at(input.depth[k], c.keypoints[i].uv);
+        c.depth[i] = depth_at(input.depth[k], k, R_depth[k], c.keypoints[i].uv);
     }
     CameraTrackingStats& s = result.cameras[k];
     s.tracks = static_cast<int>(c.size());

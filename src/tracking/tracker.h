@@ -172,9 +172,9 @@ class Tracker {
                   std::vector<TrackerCameraWork>* work, TrackingResult* result) const;
   KeyframeDecision keyframe_decision(const Frame& frame, int map_inliers) const;
   // Multi-camera PnP + RANSAC at the motion-BA inlier threshold; success needs
-  // min_tracked_total inliers and half of the correspondences (tracker_recovery.cpp).
+  // min_tracked_total inliers and this share of the correspondences (tracker_recovery.cpp).
   MultiCameraPnpResult solve_pnp(const std::vector<PnpCorrespondence>& correspondences,
-                                 uint64_t seed) const;
+                                 double min_inlier_ratio, uint64_t seed) const;
   // When most flowed map-point tracks end outside the search radius of their predicted
   // projections, the prediction (a constant-velocity guess after a sudden turn, the zero motion
   // of a new map) is wrong rather than the flow: their PnP pose becomes the prediction and the
@@ -199,7 +199,13 @@ class Tracker {
   void forget_anchor_poses();
   // Rotation of camera k from body pose b to body pose a: p_ca = R p_cb (+ t).
   Eigen::Matrix3d camera_rotation(std::size_t k, const SE3& T_w_a, const SE3& T_w_b) const;
-  static float depth_at(const cv::Mat& depth, const Eigen::Vector2f& uv);
+  // A keypoint's depth where camera k's depth image measures one surface there, else 0;
+  // R_depth_image from depth_rotations().
+  float depth_at(const cv::Mat& depth, std::size_t k, const Eigen::Matrix3d& R_depth_image,
+                 const Eigen::Vector2f& uv) const;
+  // Each camera's rotation from the image's time to its depth image's (FrameCamera::R_depth_image)
+  // at body pose T_w_b, from the turn since the last frame; identities without depth or history.
+  std::vector<Eigen::Matrix3d> depth_rotations(const MultiFrame& input, const SE3& T_w_b) const;
 
   Rig rig_;
   const FeatureFrontend& frontend_;

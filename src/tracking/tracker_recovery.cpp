@@ -14,10 +14,11 @@
 namespace geoflow {
 namespace {
 
-// A pose is only adopted from PnP with at least this share of its correspondences as inliers
-// (and min_tracked_total of them): with fewer, the flow or the matches are mostly wrong and the
-// consensus may be a coincidence of a few.
-constexpr double kMinPnpInlierRatio = 0.5;
+// The flow's pose replaces the prediction only with at least this share of the flowed tracks as
+// inliers: with fewer, the flow itself is mostly wrong (blur) and the consensus may be a
+// coincidence of a few. Descriptor matches of a recovery may be mostly wrong (repeated texture,
+// a wide window): their pose is verified by the guided re-search and motion-only BA instead.
+constexpr double kMinFlowInlierRatio = 0.5;
 
 double focal_px(const CameraModel& model) {
   const std::vector<double> k = model.intrinsics();
@@ -27,7 +28,7 @@ double focal_px(const CameraModel& model) {
 }  // namespace
 
 MultiCameraPnpResult Tracker::solve_pnp(const std::vector<PnpCorrespondence>& correspondences,
-                                        uint64_t seed) const {
+                                        double min_inlier_ratio, uint64_t seed) const {
   MultiCameraPnpOptions po;
   double f = 0.0;
   for (std::size_t k = 0; k < rig_.size(); ++k) f = std::max(f, focal_px(rig_.model(k)));
@@ -36,7 +37,7 @@ MultiCameraPnpResult Tracker::solve_pnp(const std::vector<PnpCorrespondence>& co
   po.max_iterations = 300;
   po.seed = seed;
   MultiCameraPnpResult r = solve_multi_camera_pnp(rig_, correspondences, po);
-  if (r.success && r.num_inliers < kMinPnpInlierRatio * static_cast<double>(correspondences.size())) {
+  if (r.success && r.num_inliers < min_inlier_ratio * static_cast<double>(correspondences.size())) {
     r.success = false;
     r.message = "too few inliers";
   }
@@ -68,8 +69,8 @@ bool Tracker::repredict_from_flow(TrackerFrameContext* ctx, std::vector<TrackerC
   }
   // The prediction stands while most flowed map-point tracks end near it.
   const int n = static_cast<int>(corr.size());
-  if (n < options_.min_tracked_total || agreeing >= kMinPnpInlierRatio * n) return false;
-  const MultiCameraPnpResult r = solve_pnp(corr, seed);
+  if (n < options_.min_tracked_total || agreeing >= kMinFlowInlierRatio * n) return false;
+  const MultiCameraPnpResult r = solve_pnp(corr, kMinFlowInlierRatio, seed);
   if (!r.success) return false;
 
   c.pred.T_w_b = r.T_w_b;
@@ -195,7 +196,7 @@ bool Tracker::recover_tracking(const MultiFrame& input, TrackerFrameContext* ctx
         attempt == 0 ? by_projection(c.pred.T_w_b, wide_radius) : without_prior();
     const std::vector<PnpCorrespondence> corr = to_pnp(candidates);
     if (static_cast<int>(corr.size()) < options_.min_tracked_total) continue;
-    const MultiCameraPnpResult r = solve_pnp(corr, seed + static_cast<uint64_t>(attempt));
+    const MultiCameraPnpResult r = solve_pnp(corr, 0.0, seed + static_cast<uint64_t>(attempt));
     if (!r.success) continue;
     first_pose = r.T_w_b;
     // The guided re-search at the first pose, in the normal window.

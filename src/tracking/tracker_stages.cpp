@@ -7,6 +7,7 @@
 
 #include "backend/motion_only_ba.h"
 #include "common/error.h"
+#include "depth/depth_sampling.h"
 #include "imu/imu_propagation.h"
 #include "tracking/motion_model.h"
 #include "tracking/stage1_tracker.h"
@@ -20,12 +21,21 @@ Eigen::Matrix3d Tracker::camera_rotation(std::size_t k, const SE3& T_w_a, const 
   return ((T_w_a * rig_.T_b_c(k)).inverse() * (T_w_b * rig_.T_b_c(k))).rotation();
 }
 
-float Tracker::depth_at(const cv::Mat& depth, const Eigen::Vector2f& uv) {
-  if (depth.empty() || depth.type() != CV_32FC1) return 0.0f;
-  const long u = std::lround(uv.x()), v = std::lround(uv.y());
-  if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) return 0.0f;
-  const float d = depth.at<float>(static_cast<int>(v), static_cast<int>(u));
-  return std::isfinite(d) && d > 0.0f ? d : 0.0f;
+float Tracker::depth_at(const cv::Mat& depth, std::size_t k, const Eigen::Matrix3d& R_depth_image,
+                        const Eigen::Vector2f& uv) const {
+  return sample_valid_depth(depth, rig_.model(k), R_depth_image, uv, options_.depth_validity);
+}
+
+std::vector<Eigen::Matrix3d> Tracker::depth_rotations(const MultiFrame& input, const SE3& T_w_b) const {
+  std::vector<Eigen::Matrix3d> R(rig_.size(), Eigen::Matrix3d::Identity());
+  if (!has_last_ || input.depth_t_ns.size() != rig_.size() || input.t_ns <= last_.t_ns) return R;
+  const double dt = 1e-9 * static_cast<double>(input.t_ns - last_.t_ns);
+  for (std::size_t k = 0; k < rig_.size(); ++k) {
+    const int64_t t_image = k < input.camera_t_ns.size() ? input.camera_t_ns[k] : input.t_ns;
+    R[k] = depth_image_rotation(camera_rotation(k, T_w_b, last_.T_w_b), dt,
+                                1e-9 * static_cast<double>(input.depth_t_ns[k] - t_image));
+  }
+  return R;
 }
 
 void Tracker::predict(const MultiFrame& input, TrackerFrameContext* ctx) {
@@ -94,6 +104,7 @@ void Tracker::run_motion_ba(const MultiFrame& input, TrackerFrameContext* ctx,
   problem.frame.v_w = c.pred.v_w;
   problem.frame.bias = c.bias;
   std::vector<std::pair<int, int>> where;  // (camera, index) of each observation
+  const std::vector<Eigen::Matrix3d> R_depth = depth_rotations(input, c.pred.T_w_b);
   for (std::size_t k = 0; k < nc; ++k) {
     const TrackerCameraWork& w = (*work)[k];
     for (std::size_t i = 0; i < w.size(); ++i) {
@@ -105,7 +116,7 @@ void Tracker::run_motion_ba(const MultiFrame& input, TrackerFrameContext* ctx,
       o.P_w = p->P_w;
       o.uv = w.keypoints[i].uv.cast<double>();
       o.octave = std::max(0, w.keypoints[i].octave);
-      o.depth = input.depth.size() == nc ? depth_at(input.depth[k], w.keypoints[i].uv) : 0.0;
+      o.depth = input.depth.size() == nc ? depth_at(input.depth[k], k, R_depth[k], w.keypoints[i].uv) : 0.0;
       problem.observations.push_back(o);
       where.emplace_back(static_cast<int>(k), static_cast<int>(i));
     }

@@ -106,6 +106,8 @@ TrackingOptions tracking_options_from_config(const SystemConfig& config) {
   o.keyframe.max_interval_s = config.mapping.keyframe_max_interval_s;
   o.keyframe.min_tracked_ratio = config.mapping.keyframe_min_tracked_ratio;
   o.use_imu = config.imu.use_imu;
+  o.depth_validity.min_depth_m = config.depth.min_depth_m;
+  o.depth_validity.max_depth_m = config.depth.max_depth_m;
   o.gravity_magnitude = config.imu.gravity_magnitude;
   o.seed = static_cast<uint64_t>(config.run.seed);
   // Per-camera work is independent and merged in camera order, so threads never change results.

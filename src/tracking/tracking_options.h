@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "depth/depth_sampling.h"
 #include "io/config.h"
 
 namespace geoflow {
@@ -79,6 +80,9 @@ struct TrackingOptions {
   int min_tracked_per_camera = 15;  // below this a camera is reported lost
   int min_tracked_total = 30;       // map-point inliers below this: tracking is lost
   double max_coast_s = 1.0;         // IMU-only coasting while lost, then a new map
+
+  // RGB-D depth of keypoints: valid range, holes and depth edges (depth_sampling.h).
+  DepthValidity depth_validity;
 
   bool use_imu = true;
   double gravity_magnitude = kGravityMagnitude;

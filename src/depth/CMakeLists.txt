@@ -1,0 +1,1 @@
+geoflow_module(depth DEPS geoflow::camera geoflow::geometry ${OpenCV_LIBS})
