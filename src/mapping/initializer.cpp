@@ -134,11 +134,18 @@ bool Initializer::try_metric(const Frame& frame, Map* map, InitializationResult*
   kf->bias = gyro_bias_;
   kf->imu_from_previous.reset();
   const KeyFrameId id = scratch.add_keyframe(std::move(kf));
-  triangulator_.triangulate_across_cameras(&scratch, id);
+  // The frame's images let pairs far from parallel match on rotated views (every overlapping
+  // pair counts, not only a parallel stereo pair).
+  std::vector<cv::Mat> images;
+  for (const FrameCamera& c : frame.cameras) images.push_back(c.image);
+  TriangulationStats stats;
+  triangulator_.triangulate_across_cameras(&scratch, id, &stats, &images);
   triangulator_.points_from_depth(&scratch, id);
   const int points = static_cast<int>(scratch.num_points());
   if (points < options_.min_metric_points) {
-    result->status = "metric: " + std::to_string(points) + " points from overlap/depth, need " +
+    result->status = "metric: " + std::to_string(points) + " points from overlap/depth (" +
+                     std::to_string(stats.cross_camera_points) + " matched, " +
+                     std::to_string(stats.cross_camera_searched_points) + " by epipolar search), need " +
                      std::to_string(options_.min_metric_points);
     return false;
   }

@@ -45,6 +45,8 @@ void TriangulationStats::add(const TriangulationStats& o) {
   cross_camera_matches += o.cross_camera_matches;
   cross_camera_points += o.cross_camera_points;
   cross_camera_attached += o.cross_camera_attached;
+  cross_camera_rotated_pairs += o.cross_camera_rotated_pairs;
+  cross_camera_searched_points += o.cross_camera_searched_points;
   depth_points += o.depth_points;
 }
 
@@ -56,6 +58,11 @@ Triangulator::Triangulator(std::shared_ptr<const Rig> rig, const FeatureFrontend
     for (std::size_t j = i + 1; j < rig_->size(); ++j) {
       if (rig_->cameras_overlap(i, j) && rig_->cameras_overlap(j, i)) {
         overlapping_pairs_.emplace_back(static_cast<int>(i), static_cast<int>(j));
+        const Eigen::Matrix3d R_ci_cj = rig_->T_ci_cj(i, j).rotation();
+        const double axis_angle_deg = std::acos(std::clamp(R_ci_cj(2, 2), -1.0, 1.0)) / kDegToRad;
+        pair_views_.push_back(axis_angle_deg > options_.rotated_view_min_axis_angle_deg
+                                  ? std::make_shared<const RotatedView>(rig_->model(i), rig_->model(j), R_ci_cj)
+                                  : nullptr);
       }
     }
   }
@@ -227,8 +234,57 @@ bool Triangulator::refine_point(Map* map, MapPointId pid) const {
   return true;
 }
 
+void Triangulator::search_epipolar(Map* map, KeyFrameId kf_id, int ci, int cj, const RotatedView& view,
+                                   const cv::Mat& image_i, const cv::Mat& image_j,
+                                   const std::vector<Eigen::Vector3d>& bearings_i, std::vector<MapPointId>* created,
+                                   TriangulationStats* stats) const {
+  KeyFrame* kf = map->keyframe(kf_id);
+  const KeyFrameCamera& A = kf->cameras[static_cast<std::size_t>(ci)];
+  const CameraModel& model_j = rig_->model(static_cast<std::size_t>(cj));
+  const SE3 T_ci_cj = rig_->T_ci_cj(static_cast<std::size_t>(ci), static_cast<std::size_t>(cj));
+  const SE3 T_cj_ci = T_ci_cj.inverse();
+  const Eigen::Vector3d& c_j = T_ci_cj.translation();
+  const cv::Mat warped_j = view.warp(image_j);
+  EpipolarSearchOptions search = options_.search;
+  search.min_range_m = std::max(search.min_range_m, options_.min_range_m);
+  search.max_range_m = std::min(search.max_range_m, options_.max_range_m);
+  const double min_parallax = options_.min_cross_camera_parallax_deg * kDegToRad;
+  for (int a = 0; a < static_cast<int>(A.size()); ++a) {
+    if (A.point_ids[static_cast<std::size_t>(a)] != kNoMapPoint) continue;
+    const Eigen::Vector3d& f = bearings_i[static_cast<std::size_t>(a)];
+    if (f.squaredNorm() == 0.0) continue;
+    const Eigen::Vector3d f_unit = f.normalized();
+    // Only keypoints camera j can see at some range of the search.
+    bool seen = false;
+    for (double r : {search.min_range_m, 1.0, 3.0, search.max_range_m}) {
+      Eigen::Vector2d uv;
+      if (model_j.project(T_cj_ci * (r * f_unit), &uv) && model_j.in_image(uv)) seen = true;
+    }
+    if (!seen) continue;
+    const Keypoint& kp = A.features.keypoints[static_cast<std::size_t>(a)];
+    const std::optional<double> range =
+        view.search_range(image_i, warped_j, kp.uv.cast<double>(), kp.scale, f_unit, c_j, search);
+    if (!range) continue;
+    const Eigen::Vector3d P_ci = *range * f_unit;
+    Eigen::Vector2d uv_j;
+    if (!model_j.project(T_cj_ci * P_ci, &uv_j) || !model_j.in_image(uv_j)) continue;
+    if (angle_between(P_ci, P_ci - c_j) < min_parallax) {
+      ++stats->rejected_parallax;
+      continue;
+    }
+    const Eigen::Vector3d P_w = kf->T_w_b * (rig_->T_b_c(static_cast<std::size_t>(ci)) * P_ci);
+    if (!reprojects(*kf, ci, a, P_w)) {
+      ++stats->rejected_geometry;
+      continue;
+    }
+    created->push_back(create_point(map, kf_id, P_w, {{kf_id, ci, a}}));
+    ++stats->cross_camera_searched_points;
+  }
+}
+
 std::vector<MapPointId> Triangulator::triangulate_across_cameras(Map* map, KeyFrameId kf_id,
-                                                                 TriangulationStats* stats) const {
+                                                                 TriangulationStats* stats,
+                                                                 const std::vector<cv::Mat>* images) const {
   std::vector<MapPointId> created;
   TriangulationStats local;
   KeyFrame* kf = map->keyframe(kf_id);
@@ -252,12 +308,29 @@ std::vector<MapPointId> Triangulator::triangulate_across_cameras(Map* map, KeyFr
     }
   }
 
-  for (const auto& [ci, cj] : overlapping_pairs_) {
+  for (std::size_t pair_index = 0; pair_index < overlapping_pairs_.size(); ++pair_index) {
+    const auto [ci, cj] = overlapping_pairs_[pair_index];
     const KeyFrameCamera& A = kf->cameras[static_cast<std::size_t>(ci)];
     const KeyFrameCamera& B = kf->cameras[static_cast<std::size_t>(cj)];
     const int na = static_cast<int>(A.size()), nb = static_cast<int>(B.size());
     if (na == 0 || nb == 0 || A.features.descriptors.rows != na || B.features.descriptors.rows != nb) continue;
-    const cv::Mat D = distance_matrix(A.features.kind, A.features.descriptors, B.features.descriptors);
+    // Camera j's descriptors: as detected, or re-described in camera i's geometry (see
+    // RotatedView) for a pair far from parallel when the images are at hand.
+    cv::Mat descriptors_b = B.features.descriptors;
+    std::vector<bool> described_b;
+    const RotatedView* view = pair_views_[pair_index].get();
+    if (view != nullptr && images != nullptr && frontend_ != nullptr &&
+        static_cast<std::size_t>(cj) < images->size() && !(*images)[static_cast<std::size_t>(cj)].empty()) {
+      try {
+        descriptors_b = view->describe(*frontend_, (*images)[static_cast<std::size_t>(cj)], B.features.keypoints,
+                                       bearings[static_cast<std::size_t>(cj)], &described_b);
+        ++local.cross_camera_rotated_pairs;
+      } catch (const Error&) {
+        descriptors_b = B.features.descriptors;  // the front-end cannot describe given keypoints
+        described_b.clear();
+      }
+    }
+    const cv::Mat D = distance_matrix(A.features.kind, A.features.descriptors, descriptors_b);
     const SE3 T_ci_cj = rig_->T_ci_cj(static_cast<std::size_t>(ci), static_cast<std::size_t>(cj));
     const std::vector<Eigen::Vector3d>& fa = bearings[static_cast<std::size_t>(ci)];
     const std::vector<Eigen::Vector3d>& fb = bearings[static_cast<std::size_t>(cj)];
@@ -273,6 +346,7 @@ std::vector<MapPointId> Triangulator::triangulate_across_cameras(Map* map, KeyFr
       for (int b = 0; b < nb; ++b) {
         const float d = row[b];
         if (d > max_distance || fb[static_cast<std::size_t>(b)].squaredNorm() == 0.0) continue;
+        if (!described_b.empty() && !described_b[static_cast<std::size_t>(b)]) continue;
         if (!epipolar_consistent(fa[static_cast<std::size_t>(a)], fb[static_cast<std::size_t>(b)], T_ci_cj, epipolar, true)) continue;
         auto update = [d](float* best, float* second, int* arg, int index) {
           if (d < *best) {
@@ -329,6 +403,11 @@ std::vector<MapPointId> Triangulator::triangulate_across_cameras(Map* map, KeyFr
       }
       created.push_back(create_point(map, kf_id, r.point_w, {{kf_id, ci, a}, {kf_id, cj, b}}));
       ++local.cross_camera_points;
+    }
+    if (!described_b.empty() && options_.epipolar_search && static_cast<std::size_t>(ci) < images->size() &&
+        !(*images)[static_cast<std::size_t>(ci)].empty()) {
+      search_epipolar(map, kf_id, ci, cj, *view, (*images)[static_cast<std::size_t>(ci)],
+                      (*images)[static_cast<std::size_t>(cj)], fa, &created, &local);
     }
   }
   if (stats != nullptr) stats->add(local);

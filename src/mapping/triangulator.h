@@ -10,6 +10,7 @@
 #include "features/frontend.h"
 #include "geometry/triangulation.h"
 #include "map/map.h"
+#include "mapping/rotated_view.h"
 
 namespace geoflow {
 
@@ -26,6 +27,14 @@ struct TriangulatorOptions {
   double epipolar_threshold_deg = 0.5;
   double max_descriptor_distance = 0.0;
   double descriptor_ratio = 0.8;
+  // Pairs whose optical axes are further apart than this match camera j's keypoints described
+  // on its image warped into camera i's geometry (RotatedView), when the images are given.
+  double rotated_view_min_axis_angle_deg = 30.0;
+  // On those pairs, camera i's keypoints that found no match are searched along their
+  // epipolar curve in camera j's warped image (RotatedView::search_range): a point observed by
+  // camera i alone, at the range the search found (like a depth camera's point).
+  bool epipolar_search = true;
+  EpipolarSearchOptions search;
   // RGB-D: depths outside this range are not used.
   double min_depth_m = 0.1;
   double max_depth_m = 8.0;
@@ -40,6 +49,8 @@ struct TriangulationStats {
   int cross_camera_matches = 0;
   int cross_camera_points = 0;
   int cross_camera_attached = 0;
+  int cross_camera_rotated_pairs = 0;  // pairs matched on rotated views
+  int cross_camera_searched_points = 0;  // new points of the epipolar search (one observation)
   int depth_points = 0;
   void add(const TriangulationStats& o);
 };
@@ -63,9 +74,12 @@ class Triangulator {
   // Descriptor matches between overlapping cameras (i < j) of kf along the epipolar constraint
   // (mutual best, ratio test): a match whose camera-i keypoint has a point attaches camera j's
   // keypoint to it; two unassociated keypoints make a new point (metric: the baseline is the
-  // rig's). Returns the new points' ids.
+  // rig's). Returns the new points' ids. With the keyframe's images (one per camera), pairs far
+  // from parallel compare camera i's descriptors with camera j's re-described in camera i's
+  // geometry (RotatedView): raw descriptors rarely match across 90 deg.
   std::vector<MapPointId> triangulate_across_cameras(Map* map, KeyFrameId kf,
-                                                     TriangulationStats* stats = nullptr) const;
+                                                     TriangulationStats* stats = nullptr,
+                                                     const std::vector<cv::Mat>* images = nullptr) const;
 
   // A point for every unassociated keypoint with valid depth (RGB-D), back-projected along its
   // bearing to that depth on the camera z axis.
@@ -88,11 +102,15 @@ class Triangulator {
  private:
   MapPointId create_point(Map* map, KeyFrameId kf, const Eigen::Vector3d& P_w,
                           const std::vector<PointObservation>& observations) const;
+  void search_epipolar(Map* map, KeyFrameId kf, int ci, int cj, const RotatedView& view, const cv::Mat& image_i,
+                       const cv::Mat& image_j, const std::vector<Eigen::Vector3d>& bearings_i,
+                       std::vector<MapPointId>* created, TriangulationStats* stats) const;
 
   std::shared_ptr<const Rig> rig_;
   const FeatureFrontend* frontend_;
   TriangulatorOptions options_;
   std::vector<std::pair<int, int>> overlapping_pairs_;
+  std::vector<std::shared_ptr<const RotatedView>> pair_views_;  // per pair; null: near parallel
 };
 
 }  // namespace geoflow

@@ -78,6 +78,18 @@ Rig make_rig3_fisheye() {
   return rig;
 }
 
+Rig make_rig3_pinhole() {
+  // fx = 376 / tan(55 deg): the 110 deg field of view spans the 752 px width.
+  auto camera = [](double fx, double cx, double cy) {
+    return make_camera_model("pinhole-radtan", 752, 480, {fx, fx * 1.001, cx, cy}, {-0.02, 0.002, 0.0002, -0.0001});
+  };
+  Rig rig;
+  rig.add_camera(rig_camera(0, camera(263.3, 375.5, 239.5), 0.0, 0.0, Eigen::Vector3d(0.07, 0.0, 0.02)));
+  rig.add_camera(rig_camera(1, camera(262.6, 376.2, 240.1), 0.5 * kPi, 0.0, Eigen::Vector3d(0.0, 0.07, 0.02)));
+  rig.add_camera(rig_camera(2, camera(263.9, 374.8, 238.8), -0.5 * kPi, 0.0, Eigen::Vector3d(0.0, -0.07, 0.02)));
+  return rig;
+}
+
 Rig make_rig5_pinhole() {
   auto camera = [](double fx, double cx, double cy) {
     return make_camera_model("pinhole-radtan", 720, 540, {fx, fx * 1.001, cx, cy},

@@ -14,6 +14,10 @@ Rig make_stereo_pinhole_rig();
 // Front, left (+90 deg yaw) and right (-90 deg yaw) Kannala-Brandt fisheyes, 640x480, an image
 // circle of about 190 deg that fits the image width.
 Rig make_rig3_fisheye();
+// Front, left (+90 deg yaw) and right (-90 deg yaw) 752x480 pinholes of 110 deg horizontal
+// field of view (fx = 263 px, 84 deg vertical): neighbours overlap by 20 deg at the image edges
+// (about 110 px), no parallel stereo pair.
+Rig make_rig3_pinhole();
 // Hilti/Alphasense-like 720x540 pinhole-radtan: cam0/cam1 front stereo (11 cm), cam2 left,
 // cam3 right, cam4 looking up.
 Rig make_rig5_pinhole();

@@ -64,7 +64,7 @@ struct SequenceSpec {
   std::vector<int64_t> frame_times_ns() const;
 };
 
-// room-mono, room-stereo, room-rig3-fisheye, rig5-pinhole, corridor-loop-rig3, room-rgbd,
+// room-mono, room-stereo, room-rig3-fisheye, room-rig3-pinhole, rig5-pinhole, corridor-loop-rig3, room-rgbd,
 // room-rig3-blackout, room-rig3-lighting, room-rig3-occlusion, room-rig3-lowtexture.
 std::vector<std::string> sequence_preset_names();
 // One line per preset for --list.
