@@ -30,8 +30,8 @@ test::PipelineRun run_preset(const std::string& preset, double seconds) {
 // the first second (kHandheldStaticSeconds), then walking. Before the rotated-view matching and
 // the epipolar search: 5-7 cross-camera points per frame (50 needed) and no pose until the
 // motion initialisation at 2.0 s. Measured now (6 s, seed 1): 123 points at frame 0 (31
-// descriptor matches, 92 by epipolar search), a pose for all 121 frames, ATE SE3 2-3 mm, Sim3
-// scale 0.998 (5 s: ATE 1.8 mm, scale 0.9981).
+// descriptor matches, 92 by epipolar search), a pose for all 121 frames, ATE SE3 1.6 mm, Sim3
+// scale 0.9990 (without lens distortion, 4 s: frame 0 too, ATE 1.0 mm).
 TEST(OverlapStart, EdgeOverlappingPinholeRigStartsMetricAtRestAtTheFirstFrame) {
   const test::PipelineRun r = run_preset("room-rig3-pinhole", 6.0);
   EXPECT_EQ(r.mode, "3-camera-inertial");
@@ -49,6 +49,7 @@ TEST(OverlapStart, EdgeOverlappingPinholeRigStartsMetricAtRestAtTheFirstFrame) {
 }
 
 // The parallel stereo pair still starts at frame 0 (its pair is near parallel: no rotated view).
+// Measured (3 s): 61 poses of 61 frames, ATE SE3 0.7 mm, scale 1.0002.
 TEST(OverlapStart, ParallelStereoStartsAtTheFirstFrame) {
   const test::PipelineRun r = run_preset("room-stereo", 3.0);
   ASSERT_FALSE(r.trajectory.empty());
