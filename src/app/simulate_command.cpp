@@ -18,7 +18,7 @@ struct SimulateArguments {
   std::string out_dir;
   double seconds = 0.0;
   uint64_t seed = 1;
-  double rate_hz = 20.0;
+  double rate_hz = 0.0;  // 0: the preset's rate
   double imu_rate_hz = 200.0;
   bool session2 = false;
   std::string textures;
@@ -47,7 +47,9 @@ void run_simulate(const SimulateArguments& args) {
   if (args.preset.empty()) throw Error("simulate: --preset is required (see --list)");
   if (args.out_dir.empty()) throw Error("simulate: --out is required");
   if (args.seconds < 0.0 || args.seconds > 3600.0) throw Error("simulate: --seconds must be in [0, 3600]");
-  if (!(args.rate_hz > 0.0) || args.rate_hz > 1000.0) throw Error("simulate: --rate must be in (0, 1000] Hz");
+  if (!(args.rate_hz >= 0.0) || args.rate_hz > 1000.0) {
+    throw Error("simulate: --rate must be in (0, 1000] Hz, or 0 for the preset's rate");
+  }
   if (args.threads < 0) throw Error("simulate: --threads must be >= 0");
   if (args.preview_frames < 1 || args.preview_frames > 50) throw Error("simulate: --preview-frames must be in [1, 50]");
 
@@ -107,7 +109,8 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--out", args->out_dir, "output folder (created; an earlier simulation there is replaced)");
   cmd->add_option("--seconds", args->seconds, "duration in seconds (0 = the preset's default)")->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of world, trajectory, noise")->capture_default_str();
-  cmd->add_option("--rate", args->rate_hz, "camera rate in Hz")->capture_default_str();
+  cmd->add_option("--rate", args->rate_hz, "camera rate in Hz (0: the preset's, 20 Hz unless --list says otherwise)")
+      ->capture_default_str();
   cmd->add_option("--imu-rate", args->imu_rate_hz, "IMU rate in Hz")->capture_default_str();
   cmd->add_flag("--session2", args->session2, "second session: same world, other trajectory and lighting");
   cmd->add_option("--textures", args->textures, "folder of images to texture the surfaces with");

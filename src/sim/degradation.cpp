@@ -51,6 +51,27 @@ void DegradationSchedule::apply_occlusion(int camera, int64_t t_ns, cv::Mat* ima
   occlude_image(image, 0.55, derive_seed(seed, 1000 + static_cast<uint64_t>(camera)));
 }
 
+void add_auto_exposure_steps(DegradationSchedule* schedule, int64_t start_ns, int64_t end_ns, double period_s,
+                             double max_step, uint64_t seed) {
+  if (schedule == nullptr) throw Error("add_auto_exposure_steps: null schedule");
+  if (!(period_s > 0.0) || !(max_step > 0.0) || !(max_step < 1.0)) {
+    throw Error("add_auto_exposure_steps: needs period_s > 0 and max_step in (0, 1)");
+  }
+  const int64_t period_ns = static_cast<int64_t>(std::llround(period_s * 1e9));
+  std::mt19937_64 rng(seed);
+  double level = 1.0;
+  for (int64_t t = start_ns + period_ns; t < end_ns; t += period_ns) {
+    const double factor = 1.0 + uniform(rng, 0.5, 1.0) * max_step;
+    level = level < 1.0 ? level * factor : level / factor;
+    IlluminationChange step;
+    step.camera = -1;
+    step.start_ns = step.ramp_end_ns = t;
+    step.until_ns = t + period_ns;
+    step.gain = level;
+    schedule->illumination_changes.push_back(step);
+  }
+}
+
 void occlude_image(cv::Mat* image, double coverage, uint64_t seed) {
   if (image == nullptr || image->empty() || image->type() != CV_8UC1) {
     throw Error("occlude_image: needs a non-empty CV_8UC1 image");

@@ -59,6 +59,14 @@ struct DegradationSchedule {
   void apply_occlusion(int camera, int64_t t_ns, cv::Mat* image) const;
 };
 
+// Auto-exposure gain steps of all cameras: from start_ns + period_s on, every period_s until
+// end_ns, the gain jumps to a new level and holds it until the next jump (a camera whose
+// auto-exposure settles in discrete steps). Each jump changes the brightness by a factor of
+// 1 + s or 1 / (1 + s), s uniform in [0.5, 1] * max_step, upwards when the level is below 1 and
+// downwards when above (so the levels stay within a step of 1). Appends to illumination_changes.
+void add_auto_exposure_steps(DegradationSchedule* schedule, int64_t start_ns, int64_t end_ns, double period_s,
+                             double max_step, uint64_t seed);
+
 // Darkens the image under a seeded, soft-edged blob (an object near the lens) covering roughly
 // `coverage` of the image, entering from a random side.
 void occlude_image(cv::Mat* image, double coverage, uint64_t seed);

@@ -12,12 +12,31 @@ double depth_noise_sigma(const DepthNoiseOptions& options, double z_m) {
   return options.sigma_base + options.sigma_quadratic * dz * dz;
 }
 
+DepthNoiseOptions kinect_v1_depth_noise() {
+  DepthNoiseOptions o;
+  o.sigma_base = 0.0;
+  o.sigma_quadratic = 1.425e-3;
+  o.sigma_z0 = 0.0;
+  o.focal_baseline_px_m = 580.0 * 0.075;
+  o.subpixel_steps = 8.0;
+  o.min_depth_m = 0.5;
+  o.max_depth_m = 4.5;
+  o.edge_hole_probability = 0.8;
+  o.dark_albedo_level = 40.0;
+  o.dark_hole_probability = 0.9;
+  return o;
+}
+
 cv::Mat apply_depth_noise(const cv::Mat& depth_m, const cv::Mat& incidence_cos, const DepthNoiseOptions& options,
-                          uint64_t seed) {
+                          uint64_t seed, const cv::Mat& albedo) {
   if (depth_m.type() != CV_32F) throw Error("apply_depth_noise: depth must be CV_32F metres");
   const bool have_cos = !incidence_cos.empty();
   if (have_cos && (incidence_cos.type() != CV_32F || incidence_cos.size() != depth_m.size())) {
     throw Error("apply_depth_noise: incidence_cos must be CV_32F and the size of the depth image");
+  }
+  const bool have_albedo = !albedo.empty() && options.dark_albedo_level > 0.0;
+  if (!albedo.empty() && (albedo.type() != CV_8UC1 || albedo.size() != depth_m.size())) {
+    throw Error("apply_depth_noise: albedo must be CV_8UC1 and the size of the depth image");
   }
   std::mt19937_64 rng(seed);
   cv::Mat out = cv::Mat::zeros(depth_m.size(), CV_32F);
@@ -31,8 +50,14 @@ cv::Mat apply_depth_noise(const cv::Mat& depth_m, const cv::Mat& incidence_cos, 
       // whether its neighbours were valid.
       const double n = gaussian(rng);
       const double edge_draw = uniform01(rng);
+      // Drawn only with an albedo image, so runs without one keep their random sequence.
+      const double dark_draw = have_albedo ? uniform01(rng) : 1.0;
       if (!(z > 0.0)) continue;
       if (have_cos && incidence_cos.at<float>(v, u) < options.grazing_cos) continue;
+      if (have_albedo && albedo.at<uint8_t>(v, u) < options.dark_albedo_level &&
+          dark_draw < options.dark_hole_probability) {
+        continue;
+      }
       bool edge = false;
       const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
       for (int k = 0; k < 4 && !edge; ++k) {

@@ -167,6 +167,19 @@ cv::Mat RigRenderer::valid_mask(std::size_t camera) const {
 
 RenderedView RigRenderer::render(std::size_t camera, const SE3& T_w_b, const CameraLighting& lighting,
                                  uint64_t noise_seed, bool want_depth, DepthKind depth_kind) const {
+  RowBandPoses poses;
+  poses.rows_per_band = std::max(1, rig_.model(camera).height());
+  poses.T_w_b = {T_w_b};
+  return render(camera, poses, lighting, noise_seed, want_depth, depth_kind, 1.0);
+}
+
+RenderedView RigRenderer::render(std::size_t camera, const RowBandPoses& poses, const CameraLighting& lighting,
+                                 uint64_t noise_seed, bool want_depth, DepthKind depth_kind,
+                                 double noise_scale) const {
+  if (poses.T_w_b.empty() || poses.rows_per_band < 1) {
+    throw Error("RigRenderer: row-band poses need at least one pose and rows_per_band >= 1");
+  }
+  if (!(noise_scale >= 0.0) || !std::isfinite(noise_scale)) throw Error("RigRenderer: noise_scale must be >= 0");
   const CameraModel& model = rig_.model(camera);
   const int w = model.width(), h = model.height();
   RenderedView view;
@@ -189,11 +202,9 @@ RenderedView RigRenderer::render(std::size_t camera, const SE3& T_w_b, const Cam
         static_cast<float>(255.0 * lighting.gain * std::pow(std::min(radiance, 255.0) / 255.0, lighting.gamma) + lighting.offset);
   }
 
-  const SE3 T_w_c = T_w_b * rig_.T_b_c(camera);
-  const Eigen::Matrix3d R_w_c = T_w_c.rotation();
-  const Eigen::Vector3d origin = T_w_c.translation();
+  const SE3& T_b_c = rig_.T_b_c(camera);
   const auto& rays = rays_.at(camera);
-  const float noise_sigma = static_cast<float>(options_.sensor_noise_sigma);
+  const float noise_sigma = static_cast<float>(options_.sensor_noise_sigma * noise_scale);
 
   // Texture sample with the pixel's footprint, camera response, noise, depth of one ray hit.
   // dir_st is the ray direction's component in the surface (axis_u, axis_v) coordinates.
@@ -230,96 +241,108 @@ RenderedView RigRenderer::render(std::size_t camera, const SE3& T_w_b, const Cam
   const std::size_t num_quads = world_.quads.size();
   const double max_distance = options_.max_distance_m;
 
+  const std::size_t bands = poses.T_w_b.size();
   parallel_->for_rows(tiles_y, [&](int ty0, int ty1) {
     std::vector<Candidate> candidates;  // the quads one tile's rays can reach
     World candidate_world;              // the same, for the World::intersect reference path
     for (int ty = ty0; ty < ty1; ++ty) {
-      for (int tx = 0; tx < tiles_x; ++tx) {
-        const TileCone& cone = tiles[static_cast<std::size_t>(ty) * tiles_x + tx];
-        if (!cone.any_valid) continue;
-        const Eigen::Vector3d axis_w = R_w_c * cone.axis_c;
-        candidates.clear();
-        candidate_world.quads.clear();
-        for (std::size_t q = 0; q < num_quads; ++q) {
-          const TexturedQuad& quad = world_.quads[q];
-          // Both tests are conservative, so the nearest hit is unchanged.
-          // (1) Some ray of the cone must point towards the quad's plane: with beta the angle
-          // between the axis and the normal pointing at the camera, the rays make angles in
-          // [beta - alpha, beta + alpha] with it, and one must exceed 90 deg.
-          const double side = quad_normals_[q].dot(origin - quad.origin);
-          const double cos_beta = (side >= 0.0 ? 1.0 : -1.0) * quad_normals_[q].dot(axis_w);
-          const double beta = std::acos(std::clamp(cos_beta, -1.0, 1.0));
-          if (beta + cone.half_angle < 0.5 * M_PI - 1e-9) continue;
-          // (2) The cone must reach the quad's bounding sphere.
-          const Eigen::Vector3d d = quad_centres_[q] - origin;
-          const double dist = d.norm();
-          const double r = quad_radii_[q];
-          if (dist > r) {
-            const double angle = std::acos(std::clamp(axis_w.dot(d) / dist, -1.0, 1.0));
-            if (angle > cone.half_angle + std::asin(r / dist)) continue;
-          }
-          Candidate c;
-          c.normal = quad_normals_[q];
-          c.axis_u = quad.axis_u;
-          c.axis_v = quad.axis_v;
-          c.plane = c.normal.dot(quad.origin - origin);
-          c.origin_u = (origin - quad.origin).dot(quad.axis_u);
-          c.origin_v = (origin - quad.origin).dot(quad.axis_v);
-          c.size_u = quad.size_u;
-          c.size_v = quad.size_v;
-          c.quad = static_cast<int>(q);
-          candidates.push_back(c);
-          if (options_.exact_world_intersect) candidate_world.quads.push_back(quad);
-        }
-        if (candidates.empty()) continue;
-        const int u1 = std::min(w, (tx + 1) * kTile), v1 = std::min(h, (ty + 1) * kTile);
-        for (int v = ty * kTile; v < v1; ++v) {
-          uint8_t* out = view.image.ptr<uint8_t>(v);
-          float* depth_row = want_depth ? view.depth_m.ptr<float>(v) : nullptr;
-          float* cos_row = want_depth ? view.incidence_cos.ptr<float>(v) : nullptr;
-          for (int u = tx * kTile; u < u1; ++u) {
-            const std::size_t idx = static_cast<std::size_t>(v) * w + u;
-            const PixelRay& ray = rays[idx];
-            if (!ray.valid) continue;
-            const Eigen::Vector3d dir = (R_w_c * ray.bearing_c.cast<double>()).normalized();
-            float* depth_px = want_depth ? &depth_row[u] : nullptr;
-            float* cos_px = want_depth ? &cos_row[u] : nullptr;
-            if (options_.exact_world_intersect) {
-              RayHit hit;
-              if (!candidate_world.intersect(origin, dir, &hit, max_distance)) continue;
-              const Candidate& c = candidates[static_cast<std::size_t>(hit.quad_index)];
-              shade(c.quad, hit.distance, hit.surface_st, std::abs(dir.dot(c.normal)),
-                    Eigen::Vector2d(dir.dot(c.axis_u), dir.dot(c.axis_v)), ray, idx, &out[u], depth_px, cos_px);
-              continue;
+      const int tile_v1 = std::min(h, (ty + 1) * kTile);
+      // The tile row's rows split where the pose bands change; each segment is cast from its pose.
+      for (int seg_v0 = ty * kTile; seg_v0 < tile_v1;) {
+        const std::size_t band = std::min(bands - 1, static_cast<std::size_t>(seg_v0 / poses.rows_per_band));
+        const int seg_v1 =
+            band + 1 >= bands ? tile_v1 : std::min(tile_v1, static_cast<int>(band + 1) * poses.rows_per_band);
+        const SE3 T_w_c = poses.T_w_b[band] * T_b_c;
+        const Eigen::Matrix3d R_w_c = T_w_c.rotation();
+        const Eigen::Vector3d origin = T_w_c.translation();
+        for (int tx = 0; tx < tiles_x; ++tx) {
+          const TileCone& cone = tiles[static_cast<std::size_t>(ty) * tiles_x + tx];
+          if (!cone.any_valid) continue;
+          const Eigen::Vector3d axis_w = R_w_c * cone.axis_c;
+          candidates.clear();
+          candidate_world.quads.clear();
+          for (std::size_t q = 0; q < num_quads; ++q) {
+            const TexturedQuad& quad = world_.quads[q];
+            // Both tests are conservative, so the nearest hit is unchanged.
+            // (1) Some ray of the cone must point towards the quad's plane: with beta the angle
+            // between the axis and the normal pointing at the camera, the rays make angles in
+            // [beta - alpha, beta + alpha] with it, and one must exceed 90 deg.
+            const double side = quad_normals_[q].dot(origin - quad.origin);
+            const double cos_beta = (side >= 0.0 ? 1.0 : -1.0) * quad_normals_[q].dot(axis_w);
+            const double beta = std::acos(std::clamp(cos_beta, -1.0, 1.0));
+            if (beta + cone.half_angle < 0.5 * M_PI - 1e-9) continue;
+            // (2) The cone must reach the quad's bounding sphere.
+            const Eigen::Vector3d d = quad_centres_[q] - origin;
+            const double dist = d.norm();
+            const double r = quad_radii_[q];
+            if (dist > r) {
+              const double angle = std::acos(std::clamp(axis_w.dot(d) / dist, -1.0, 1.0));
+              if (angle > cone.half_angle + std::asin(r / dist)) continue;
             }
-            // World::intersect's ray-rectangle test on the candidates, with the per-frame terms
-            // precomputed: distance = n.(q0 - o) / n.d, s = (o - q0).u + distance d.u, same for t.
-            double best = max_distance, best_s = 0.0, best_t = 0.0, best_denom = 0.0, best_du = 0.0, best_dv = 0.0;
-            const Candidate* best_c = nullptr;
-            for (const Candidate& c : candidates) {
-              const double denom = c.normal.dot(dir);
-              if (std::abs(denom) < 1e-14) continue;
-              const double distance = c.plane / denom;
-              if (!(distance > 1e-9) || distance >= best) continue;
-              const double du = c.axis_u.dot(dir);
-              const double s_hit = c.origin_u + distance * du;
-              if (s_hit < 0.0 || s_hit > c.size_u) continue;
-              const double dv = c.axis_v.dot(dir);
-              const double t_hit = c.origin_v + distance * dv;
-              if (t_hit < 0.0 || t_hit > c.size_v) continue;
-              best = distance;
-              best_s = s_hit;
-              best_t = t_hit;
-              best_denom = denom;
-              best_du = du;
-              best_dv = dv;
-              best_c = &c;
+            Candidate c;
+            c.normal = quad_normals_[q];
+            c.axis_u = quad.axis_u;
+            c.axis_v = quad.axis_v;
+            c.plane = c.normal.dot(quad.origin - origin);
+            c.origin_u = (origin - quad.origin).dot(quad.axis_u);
+            c.origin_v = (origin - quad.origin).dot(quad.axis_v);
+            c.size_u = quad.size_u;
+            c.size_v = quad.size_v;
+            c.quad = static_cast<int>(q);
+            candidates.push_back(c);
+            if (options_.exact_world_intersect) candidate_world.quads.push_back(quad);
+          }
+          if (candidates.empty()) continue;
+          const int u1 = std::min(w, (tx + 1) * kTile);
+          for (int v = seg_v0; v < seg_v1; ++v) {
+            uint8_t* out = view.image.ptr<uint8_t>(v);
+            float* depth_row = want_depth ? view.depth_m.ptr<float>(v) : nullptr;
+            float* cos_row = want_depth ? view.incidence_cos.ptr<float>(v) : nullptr;
+            for (int u = tx * kTile; u < u1; ++u) {
+              const std::size_t idx = static_cast<std::size_t>(v) * w + u;
+              const PixelRay& ray = rays[idx];
+              if (!ray.valid) continue;
+              const Eigen::Vector3d dir = (R_w_c * ray.bearing_c.cast<double>()).normalized();
+              float* depth_px = want_depth ? &depth_row[u] : nullptr;
+              float* cos_px = want_depth ? &cos_row[u] : nullptr;
+              if (options_.exact_world_intersect) {
+                RayHit hit;
+                if (!candidate_world.intersect(origin, dir, &hit, max_distance)) continue;
+                const Candidate& c = candidates[static_cast<std::size_t>(hit.quad_index)];
+                shade(c.quad, hit.distance, hit.surface_st, std::abs(dir.dot(c.normal)),
+                      Eigen::Vector2d(dir.dot(c.axis_u), dir.dot(c.axis_v)), ray, idx, &out[u], depth_px, cos_px);
+                continue;
+              }
+              // World::intersect's ray-rectangle test on the candidates, with the per-frame terms
+              // precomputed: distance = n.(q0 - o) / n.d, s = (o - q0).u + distance d.u, same for t.
+              double best = max_distance, best_s = 0.0, best_t = 0.0, best_denom = 0.0, best_du = 0.0, best_dv = 0.0;
+              const Candidate* best_c = nullptr;
+              for (const Candidate& c : candidates) {
+                const double denom = c.normal.dot(dir);
+                if (std::abs(denom) < 1e-14) continue;
+                const double distance = c.plane / denom;
+                if (!(distance > 1e-9) || distance >= best) continue;
+                const double du = c.axis_u.dot(dir);
+                const double s_hit = c.origin_u + distance * du;
+                if (s_hit < 0.0 || s_hit > c.size_u) continue;
+                const double dv = c.axis_v.dot(dir);
+                const double t_hit = c.origin_v + distance * dv;
+                if (t_hit < 0.0 || t_hit > c.size_v) continue;
+                best = distance;
+                best_s = s_hit;
+                best_t = t_hit;
+                best_denom = denom;
+                best_du = du;
+                best_dv = dv;
+                best_c = &c;
+              }
+              if (best_c == nullptr) continue;
+              shade(best_c->quad, best, Eigen::Vector2d(best_s, best_t), std::abs(best_denom),
+                    Eigen::Vector2d(best_du, best_dv), ray, idx, &out[u], depth_px, cos_px);
             }
-            if (best_c == nullptr) continue;
-            shade(best_c->quad, best, Eigen::Vector2d(best_s, best_t), std::abs(best_denom),
-                  Eigen::Vector2d(best_du, best_dv), ray, idx, &out[u], depth_px, cos_px);
           }
         }
+        seg_v0 = seg_v1;
       }
     }
   });

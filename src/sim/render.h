@@ -46,6 +46,13 @@ struct RenderOptions {
   bool exact_world_intersect = false;
 };
 
+// Body poses per band of image rows, for rolling-shutter rendering: band b covers rows
+// [b * rows_per_band, (b + 1) * rows_per_band); rows beyond the last band use the last pose.
+struct RowBandPoses {
+  int rows_per_band = 1;
+  std::vector<SE3> T_w_b;
+};
+
 // One rendered view. `depth_m` (CV_32F, metres, 0 = no hit) and `incidence_cos` (CV_32F,
 // |cos| of the angle between the ray and the surface normal, 0 = no hit) are filled only when
 // depth was asked for.
@@ -76,6 +83,13 @@ class RigRenderer {
   // point forward (bearing z > 0); rays with z <= 0 get depth 0.
   RenderedView render(std::size_t camera, const SE3& T_w_b, const CameraLighting& lighting,
                       uint64_t noise_seed, bool want_depth = false, DepthKind depth_kind = DepthKind::kZ) const;
+  // The same with one body pose per band of rows (a rolling shutter; see sim/exposure.h), and
+  // the sensor noise sigma scaled by noise_scale (e.g. sqrt(n) for one of n sub-exposures that
+  // are averaged). Each band's rays are cast from its own pose (the tile culling is redone per
+  // band), so the result is exact for piecewise-constant poses.
+  RenderedView render(std::size_t camera, const RowBandPoses& poses, const CameraLighting& lighting,
+                      uint64_t noise_seed, bool want_depth = false, DepthKind depth_kind = DepthKind::kZ,
+                      double noise_scale = 1.0) const;
 
   // Which pixels of camera k unproject (CV_8UC1, 255 = valid).
   cv::Mat valid_mask(std::size_t camera) const;

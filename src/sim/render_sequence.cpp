@@ -13,6 +13,7 @@
 
 #include "common/error.h"
 #include "sim/dataset_writer.h"
+#include "sim/exposure.h"
 #include "sim/preview.h"
 #include "sim/render.h"
 #include "sim/sim_random.h"
@@ -68,6 +69,11 @@ std::string record(const SequenceSpec& spec, std::size_t frames, bool complete) 
     << "image_scale: " << spec.options.image_scale << "\n"
     << "texels_per_metre: " << spec.options.texels_per_metre << "\n"
     << "textures: " << (spec.options.texture_folder.empty() ? "procedural" : spec.options.texture_folder) << "\n"
+    << "line_delay_us: " << 1e6 * spec.exposure.line_delay_s << "\n"
+    << "exposure_ms: " << 1e3 * spec.exposure.exposure_s << "\n"
+    << "blur_samples: " << spec.exposure.blur_samples << "\n"
+    << "depth_time_offset_ns: " << spec.depth_time_offset_ns << "\n"
+    << "depth_drop_probability: " << spec.depth_drop_probability << "\n"
     << "cameras: " << spec.rig.size() << "\n"
     << "frames: " << frames << "\n"
     << "complete: " << (complete ? "true" : "false") << "\n";
@@ -79,6 +85,24 @@ void write_record(const fs::path& dir, const std::string& text) {
   out << text;
   out.close();
   if (!out) throw Error("simulate: cannot write " + (dir / kMarker).string());
+}
+
+// The depth image of camera k for the frame stamped t: rendered at t + the depth offset from one
+// pose (global shutter), all holes for a dropped frame, and with noise the surface's albedo (the
+// gray render with a neutral response and no sensor noise) decides the dark-surface holes.
+cv::Mat render_sensor_depth(const SequenceSpec& spec, const RigRenderer& renderer, std::size_t k, int64_t t,
+                            DepthKind kind, uint64_t noise_seed) {
+  const int64_t t_depth = t + spec.depth_time_offset_ns;
+  std::mt19937_64 drop_rng(derive_seed(noise_seed, 0xD0));
+  const bool dropped = uniform01(drop_rng) < spec.depth_drop_probability;
+  RowBandPoses pose;
+  pose.rows_per_band = std::max(1, spec.rig.model(k).height());
+  pose.T_w_b = {spec.trajectory->at(t_depth).T_w_b};
+  const RenderedView view = renderer.render(k, pose, CameraLighting(), noise_seed, true, kind, 0.0);
+  if (dropped) return cv::Mat::zeros(view.depth_m.size(), CV_32F);
+  if (!spec.add_depth_noise) return view.depth_m;
+  return apply_depth_noise(view.depth_m, view.incidence_cos, spec.depth_noise, derive_seed(noise_seed, 0xD),
+                           view.image);
 }
 
 }  // namespace
@@ -158,6 +182,10 @@ SequenceReport render_sequence(const SequenceSpec& spec, const std::string& out_
     preview_rows[spec.rig.size() + j].label = "depth" + std::to_string(spec.depth_cameras[j]);
   }
 
+  // The real-sensor path (sim/exposure.h, depth offset and drops); other sequences keep the
+  // plain one, so their files stay bit-identical.
+  check_exposure_timing(spec.exposure);
+  const bool real_sensor = spec.exposure.active() || spec.depth_time_offset_ns != 0 || spec.depth_drop_probability > 0.0;
   double render_ms_total = 0.0, render_cpu_ms_total = 0.0, write_ms_total = 0.0;
   for (std::size_t f = 0; f < times.size(); ++f) {
     const int64_t t = times[f];
@@ -170,14 +198,22 @@ SequenceReport render_sequence(const SequenceSpec& spec, const std::string& out_
       const bool want_depth = std::find(spec.depth_cameras.begin(), spec.depth_cameras.end(), cam) != spec.depth_cameras.end();
       const DepthKind kind = spec.rig.model(k).type_name() == "kannala-brandt" ? DepthKind::kRange : DepthKind::kZ;
       const uint64_t noise_seed = derive_seed(derive_seed(spec.seed, 0x5E5 + f), k);
-      RenderedView view = renderer.render(k, state.T_w_b, spec.degradations.lighting(cam, t), noise_seed, want_depth, kind);
-      spec.degradations.apply_occlusion(cam, t, &view.image);
-      images[k] = view.image;
-      if (want_depth) {
-        depth[k] = spec.add_depth_noise
-                       ? apply_depth_noise(view.depth_m, view.incidence_cos, spec.depth_noise, derive_seed(noise_seed, 0xD))
-                       : view.depth_m;
+      if (!real_sensor) {
+        RenderedView view =
+            renderer.render(k, state.T_w_b, spec.degradations.lighting(cam, t), noise_seed, want_depth, kind);
+        spec.degradations.apply_occlusion(cam, t, &view.image);
+        images[k] = view.image;
+        if (want_depth) {
+          depth[k] = spec.add_depth_noise ? apply_depth_noise(view.depth_m, view.incidence_cos, spec.depth_noise,
+                                                              derive_seed(noise_seed, 0xD))
+                                          : view.depth_m;
+        }
+        continue;
       }
+      images[k] = render_exposed(renderer, k, *spec.trajectory, t, spec.degradations.lighting(cam, t), noise_seed,
+                                 spec.exposure);
+      spec.degradations.apply_occlusion(cam, t, &images[k]);
+      if (want_depth) depth[k] = render_sensor_depth(spec, renderer, k, t, kind, noise_seed);
     }
     const double frame_ms = ms_since(t0);
     render_ms_total += frame_ms;

@@ -95,4 +95,14 @@ Rig make_rig5_pinhole() {
   return rig;
 }
 
+Rig make_kitti_stereo_rig() {
+  auto camera = [] {
+    return make_camera_model("pinhole-radtan", 1241, 376, {718.856, 718.856, 607.1928, 185.2157}, {});
+  };
+  Rig rig;
+  rig.add_camera(rig_camera(0, camera(), 0.0, 0.0, Eigen::Vector3d(0.0, 0.27, 0.0)));
+  rig.add_camera(rig_camera(1, camera(), 0.0, 0.0, Eigen::Vector3d(0.0, -0.27, 0.0)));
+  return rig;
+}
+
 }  // namespace geoflow

@@ -17,6 +17,10 @@ Rig make_rig3_fisheye();
 // Hilti/Alphasense-like 720x540 pinhole-radtan: cam0/cam1 front stereo (11 cm), cam2 left,
 // cam3 right, cam4 looking up.
 Rig make_rig5_pinhole();
+// KITTI-like forward stereo for driving: two 1241x376 pinholes (fx = fy = 718.856, KITTI
+// odometry sequence 00's rectified calibration), no distortion, 0.54 m baseline (cam1 to the
+// right), mounted at the body origin.
+Rig make_kitti_stereo_rig();
 
 // Rotation R_b_c of a camera whose optical axis (camera z) points along body yaw `yaw_rad`
 // from body x and pitched up by `pitch_up_rad`, with camera x pointing to the body's right

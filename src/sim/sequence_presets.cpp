@@ -13,13 +13,14 @@
 namespace geoflow {
 namespace {
 
-enum class Scene { kRoom, kCorridor };
+enum class Scene { kRoom, kCorridor, kStreet };
 
 struct PresetInfo {
   std::string description;
   Scene scene = Scene::kRoom;
   double default_seconds = 30.0;
   std::function<Rig()> rig;
+  double rate_hz = 20.0;  // camera rate unless SequenceOptions sets one
 };
 
 // A TUM-like RGB-D camera (640x480, fx = fy = 525, no distortion) looking forward.
@@ -65,6 +66,21 @@ const std::map<std::string, PresetInfo>& presets() {
       {"room-rig3-lowtexture",
        {"room-rig3-fisheye with nearly textureless walls (floor, ceiling and boxes textured)", Scene::kRoom, 30.0,
         make_rig3_fisheye}},
+      {"room-rgbd-kinect",
+       {"room-rgbd as a Kinect v1 sees it, 30 Hz: TUM fr1/rpy-like fast turns (~100 deg/s peak) near one spot, "
+        "rolling shutter (30 ms readout), 10 ms motion blur, auto-exposure steps (+/-15-30 % every 2 s) and drift, "
+        "depth with sigma = 1.425e-3 z^2, 1/8 px disparity steps, holes at discontinuities and on dark surfaces, "
+        "0.5-4.5 m, 8 ms late, 2 % of depth frames dropped",
+        Scene::kRoom, 30.0, make_rgbd_rig, 30.0}},
+      {"room-stereo-rolling-shutter",
+       {"room-stereo with rolling shutters (20 ms readout), 8 ms motion blur and auto-exposure steps (+/-15-30 % "
+        "every 2 s) and drift",
+        Scene::kRoom, 30.0, make_stereo_pinhole_rig}},
+      {"street-stereo-10hz",
+       {"driving (KITTI-like), 10 Hz: 1241x376 stereo with a 0.54 m baseline at 10-13 m/s along a winding street "
+        "(bends of up to ~2.5 deg per frame) between building facades, auto-exposure steps and drift; textures at "
+        "a tenth of --texels-per-metre",
+        Scene::kStreet, 30.0, make_kitti_stereo_rig, 10.0}},
   };
   return table;
 }
@@ -106,6 +122,32 @@ void add_lighting_events(DegradationSchedule* d, int64_t start, double seconds) 
   d->illumination_changes.push_back(gamma);
 }
 
+// Rolling shutter, blur, auto-exposure and Kinect depth of the real-sensor presets. The readout
+// time is per image, so the line delay follows the (scaled) row count.
+void add_real_sensor_effects(const std::string& name, int64_t start, double seconds, SequenceSpec* spec) {
+  const int rows = spec->rig.model(0).height();
+  DegradationSchedule& d = spec->degradations;
+  d.drift_amplitude = 0.1;
+  d.drift_period_s = 7.0;
+  add_auto_exposure_steps(&d, start, start + seconds_to_ns(seconds), 2.0, 0.3, derive_seed(spec->seed, 23));
+  if (name == "room-rgbd-kinect") {
+    spec->exposure.line_delay_s = 0.030 / rows;
+    spec->exposure.exposure_s = 0.010;
+    spec->exposure.blur_samples = 5;
+    spec->depth_cameras = {0};
+    spec->add_depth_noise = true;
+    spec->depth_noise = kinect_v1_depth_noise();
+    spec->depth_time_offset_ns = 8'000'000;
+    spec->depth_drop_probability = 0.02;
+    spec->write_tum_layout = true;
+  } else if (name == "room-stereo-rolling-shutter") {
+    spec->exposure.line_delay_s = 0.020 / rows;
+    spec->exposure.exposure_s = 0.008;
+    spec->exposure.blur_samples = 5;
+  }
+  // street-stereo-10hz: global shutters with short daylight exposures (KITTI's cameras), AE only.
+}
+
 }  // namespace
 
 std::vector<int64_t> SequenceSpec::frame_times_ns() const {
@@ -129,7 +171,8 @@ std::vector<std::string> sequence_preset_names() {
 std::string sequence_preset_description(const std::string& name) {
   const auto it = presets().find(name);
   if (it == presets().end()) throw Error("unknown preset '" + name + "'; valid presets: " + valid_names());
-  return it->second.description + " (default " + std::to_string(static_cast<int>(it->second.default_seconds)) + " s)";
+  return it->second.description + " (default " + std::to_string(static_cast<int>(it->second.default_seconds)) +
+         " s at " + std::to_string(static_cast<int>(it->second.rate_hz)) + " Hz)";
 }
 
 Rig scale_rig(const Rig& rig, double scale) {
@@ -158,8 +201,8 @@ Rig scale_rig(const Rig& rig, double scale) {
 SequenceSpec make_sequence_preset(const std::string& name, const SequenceOptions& options) {
   const auto it = presets().find(name);
   if (it == presets().end()) throw Error("unknown preset '" + name + "'; valid presets: " + valid_names());
-  if (!(options.camera_rate_hz > 0.0) || !(options.imu_rate_hz > 0.0)) {
-    throw Error("simulate: camera and IMU rates must be positive");
+  if (!(options.camera_rate_hz >= 0.0) || !std::isfinite(options.camera_rate_hz) || !(options.imu_rate_hz > 0.0)) {
+    throw Error("simulate: the camera rate must be positive (or 0 for the preset's) and the IMU rate positive");
   }
   if (!(options.image_scale > 0.0) || !(options.texels_per_metre > 0.0)) {
     throw Error("simulate: image scale and texel density must be positive");
@@ -172,27 +215,39 @@ SequenceSpec make_sequence_preset(const std::string& name, const SequenceOptions
   spec.seed = options.seed;
   const double seconds = options.seconds > 0.0 ? options.seconds : info.default_seconds;
   spec.options.seconds = seconds;
-  spec.camera_rate_hz = options.camera_rate_hz;
+  spec.camera_rate_hz = options.camera_rate_hz > 0.0 ? options.camera_rate_hz : info.rate_hz;
+  spec.options.camera_rate_hz = spec.camera_rate_hz;
 
   // The world depends on the seed only: session 2 revisits the same place.
-  spec.world = info.scene == Scene::kRoom ? make_room_world(options.seed) : make_corridor_loop_world(options.seed);
+  const double street_speed = 10.0;
+  switch (info.scene) {
+    case Scene::kRoom: spec.world = make_room_world(options.seed); break;
+    case Scene::kCorridor: spec.world = make_corridor_loop_world(options.seed); break;
+    // The trajectory covers at most 1.2 * speed * seconds of road; 80 m more stay in view ahead.
+    case Scene::kStreet: spec.world = make_street_world(options.seed, 1.2 * street_speed * seconds + 80.0); break;
+  }
   if (name == "room-rig3-lowtexture") make_walls_low_texture(&spec.world);
 
   const int64_t start = kSimEpochNs + (options.session2 ? kSession2OffsetNs : 0);
   const uint64_t trajectory_seed = derive_seed(options.seed, options.session2 ? 2 : 1);
-  spec.trajectory = info.scene == Scene::kRoom
-                        ? std::shared_ptr<const SimTrajectory>(
-                              make_room_trajectory(MotionStyle::kHandheld, seconds, trajectory_seed, start))
-                        : std::shared_ptr<const SimTrajectory>(
-                              make_corridor_loop_trajectory(MotionStyle::kHandheld, seconds, trajectory_seed, start,
-                                                                            corridor_lap_seconds(seconds)));
+  if (name == "room-rgbd-kinect") {
+    spec.trajectory = make_room_rpy_trajectory(seconds, trajectory_seed, start);
+  } else if (info.scene == Scene::kRoom) {
+    spec.trajectory = make_room_trajectory(MotionStyle::kHandheld, seconds, trajectory_seed, start);
+  } else if (info.scene == Scene::kCorridor) {
+    spec.trajectory = make_corridor_loop_trajectory(MotionStyle::kHandheld, seconds, trajectory_seed, start,
+                                                    corridor_lap_seconds(seconds));
+  } else {
+    spec.trajectory = make_street_trajectory(seconds, trajectory_seed, start, street_speed);
+  }
 
   spec.rig = scale_rig(info.rig(), options.image_scale);
   spec.imu.rate_hz = options.imu_rate_hz;
   spec.imu.seed = derive_seed(options.seed, options.session2 ? 12 : 11);
   spec.imu_noise.rate_hz = options.imu_rate_hz;
 
-  spec.textures.texels_per_metre = options.texels_per_metre;
+  // Street surfaces are seen from ~5-50 m: a tenth of the room density matches the pixels there.
+  spec.textures.texels_per_metre = options.texels_per_metre * (info.scene == Scene::kStreet ? 0.1 : 1.0);
   spec.textures.image_folder = options.texture_folder;
 
   DegradationSchedule& d = spec.degradations;
@@ -216,6 +271,8 @@ SequenceSpec make_sequence_preset(const std::string& name, const SequenceOptions
     spec.depth_cameras = {0};
     spec.add_depth_noise = true;
     spec.write_tum_layout = true;
+  } else if (name == "room-rgbd-kinect" || name == "room-stereo-rolling-shutter" || name == "street-stereo-10hz") {
+    add_real_sensor_effects(name, start, seconds, &spec);
   }
   return spec;
 }

@@ -11,6 +11,7 @@
 #include "imu/imu_types.h"
 #include "sim/degradation.h"
 #include "sim/depth_noise.h"
+#include "sim/exposure.h"
 #include "sim/imu_simulator.h"
 #include "sim/render.h"
 #include "sim/texture.h"
@@ -27,7 +28,7 @@ constexpr int64_t kSession2OffsetNs = 3600LL * 1000000000LL;
 struct SequenceOptions {
   double seconds = 0.0;          // <= 0: the preset's default
   uint64_t seed = 1;             // world, textures, trajectory, IMU noise, sensor noise
-  double camera_rate_hz = 20.0;
+  double camera_rate_hz = 0.0;   // 0: the preset's rate (20 Hz unless the preset says otherwise)
   double imu_rate_hz = 200.0;
   // Same world (same seed), another trajectory and another light: a second mapping session.
   bool session2 = false;
@@ -52,6 +53,15 @@ struct SequenceSpec {
   std::vector<int> depth_cameras;
   bool add_depth_noise = false;
   DepthNoiseOptions depth_noise;
+  // Depth frames are rendered at the image stamp + depth_time_offset_ns (an unsynchronised depth
+  // sensor, global shutter) but stamped like the image; a fraction depth_drop_probability of the
+  // depth frames (seeded) are all holes (a dropped depth frame). With add_depth_noise, dark
+  // surfaces get holes from the rendered albedo (see DepthNoiseOptions::dark_albedo_level).
+  int64_t depth_time_offset_ns = 0;
+  double depth_drop_probability = 0.0;
+  // Rolling shutter and motion blur of every camera's image (inactive: an instantaneous
+  // global-shutter render at the stamp, as before).
+  ExposureTiming exposure;
   // Also write the TUM RGB-D layout (camera 0 and its depth) into the same folder. The EuRoC
   // layout is primary (it carries the full IMU and every camera); the TUM files are hard links
   // to the same PNGs plus rgb.txt, depth.txt, groundtruth.txt (body poses) and accelerometer.txt.
@@ -65,7 +75,8 @@ struct SequenceSpec {
 };
 
 // room-mono, room-stereo, room-rig3-fisheye, rig5-pinhole, corridor-loop-rig3, room-rgbd,
-// room-rig3-blackout, room-rig3-lighting, room-rig3-occlusion, room-rig3-lowtexture.
+// room-rig3-blackout, room-rig3-lighting, room-rig3-occlusion, room-rig3-lowtexture, and the
+// real-sensor ones: room-rgbd-kinect, room-stereo-rolling-shutter, street-stereo-10hz.
 std::vector<std::string> sequence_preset_names();
 // One line per preset for --list.
 std::string sequence_preset_description(const std::string& name);

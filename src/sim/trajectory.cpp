@@ -348,6 +348,53 @@ class CorridorPath : public PathModel {
   double z0_;
 };
 
+// Hovering near a point: position = centre + sinusoids, base yaw sweeping at a constant rate.
+class HoverPath : public PathModel {
+ public:
+  HoverPath(Eigen::Vector3d centre, double yaw0, double yaw_rate, Sinusoids dx, Sinusoids dy, Sinusoids dz)
+      : centre_(std::move(centre)), yaw0_(yaw0), yaw_rate_(yaw_rate), dx_(std::move(dx)), dy_(std::move(dy)),
+        dz_(std::move(dz)) {}
+  void position(double tau, Jet* x, Jet* y, Jet* z) const override {
+    const Jet wx = dx_.eval(tau), wy = dy_.eval(tau), wz = dz_.eval(tau);
+    *x = {centre_.x() + wx.f, wx.d1, wx.d2, 0.0};
+    *y = {centre_.y() + wy.f, wy.d1, wy.d2, 0.0};
+    *z = {centre_.z() + wz.f, wz.d1, wz.d2, 0.0};
+  }
+  Jet base_yaw(double tau) const override { return {yaw0_ + yaw_rate_ * tau, yaw_rate_, 0.0, 0.0}; }
+
+ private:
+  Eigen::Vector3d centre_;
+  double yaw0_, yaw_rate_;
+  Sinusoids dx_, dy_, dz_;
+};
+
+// Along the street centreline y = A sin(k x) at a constant rate along x, plus a lane wobble.
+class StreetPath : public PathModel {
+ public:
+  StreetPath(double speed, Sinusoids lane, Sinusoids dz) : speed_(speed), lane_(std::move(lane)), dz_(std::move(dz)) {}
+  void position(double tau, Jet* x, Jet* y, Jet* z) const override {
+    *x = {speed_ * tau, speed_, 0.0, 0.0};
+    const Jet road = road_y(tau), lane = lane_.eval(tau), wz = dz_.eval(tau);
+    *y = {road.f + lane.f, road.d1 + lane.d1, road.d2 + lane.d2, road.d3 + lane.d3};
+    *z = {kCameraHeight + wz.f, wz.d1, wz.d2, 0.0};
+  }
+  Jet base_yaw(double tau) const override {
+    const Jet x{speed_ * tau, speed_, 0.0, 0.0};
+    const Jet road = road_y(tau), lane = lane_.eval(tau);
+    return heading_of(x, Jet{road.f + lane.f, road.d1 + lane.d1, road.d2 + lane.d2, road.d3 + lane.d3});
+  }
+
+ private:
+  static constexpr double kCameraHeight = 1.65;  // KITTI's cameras
+  Jet road_y(double tau) const {
+    const double k = 2.0 * kPi / kStreetWavelength, w = k * speed_, a = kStreetAmplitude;
+    const double s = std::sin(w * tau), c = std::cos(w * tau);
+    return {a * s, a * w * c, -a * w * w * s, -a * w * w * w * c};
+  }
+  double speed_;
+  Sinusoids lane_, dz_;
+};
+
 void check_seconds(double seconds, const char* who) {
   if (!(seconds > 0.0) || !std::isfinite(seconds) || seconds > 1e6) {
     throw Error(std::string(who) + ": seconds must be in (0, 1e6], got " +
@@ -470,6 +517,40 @@ std::unique_ptr<SimTrajectory> make_corridor_loop_trajectory(MotionStyle style, 
   auto path = std::make_unique<CorridorPath>(CorridorPath::loop_length() / tau_end, direction,
                                              std::move(dx), std::move(dy), std::move(dz), 1.5);
   return std::make_unique<EulerPathTrajectory>(std::move(path), std::move(wobble), warp, start_ns,
+                                               end_time(start_ns, seconds));
+}
+
+std::unique_ptr<SimTrajectory> make_room_rpy_trajectory(double seconds, uint64_t seed, int64_t start_ns) {
+  check_seconds(seconds, "make_room_rpy_trajectory");
+  std::mt19937_64 rng(derive_seed(seed, 0x52F1u));
+  const Eigen::Vector3d centre(uniform(rng, -0.8, 0.8), uniform(rng, -0.5, 0.5), 1.55);
+  Sinusoids dx = random_sinusoids(rng, 2, 0.05, 0.1, 0.4, 1.2, 0.2);
+  Sinusoids dy = random_sinusoids(rng, 2, 0.05, 0.1, 0.4, 1.2, 0.2);
+  Sinusoids dz = random_sinusoids(rng, 2, 0.03, 0.06, 0.4, 1.2, 0.1);
+  const double sweep = (uniform01(rng) < 0.5 ? 1.0 : -1.0) * uniform(rng, 12.0, 18.0) * kDeg;
+  EulerWobble wobble;
+  wobble.yaw = random_sinusoids(rng, 2, 12 * kDeg, 18 * kDeg, 2.2, 2.8, 30 * kDeg);
+  wobble.pitch = random_sinusoids(rng, 2, 6 * kDeg, 9 * kDeg, 2.5, 3.2, 15 * kDeg);
+  wobble.roll = random_sinusoids(rng, 2, 6 * kDeg, 9 * kDeg, 2.5, 3.2, 15 * kDeg);
+  auto path = std::make_unique<HoverPath>(centre, uniform(rng, -kPi, kPi), sweep, std::move(dx), std::move(dy),
+                                          std::move(dz));
+  return std::make_unique<EulerPathTrajectory>(std::move(path), std::move(wobble), TimeWarp(0.5, 1.0), start_ns,
+                                               end_time(start_ns, seconds));
+}
+
+std::unique_ptr<SimTrajectory> make_street_trajectory(double seconds, uint64_t seed, int64_t start_ns,
+                                                      double speed_mps) {
+  check_seconds(seconds, "make_street_trajectory");
+  if (!(speed_mps > 0.0) || !(speed_mps < 100.0)) throw Error("make_street_trajectory: speed must be in (0, 100) m/s");
+  std::mt19937_64 rng(derive_seed(seed, 0x57E1u));
+  Sinusoids lane = random_sinusoids(rng, 2, 0.1, 0.25, 0.1, 0.3, 0.4);
+  Sinusoids dz = random_sinusoids(rng, 2, 0.005, 0.01, 4.0, 9.0, 0.02);
+  EulerWobble wobble;
+  wobble.yaw = random_sinusoids(rng, 1, 0.1 * kDeg, 0.3 * kDeg, 0.5, 1.5, 0.3 * kDeg);
+  wobble.pitch = random_sinusoids(rng, 2, 0.2 * kDeg, 0.3 * kDeg, 3.0, 8.0, 0.6 * kDeg);
+  wobble.roll = random_sinusoids(rng, 2, 0.2 * kDeg, 0.3 * kDeg, 2.0, 6.0, 0.6 * kDeg);
+  auto path = std::make_unique<StreetPath>(speed_mps, std::move(lane), std::move(dz));
+  return std::make_unique<EulerPathTrajectory>(std::move(path), std::move(wobble), TimeWarp(0.0, 0.0), start_ns,
                                                end_time(start_ns, seconds));
 }
 

@@ -53,4 +53,17 @@ std::unique_ptr<SimTrajectory> make_corridor_loop_trajectory(MotionStyle style, 
                                                              uint64_t seed, int64_t start_ns = 0,
                                                              double lap_seconds = 0.0);
 
+// TUM fr1/rpy-like: the body stays within ~0.35 m of a point near the room centre (1.35-1.75 m
+// high) and turns fast about all three axes: yaw, pitch and roll wobbles of up to 30, 15 and
+// 15 deg with peak rates of about 80, 45 and 45 deg/s (about 100 deg/s together) on a slow yaw
+// sweep of ~15 deg/s round the room. Static for the first 0.5 s, then blended into motion over 1 s.
+std::unique_ptr<SimTrajectory> make_room_rpy_trajectory(double seconds, uint64_t seed, int64_t start_ns = 0);
+
+// Driving (KITTI-like) along make_street_world's centreline from x = 0 at `speed_mps` along x
+// (10-13 m/s along the road for 10 m/s, turning up to ~25 deg/s in the bends), 1.65 m above the
+// road, facing along it, with a lane wobble of up to 0.4 m and suspension pitch and roll of up to
+// 0.6 deg. Moving from the first instant. Covers about 1.15 * speed_mps * seconds of road.
+std::unique_ptr<SimTrajectory> make_street_trajectory(double seconds, uint64_t seed, int64_t start_ns = 0,
+                                                      double speed_mps = 10.0);
+
 }  // namespace geoflow

@@ -267,6 +267,69 @@ World make_corridor_loop_world(uint64_t seed) {
   return world;
 }
 
+World make_street_world(uint64_t seed, double length_m) {
+  if (!(length_m > 0.0) || !(length_m < 1e5)) throw Error("make_street_world: length must be in (0, 1e5) m");
+  World world;
+  std::mt19937_64 rng(derive_seed(seed, 0x57EEu));
+  const double k = 2.0 * M_PI / kStreetWavelength;
+  const double x_begin = -30.0, x_end = length_m;
+  auto centre = [&](double x) -> Eigen::Vector2d { return Eigen::Vector2d(x, kStreetAmplitude * std::sin(k * x)); };
+  auto left_normal = [&](double x) -> Eigen::Vector2d {  // unit normal to the left of the direction of travel
+    const Eigen::Vector2d d(1.0, kStreetAmplitude * k * std::cos(k * x));
+    return Eigen::Vector2d(-d.y(), d.x()) / d.norm();
+  };
+  // Facade points: offset curves sampled finely enough that no piece exceeds 6 m.
+  const int steps = static_cast<int>(std::ceil((x_end - x_begin) / 3.0));
+  std::vector<Eigen::Vector2d> left, right;
+  for (int i = 0; i <= steps; ++i) {
+    const double x = x_begin + (x_end - x_begin) * i / steps;
+    left.push_back(centre(x) + kStreetHalfWidth * left_normal(x));
+    right.push_back(centre(x) - kStreetHalfWidth * left_normal(x));
+  }
+  // Buildings: runs of 2-4 pieces share one height.
+  auto add_facade = [&](const std::vector<Eigen::Vector2d>& pts, bool is_left) {
+    double height = 0.0;
+    int run = 0;
+    for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
+      if (run-- <= 0) {
+        height = uniform(rng, 6.0, 16.0);
+        run = 1 + static_cast<int>(uniform_index(rng, 3));
+      }
+      // Left facade runs with the road (normal u x z points right, to the road); right against.
+      const Eigen::Vector2d a = is_left ? pts[i] : pts[i + 1], b = is_left ? pts[i + 1] : pts[i];
+      add_wall_pieces(&world, a, b, 0.0, height, 1e9, QuadKind::kWall);
+    }
+  };
+  add_facade(left, true);
+  add_facade(right, false);
+  // Ground tiles over the bounding box of the facades.
+  double y_min = 0.0, y_max = 0.0;
+  for (const auto* pts : {&left, &right}) {
+    for (const Eigen::Vector2d& p : *pts) {
+      y_min = std::min(y_min, p.y());
+      y_max = std::max(y_max, p.y());
+    }
+  }
+  const double tile = 20.0;
+  for (double x0 = x_begin; x0 < x_end; x0 += tile) {
+    for (double y0 = y_min; y0 < y_max; y0 += tile) {
+      world.quads.push_back(make_quad(Eigen::Vector3d(x0, y0, 0.0), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
+                                      std::min(tile, x_end - x0), std::min(tile, y_max - y0), 0, QuadKind::kFloor));
+    }
+  }
+  // Boxes by the kerb, alternating sides, every 18-30 m.
+  bool on_left = uniform01(rng) < 0.5;
+  for (double x = x_begin + uniform(rng, 5.0, 15.0); x < x_end - 2.0; x += uniform(rng, 18.0, 30.0)) {
+    const Eigen::Vector2d c = centre(x) + (on_left ? 6.5 : -6.5) * left_normal(x);
+    const double height = uniform(rng, 1.2, 2.2);
+    add_box(&world, Eigen::Vector3d(c.x() - 1.0, c.y() - 1.0, 0.0), Eigen::Vector3d(c.x() + 1.0, c.y() + 1.0, height),
+            0);
+    on_left = !on_left;
+  }
+  assign_texture_seeds(&world, seed);
+  return world;
+}
+
 std::vector<SurfacePoint> sample_surface(const World& world, int count, uint64_t seed) {
   if (count < 0) throw Error("sample_surface: negative count " + std::to_string(count));
   std::vector<SurfacePoint> points;

@@ -79,6 +79,19 @@ constexpr double kCorridorOuterHalfY = 6.0;
 constexpr double kCorridorWidth = 2.5;
 constexpr double kCorridorHeight = 3.0;
 
+// A winding street for driving sequences: the road centreline y = kStreetAmplitude *
+// sin(2 pi x / kStreetWavelength) on the ground z = 0 for x in [-30, length_m]; building
+// facades (vertical quads of 6 m or less along the curve, 6-16 m high, seed-dependent) at
+// kStreetHalfWidth either side of it, facing the road; the ground as 20 x 20 m tiles over the
+// street's bounding box; a few 2 x 2 m boxes (parked vans, kiosks; at most 2.2 m high) with
+// their centres 6.5 m from the centreline. Curvature is at most A (2 pi / L)^2 = 0.044 / m
+// (a 23 m radius), so the facades on the inside of a bend stay clear of each other.
+World make_street_world(uint64_t seed, double length_m);
+
+constexpr double kStreetAmplitude = 16.0;
+constexpr double kStreetWavelength = 120.0;
+constexpr double kStreetHalfWidth = 9.0;
+
 // A point on a world surface and the quad it lies on.
 struct SurfacePoint {
   Eigen::Vector3d point_w;

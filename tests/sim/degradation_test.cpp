@@ -5,7 +5,9 @@
 #include <filesystem>
 
 #include "common/error.h"
+#include "camera/camera_factory.h"
 #include "io/euroc_reader.h"
+#include "sim/rig_presets.h"
 #include "sim/render_sequence.h"
 #include "sim/sequence_presets.h"
 
@@ -137,6 +139,57 @@ TEST(Degradation, LongSequencesBlackOutTenSeconds) {
   const CameraOutage& outage = spec.degradations.outages.at(0);
   EXPECT_EQ(outage.end_ns - outage.start_ns, 10 * kS);
   EXPECT_EQ(outage.start_ns, kSimEpochNs + 25 * kS);
+}
+
+// Auto-exposure: the gain holds between steps and jumps by 15-30 % (up below 1, down above)
+// every period; a rendered view's mean brightness jumps by the same factor.
+TEST(DegradationSchedule, AutoExposureStepsJumpAndHold) {
+  DegradationSchedule d = no_drift();
+  const int64_t start = kSimEpochNs, end = kSimEpochNs + 11 * kS;
+  add_auto_exposure_steps(&d, start, end, 2.0, 0.3, 5);
+  ASSERT_EQ(d.illumination_changes.size(), 5u);  // at 2, 4, 6, 8, 10 s
+  EXPECT_DOUBLE_EQ(d.lighting(0, start + kS).gain, 1.0);
+  double before = 1.0;
+  for (int k = 1; k <= 5; ++k) {
+    const int64_t t = start + 2 * k * kS;
+    EXPECT_DOUBLE_EQ(d.lighting(0, t - 1).gain, before) << k;
+    const double after = d.lighting(0, t).gain;
+    EXPECT_DOUBLE_EQ(d.lighting(2, t + kS).gain, after);  // held, and for every camera
+    const double jump = after / before;
+    EXPECT_TRUE((jump > 1.149 && jump < 1.301) || (jump < 1.0 / 1.149 && jump > 1.0 / 1.301)) << k << ": " << jump;
+    EXPECT_EQ(jump > 1.0, before < 1.0) << k;
+    before = after;
+  }
+  EXPECT_THROW(add_auto_exposure_steps(&d, start, end, 0.0, 0.3, 1), Error);
+  EXPECT_THROW(add_auto_exposure_steps(&d, start, end, 2.0, 1.0, 1), Error);
+
+  const World world = make_room_world(2);
+  TextureOptions texture_options;
+  texture_options.texels_per_metre = 100.0;
+  const SceneTextures textures(world, texture_options);
+  Rig rig;
+  rig.add_camera({"cam0", make_camera_model("pinhole-radtan", 120, 90, {80.0, 80.0, 59.5, 44.5}, {}),
+                  SE3(camera_mount_rotation(0.0, 0.0), Eigen::Vector3d::Zero())});
+  RenderOptions render_options;
+  render_options.sensor_noise_sigma = 0.0;
+  const RigRenderer renderer(world, textures, rig, render_options);
+  const SE3 pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.0, 0.0, 1.5));
+  const int64_t step = start + 2 * kS;
+  const double mean_before = cv::mean(renderer.render(0, pose, d.lighting(0, step - 1), 1).image)[0];
+  const double mean_after = cv::mean(renderer.render(0, pose, d.lighting(0, step), 1).image)[0];
+  EXPECT_NEAR(mean_after / mean_before, d.lighting(0, step).gain / d.lighting(0, step - 1).gain, 0.03);
+}
+
+TEST(DegradationSchedule, RealSensorPresetsStepTheirExposure) {
+  SequenceOptions o;
+  o.seconds = 6.0;
+  for (const char* name : {"room-rgbd-kinect", "room-stereo-rolling-shutter", "street-stereo-10hz"}) {
+    const SequenceSpec spec = make_sequence_preset(name, o);
+    EXPECT_EQ(spec.degradations.illumination_changes.size(), 2u) << name;  // at 2 and 4 s
+    const double g1 = spec.degradations.lighting(0, kSimEpochNs + 2 * kS - 1).gain;
+    const double g2 = spec.degradations.lighting(0, kSimEpochNs + 2 * kS).gain;
+    EXPECT_GT(std::abs(g2 / g1 - 1.0), 0.12) << name;
+  }
 }
 
 }  // namespace

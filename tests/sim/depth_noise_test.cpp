@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include "common/error.h"
 
 namespace geoflow {
@@ -61,6 +64,56 @@ TEST(DepthNoise, HolesAtGrazingAnglesEdgesAndOutOfRange) {
   EXPECT_GT(cv::norm(noisy, apply_depth_noise(depth, cosine, o, 4), cv::NORM_INF), 0.0);
   EXPECT_THROW(apply_depth_noise(cv::Mat(4, 4, CV_8UC1), cv::Mat(), o, 1), Error);
   EXPECT_THROW(apply_depth_noise(depth, cv::Mat(4, 4, CV_32F), o, 1), Error);
+}
+
+// Kinect v1 (Khoshelham & Elberink's quadratic law): the measured std of the noise on a flat
+// wall grows as z^2 (x4 per doubling of z), without the disparity steps and with them.
+TEST(DepthNoise, KinectNoiseStdGrowsWithTheSquareOfTheDepth) {
+  DepthNoiseOptions o = kinect_v1_depth_noise();
+  EXPECT_NEAR(depth_noise_sigma(o, 2.0), 1.425e-3 * 4.0, 1e-12);
+  for (double steps : {0.0, 8.0}) {
+    o.subpixel_steps = steps;
+    double previous = 0.0;
+    for (double z : {1.0, 2.0, 4.0}) {
+      const cv::Mat depth(300, 300, CV_32F, cv::Scalar(z));
+      const cv::Mat noisy = apply_depth_noise(depth, cv::Mat(), o, 11);
+      const cv::Mat valid = noisy > 0;
+      cv::Scalar mean, stddev;
+      cv::meanStdDev(noisy, mean, stddev, valid);
+      // Quantisation adds the variance of the depth step (z^2 / (f b * steps))^2 / 12.
+      const double step = steps > 0.0 ? z * z / (o.focal_baseline_px_m * steps) : 0.0;
+      const double expected = std::sqrt(std::pow(1.425e-3 * z * z, 2) + step * step / 12.0);
+      std::printf("steps %.0f z %.0f m: std %.5f m, model %.5f m, mean error %.5f m\n", steps, z, stddev[0], expected,
+                  mean[0] - z);
+      EXPECT_NEAR(stddev[0], expected, 0.06 * expected) << "z " << z;
+      EXPECT_NEAR(mean[0], z, 0.01 * expected + 3.0 * expected / 300.0) << "z " << z;
+      if (steps == 0.0 && previous > 0.0) {
+        EXPECT_NEAR(stddev[0] / previous, 4.0, 0.25);
+      }
+      previous = stddev[0];
+    }
+  }
+}
+
+TEST(DepthNoise, KinectHolesAtDiscontinuitiesOnDarkSurfacesAndBeyondRange) {
+  const DepthNoiseOptions o = kinect_v1_depth_noise();
+  cv::Mat depth(120, 120, CV_32F, cv::Scalar(1.5));
+  depth(cv::Rect(60, 0, 60, 120)).setTo(3.0);   // a discontinuity at column 60
+  depth(cv::Rect(0, 110, 120, 10)).setTo(6.0);  // beyond the 4.5 m range
+  cv::Mat albedo(120, 120, CV_8UC1, cv::Scalar(150));
+  albedo(cv::Rect(10, 10, 30, 30)).setTo(20);  // a dark patch
+  const cv::Mat noisy = apply_depth_noise(depth, cv::Mat(), o, 5, albedo);
+  const int dark_valid = cv::countNonZero(noisy(cv::Rect(10, 10, 30, 30)));
+  EXPECT_GT(dark_valid, 45);  // 10 % of 900 kept
+  EXPECT_LT(dark_valid, 140);
+  EXPECT_EQ(cv::countNonZero(noisy(cv::Rect(0, 110, 120, 10))), 0);
+  const int edge_valid = cv::countNonZero(noisy(cv::Rect(59, 10, 2, 90)));
+  EXPECT_GT(edge_valid, 18);  // 20 % of 180 kept
+  EXPECT_LT(edge_valid, 55);
+  EXPECT_GT(cv::countNonZero(noisy(cv::Rect(70, 10, 40, 90))), 3595);  // bright, flat, in range: kept
+  // Without an albedo image the dark patch keeps its depth; a wrong albedo type is an error.
+  EXPECT_GT(cv::countNonZero(apply_depth_noise(depth, cv::Mat(), o, 5)(cv::Rect(10, 10, 30, 30))), 895);
+  EXPECT_THROW(apply_depth_noise(depth, cv::Mat(), o, 5, cv::Mat(120, 120, CV_32F)), Error);
 }
 
 }  // namespace

@@ -31,7 +31,7 @@ TEST(SequencePresets, UnknownPresetListsTheValidNames) {
   }
   EXPECT_THROW(sequence_preset_description("nope"), Error);
   SequenceOptions bad;
-  bad.camera_rate_hz = 0.0;
+  bad.camera_rate_hz = -1.0;
   EXPECT_THROW(make_sequence_preset("room-mono", bad), Error);
   bad = SequenceOptions();
   bad.image_scale = -1.0;

@@ -27,6 +27,8 @@ std::vector<Case> all_cases(uint64_t seed) {
       {"corridor handheld", make_corridor_loop_trajectory(MotionStyle::kHandheld, 80.0, seed)});
   cases.push_back({"corridor aggressive",
                    make_corridor_loop_trajectory(MotionStyle::kAggressive, 40.0, seed)});
+  cases.push_back({"room rpy", make_room_rpy_trajectory(10.0, seed)});
+  cases.push_back({"street", make_street_trajectory(20.0, seed)});
   return cases;
 }
 
@@ -213,6 +215,71 @@ TEST(TrajectoryTest, RejectsBadDurations) {
   const auto t = make_room_trajectory(MotionStyle::kHandheld, 12.5, 1, 1403636579763555584);
   EXPECT_EQ(t->end_ns() - t->start_ns(), 12500000000);
   EXPECT_DOUBLE_EQ(t->duration_s(), 12.5);
+}
+
+// TUM fr1/rpy-like: fast turns (peak ~100 deg/s) while the position stays within ~0.35 m.
+TEST(TrajectoryTest, RoomRpyTurnsFastNearOnePoint) {
+  for (uint64_t seed : {1ull, 2ull, 3ull}) {
+    const auto traj = make_room_rpy_trajectory(20.0, seed);
+    EXPECT_EQ(traj->at(kSecond / 4).omega_b.norm(), 0.0);  // static start
+    const Eigen::Vector3d p0 = traj->at(0).T_w_b.translation();
+    double max_rate = 0.0, max_offset = 0.0;
+    for (int64_t t = 0; t <= traj->end_ns(); t += kSecond / 100) {
+      const BodyState s = traj->at(t);
+      max_rate = std::max(max_rate, s.omega_b.norm());
+      max_offset = std::max(max_offset, (s.T_w_b.translation() - p0).norm());
+      EXPECT_GT(s.T_w_b.translation().z(), 1.3);
+      EXPECT_LT(s.T_w_b.translation().z(), 1.8);
+    }
+    const double deg = 180.0 / M_PI;
+    EXPECT_GT(max_rate * deg, 70.0) << seed;
+    EXPECT_LT(max_rate * deg, 130.0) << seed;
+    EXPECT_LT(max_offset, 0.7) << seed;
+  }
+}
+
+// Driving: 10-13 m/s along the street centreline, turning up to a few deg per 10 Hz frame,
+// facing along the road and well inside the facades.
+TEST(TrajectoryTest, StreetDrivesAlongTheRoadTurningAFewDegreesPerFrame) {
+  const auto traj = make_street_trajectory(30.0, 1);
+  double max_turn_deg = 0.0, min_speed = 1e9, max_speed = 0.0;
+  for (int64_t t = 0; t + kSecond / 10 <= traj->end_ns(); t += kSecond / 10) {
+    const BodyState s = traj->at(t), next = traj->at(t + kSecond / 10);
+    const Eigen::Vector3d p = s.T_w_b.translation();
+    const double road_y = kStreetAmplitude * std::sin(2.0 * M_PI * p.x() / kStreetWavelength);
+    EXPECT_LT(std::abs(p.y() - road_y), 0.5) << t;
+    EXPECT_NEAR(p.z(), 1.65, 0.05);
+    const Eigen::Vector3d forward = s.T_w_b.rotation().col(0);
+    EXPECT_GT(forward.dot(s.v_w.normalized()), std::cos(2.0 * M_PI / 180.0)) << t;
+    min_speed = std::min(min_speed, s.v_w.norm());
+    max_speed = std::max(max_speed, s.v_w.norm());
+    const Eigen::Matrix3d dR = s.T_w_b.rotation().transpose() * next.T_w_b.rotation();
+    max_turn_deg = std::max(max_turn_deg, so3_log(dR).norm() * 180.0 / M_PI);
+  }
+  EXPECT_GT(min_speed, 9.9);
+  EXPECT_LT(max_speed, 13.5);
+  EXPECT_GT(max_turn_deg, 1.8);
+  EXPECT_LT(max_turn_deg, 3.0);
+  // The world's facades face the road and the trajectory stays > 8 m from them.
+  const World world = make_street_world(1, 400.0);
+  int facades = 0;
+  for (const TexturedQuad& q : world.quads) {
+    if (q.kind != QuadKind::kWall) continue;
+    ++facades;
+    const double x = q.origin.x() + 0.5 * q.size_u * q.axis_u.x();
+    const double road_y = kStreetAmplitude * std::sin(2.0 * M_PI * x / kStreetWavelength);
+    const Eigen::Vector3d centre = q.point_at(0.5 * q.size_u, 0.0);
+    EXPECT_GT(q.normal().dot(Eigen::Vector3d(x, road_y, 0.0) - centre), 0.0);
+  }
+  EXPECT_GT(facades, 200);
+  for (int64_t t = 0; t <= traj->end_ns(); t += kSecond / 2) {
+    const Eigen::Vector3d p = traj->at(t).T_w_b.translation();
+    RayHit hit;
+    for (const Eigen::Vector3d& dir : {Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, -1, 0)}) {
+      ASSERT_TRUE(world.intersect(Eigen::Vector3d(p.x(), p.y(), 3.0), dir, &hit)) << t;  // above the boxes
+      EXPECT_GT(hit.distance, 8.0) << t;
+    }
+  }
 }
 
 }  // namespace
