@@ -162,5 +162,45 @@ TEST(Preview, ContactSheetHasOneTilePerCameraAndFrame) {
   EXPECT_EQ(d.at<uint8_t>(0, 2), 40);
 }
 
+// The real-sensor presets: their own camera rates (unless asked otherwise), readout times that
+// do not depend on the image scale, Kinect depth timing, and the KITTI-like rig.
+TEST(SequencePresets, RealSensorPresetsTimingDepthAndRig) {
+  SequenceOptions o;
+  o.seconds = 3.0;
+  o.image_scale = 0.5;
+  const SequenceSpec kinect = make_sequence_preset("room-rgbd-kinect", o);
+  EXPECT_EQ(kinect.camera_rate_hz, 30.0);
+  EXPECT_EQ(kinect.frame_times_ns().size(), 91u);
+  EXPECT_NEAR(kinect.exposure.line_delay_s * kinect.rig.model(0).height(), 0.030, 1e-12);
+  EXPECT_TRUE(kinect.exposure.active());
+  EXPECT_EQ(kinect.depth_cameras, std::vector<int>{0});
+  EXPECT_EQ(kinect.depth_time_offset_ns, 8000000);
+  EXPECT_DOUBLE_EQ(kinect.depth_drop_probability, 0.02);
+  EXPECT_DOUBLE_EQ(kinect.depth_noise.sigma_quadratic, 1.425e-3);
+  EXPECT_GT(kinect.depth_noise.dark_albedo_level, 0.0);
+  EXPECT_TRUE(kinect.write_tum_layout);
+
+  const SequenceSpec rolling = make_sequence_preset("room-stereo-rolling-shutter", o);
+  EXPECT_EQ(rolling.camera_rate_hz, 20.0);
+  EXPECT_NEAR(rolling.exposure.line_delay_s * rolling.rig.model(0).height(), 0.020, 1e-12);
+  EXPECT_EQ(rolling.rig.size(), 2u);
+
+  const SequenceSpec street = make_sequence_preset("street-stereo-10hz", o);
+  EXPECT_EQ(street.camera_rate_hz, 10.0);
+  EXPECT_EQ(street.frame_times_ns().size(), 31u);
+  EXPECT_FALSE(street.exposure.active());  // global shutter
+  ASSERT_EQ(street.rig.size(), 2u);
+  EXPECT_EQ(street.rig.model(0).width(), 621);
+  EXPECT_EQ(street.rig.model(0).height(), 188);
+  EXPECT_NEAR((street.rig.T_b_c(0).translation() - street.rig.T_b_c(1).translation()).norm(), 0.54, 1e-12);
+  EXPECT_NEAR(street.textures.texels_per_metre, 40.0, 1e-12);
+  // An explicit rate wins over the preset's; a negative one is an error.
+  o.camera_rate_hz = 15.0;
+  EXPECT_EQ(make_sequence_preset("street-stereo-10hz", o).camera_rate_hz, 15.0);
+  EXPECT_EQ(make_sequence_preset("room-mono", o).camera_rate_hz, 15.0);
+  o.camera_rate_hz = -1.0;
+  EXPECT_THROW(make_sequence_preset("street-stereo-10hz", o), Error);
+}
+
 }  // namespace
 }  // namespace geoflow
