@@ -94,6 +94,34 @@ TEST(RealSensorSim, KinectRgbdFromTheTumLayoutWithoutImu) {
   EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.12);
 }
 
+// The whole 30 s preset (half resolution) fails today; the thresholds are the issue's ("a few
+// cm" for rooms). Measured on the branch base: RGB-D-inertial ATE 1.86 m: the estimated speed
+// runs away from ~14 s (0.2 -> 1.0 m/s against a true 0.1 m/s), tracking is lost at 19.1 s
+// (32 frames lost, 1 tracking loss, a second map); the IMU initialisation found an accelerometer
+// bias of 0.31 m/s^2 (true 0.05). From the TUM files without IMU: no loss, ATE 12.3 cm, rotation
+// RMSE 13 deg. The same trajectory without the sensor effects: 3.50 cm and 1.69 cm, no loss.
+// Reproduce: build/src/system/test_system --gtest_also_run_disabled_tests
+//   --gtest_filter='RealSensorSim.DISABLED_Kinect*' (renders 30 s once, ~80 s on 2 cores).
+TEST(RealSensorSim, DISABLED_KinectRgbdFastTurns30s) {
+  PipelineRunOptions o;
+  o.config_file = "sim_room_rgbd.yaml";
+  const PipelineRun r = run_logged(half_resolution_sequence("room-rgbd-kinect", 30), o);
+  EXPECT_EQ(r.mode, "rgbd-inertial");
+  expect_tracked_throughout(r);
+  ASSERT_TRUE(r.report);
+  EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.05);
+}
+
+TEST(RealSensorSim, DISABLED_KinectRgbdFromTheTumLayoutWithoutImu30s) {
+  PipelineRunOptions o;
+  o.format = "tum";
+  const PipelineRun r = run_logged(half_resolution_sequence("room-rgbd-kinect", 30), o);
+  EXPECT_EQ(r.mode, "rgbd");
+  expect_tracked_throughout(r);
+  ASSERT_TRUE(r.report);
+  EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.05);
+}
+
 // Walking with rolling shutters (20 ms readout), 8 ms blur and exposure steps, stereo-inertial.
 // Measured: 0.43 cm.
 TEST(RealSensorSim, RollingShutterStereoInertial) {
