@@ -100,6 +100,8 @@ TEST(RealSensorSim, KinectRgbdFromTheTumLayoutWithoutImu) {
 // (32 frames lost, 1 tracking loss, a second map); the IMU initialisation found an accelerometer
 // bias of 0.31 m/s^2 (true 0.05). From the TUM files without IMU: no loss, ATE 12.3 cm, rotation
 // RMSE 13 deg. The same trajectory without the sensor effects: 3.50 cm and 1.69 cm, no loss.
+// Main's tracker at 7d23b73 (local-map re-search) on the same files: 6.0 cm without a loss, and
+// 11.4 cm.
 // Reproduce: build/src/system/test_system --gtest_also_run_disabled_tests
 //   --gtest_filter='RealSensorSim.DISABLED_Kinect*' (renders 30 s once, ~80 s on 2 cores).
 TEST(RealSensorSim, DISABLED_KinectRgbdFastTurns30s) {
