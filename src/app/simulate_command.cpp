@@ -18,7 +18,8 @@ struct SimulateArguments {
   std::string out_dir;
   double seconds = 0.0;
   uint64_t seed = 1;
-  double rate_hz = 0.0;  // 0: the preset's rate
+  double rate_hz = 0.0;  // used when rate_given; otherwise the preset's rate
+  bool rate_given = false;
   double imu_rate_hz = 200.0;
   bool session2 = false;
   std::string textures;
@@ -34,7 +35,7 @@ struct SimulateArguments {
 void list_presets() {
   std::printf("presets (geoflow simulate --preset NAME --out DIR):\n");
   for (const std::string& name : sequence_preset_names()) {
-    std::printf("  %-22s %s\n", name.c_str(), sequence_preset_description(name).c_str());
+    std::printf("  %-28s %s\n", name.c_str(), sequence_preset_description(name).c_str());
   }
   std::printf("  --session2 on any preset: same world, another trajectory and lighting, 1 h later\n");
 }
@@ -47,8 +48,8 @@ void run_simulate(const SimulateArguments& args) {
   if (args.preset.empty()) throw Error("simulate: --preset is required (see --list)");
   if (args.out_dir.empty()) throw Error("simulate: --out is required");
   if (args.seconds < 0.0 || args.seconds > 3600.0) throw Error("simulate: --seconds must be in [0, 3600]");
-  if (!(args.rate_hz >= 0.0) || args.rate_hz > 1000.0) {
-    throw Error("simulate: --rate must be in (0, 1000] Hz, or 0 for the preset's rate");
+  if (args.rate_given && (!(args.rate_hz > 0.0) || args.rate_hz > 1000.0)) {
+    throw Error("simulate: --rate must be in (0, 1000] Hz");
   }
   if (args.threads < 0) throw Error("simulate: --threads must be >= 0");
   if (args.preview_frames < 1 || args.preview_frames > 50) throw Error("simulate: --preview-frames must be in [1, 50]");
@@ -56,7 +57,7 @@ void run_simulate(const SimulateArguments& args) {
   SequenceOptions options;
   options.seconds = args.seconds;
   options.seed = args.seed;
-  options.camera_rate_hz = args.rate_hz;
+  options.camera_rate_hz = args.rate_given ? args.rate_hz : 0.0;  // 0: the preset's
   options.imu_rate_hz = args.imu_rate_hz;
   options.session2 = args.session2;
   options.texture_folder = args.textures;
@@ -109,8 +110,8 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--out", args->out_dir, "output folder (created; an earlier simulation there is replaced)");
   cmd->add_option("--seconds", args->seconds, "duration in seconds (0 = the preset's default)")->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of world, trajectory, noise")->capture_default_str();
-  cmd->add_option("--rate", args->rate_hz, "camera rate in Hz (0: the preset's, 20 Hz unless --list says otherwise)")
-      ->capture_default_str();
+  CLI::Option* rate =
+      cmd->add_option("--rate", args->rate_hz, "camera rate in Hz (default: the preset's, see --list)");
   cmd->add_option("--imu-rate", args->imu_rate_hz, "IMU rate in Hz")->capture_default_str();
   cmd->add_flag("--session2", args->session2, "second session: same world, other trajectory and lighting");
   cmd->add_option("--textures", args->textures, "folder of images to texture the surfaces with");
@@ -122,7 +123,10 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--texels-per-metre", args->texels_per_metre, "texture resolution")->capture_default_str();
   cmd->add_flag("--no-depth-noise", args->no_depth_noise, "write exact depth (no RGB-D noise model)");
   cmd->add_flag("--list", args->list, "list the presets and exit");
-  cmd->callback([args]() { run_simulate(*args); });
+  cmd->callback([args, rate]() {
+    args->rate_given = rate->count() > 0;
+    run_simulate(*args);
+  });
 }
 
 }  // namespace geoflow::app
