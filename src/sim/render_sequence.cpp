@@ -87,11 +87,11 @@ void write_record(const fs::path& dir, const std::string& text) {
   if (!out) throw Error("simulate: cannot write " + (dir / kMarker).string());
 }
 
-// The depth image of camera k for the frame stamped t: rendered at t + the depth offset from one
-// pose (global shutter), all holes for a dropped frame, and with noise the surface's albedo (the
-// gray render with a neutral response and no sensor noise) decides the dark-surface holes.
+}  // namespace
+
 cv::Mat render_sensor_depth(const SequenceSpec& spec, const RigRenderer& renderer, std::size_t k, int64_t t,
                             DepthKind kind, uint64_t noise_seed) {
+  if (!spec.trajectory) throw Error("render_sensor_depth: the sequence has no trajectory");
   const int64_t t_depth = t + spec.depth_time_offset_ns;
   std::mt19937_64 drop_rng(derive_seed(noise_seed, 0xD0));
   const bool dropped = uniform01(drop_rng) < spec.depth_drop_probability;
@@ -104,8 +104,6 @@ cv::Mat render_sensor_depth(const SequenceSpec& spec, const RigRenderer& rendere
   return apply_depth_noise(view.depth_m, view.incidence_cos, spec.depth_noise, derive_seed(noise_seed, 0xD),
                            view.image);
 }
-
-}  // namespace
 
 std::vector<GroundTruthState> ground_truth_states(const SimTrajectory& trajectory, const SimulatedImu& imu) {
   std::vector<GroundTruthState> states;

@@ -10,6 +10,7 @@
 
 #include "io/trajectory.h"
 #include "sim/imu_simulator.h"
+#include "sim/render.h"
 #include "sim/sequence_presets.h"
 
 namespace geoflow {
@@ -53,6 +54,14 @@ struct SequenceReport {
 // (recognised by its simulation.txt), whose files are replaced; anything else throws Error.
 SequenceReport render_sequence(const SequenceSpec& spec, const std::string& out_dir,
                                const RenderSequenceOptions& options = RenderSequenceOptions());
+
+// The depth image of camera k for the frame stamped t on the real-sensor path: rendered at
+// t + spec.depth_time_offset_ns from one pose (global shutter), all holes (zeros) for a dropped
+// frame (probability spec.depth_drop_probability, drawn from noise_seed), and with
+// spec.add_depth_noise the noise model, whose dark-surface holes follow the albedo (the gray
+// render with a neutral response and no sensor noise).
+cv::Mat render_sensor_depth(const SequenceSpec& spec, const RigRenderer& renderer, std::size_t k, int64_t t,
+                            DepthKind kind, uint64_t noise_seed);
 
 // Ground-truth states at the IMU sample times: trajectory pose and velocity with the true biases.
 std::vector<GroundTruthState> ground_truth_states(const SimTrajectory& trajectory, const SimulatedImu& imu);
