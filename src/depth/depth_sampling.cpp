@@ -14,14 +14,27 @@ float sample_valid_depth(const cv::Mat& depth, const Eigen::Vector2f& uv, const 
   const float d = depth.at<float>(static_cast<int>(v), static_cast<int>(u));
   if (!std::isfinite(d) || d < validity.min_depth_m || d > validity.max_depth_m) return 0.0f;
   const int r = validity.edge_radius_px;
-  const float step = static_cast<float>(validity.max_relative_step) * d;
   for (long y = v - r; y <= v + r; ++y) {
     if (y < 0 || y >= depth.rows) continue;
     const float* row = depth.ptr<float>(static_cast<int>(y));
     for (long x = u - r; x <= u + r; ++x) {
       if (x < 0 || x >= depth.cols) continue;
-      const float n = row[x];
-      if (!std::isfinite(n) || n <= 0.0f || std::abs(n - d) > step) return 0.0f;
+      if (!std::isfinite(row[x]) || row[x] <= 0.0f) return 0.0f;  // a hole beside it
+    }
+  }
+  const auto at = [&](long x, long y, double* inverse) {
+    if (x < 0 || y < 0 || x >= depth.cols || y >= depth.rows) return false;
+    *inverse = 1.0 / static_cast<double>(depth.at<float>(static_cast<int>(y), static_cast<int>(x)));
+    return true;
+  };
+  const double c = 1.0 / static_cast<double>(d);
+  const double tolerance = validity.max_relative_step * c;
+  constexpr long kDirections[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+  for (const auto& dir : kDirections) {
+    for (long s = 1; s <= r; ++s) {
+      double a = 0.0, b = 0.0;
+      if (!at(u - s * dir[0], v - s * dir[1], &a) || !at(u + s * dir[0], v + s * dir[1], &b)) continue;
+      if (std::abs(a + b - 2.0 * c) > tolerance) return 0.0f;
     }
   }
   return d;

@@ -14,10 +14,16 @@ struct DepthValidity {
   double max_depth_m = 8.0;
   // Neighbourhood (2 r + 1 square) that must be free of holes and of depth edges: structured
   // light measures nothing beside an occluding edge and interpolates across it, so a keypoint
-  // there (corners sit on edges) gets a depth of neither surface.
-  int edge_radius_px = 2;
-  // A neighbour differing from the centre by more than this share of the centre's depth marks
-  // a depth edge (surfaces seen at a grazing angle are refused too: their depth is as uncertain).
+  // there (corners sit on edges) gets a depth of neither surface. 0 (the default): only the
+  // pixel itself must hold a measurement. Measured with 2: TUM fr1/rpy first 10 s, seeds 0/1/2,
+  // ATE 5.8 / 5.9 / 4.6 cm against 4.1 / 4.3 / 5.0 cm with 0; simulated room-rgbd 0.90 against
+  // 0.79 cm (room-rgbd-inertial 0.54 against 0.73 cm): the points it removes carried more than
+  // their wrong depths cost, which motion-only and local BA down-weight as outliers anyway.
+  int edge_radius_px = 0;
+  // A depth edge: along a row, a column or a diagonal through the pixel, the inverse depth at
+  // +-1 .. +-r departs from a straight line through the centre by more than this share of the
+  // centre's inverse depth. A plane's inverse depth is linear in the pixel coordinates, so slanted
+  // surfaces (a floor seen at a grazing angle) pass and only discontinuities fail.
   double max_relative_step = 0.05;
 };
 

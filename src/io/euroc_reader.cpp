@@ -8,22 +8,13 @@
 
 #include "common/error.h"
 #include "io/euroc_csv.h"
+#include "io/file_checks.h"
 #include "io/stream_sync.h"
 
 namespace geoflow {
 namespace {
 
 namespace fs = std::filesystem;
-
-bool is_file(const fs::path& p) {
-  std::error_code ec;
-  return fs::is_regular_file(p, ec);
-}
-
-bool is_dir(const fs::path& p) {
-  std::error_code ec;
-  return fs::is_directory(p, ec);
-}
 
 std::string ms_text(int64_t ns) {
   char buffer[32];

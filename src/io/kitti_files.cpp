@@ -9,17 +9,13 @@
 
 #include "common/error.h"
 #include "io/calibration.h"
+#include "io/file_checks.h"
 #include "io/text_table.h"
 
 namespace geoflow {
 namespace {
 
 namespace fs = std::filesystem;
-
-bool is_file(const fs::path& p) {
-  std::error_code ec;
-  return fs::is_regular_file(p, ec);
-}
 
 // The folder itself for "a/b/" as for "a/b", made absolute so that ".." climbs real folders.
 fs::path normal_dir(const std::string& dir) {

@@ -8,16 +8,12 @@
 
 #include "camera/camera_factory.h"
 #include "common/error.h"
+#include "io/file_checks.h"
 
 namespace geoflow {
 namespace {
 
 namespace fs = std::filesystem;
-
-bool is_file(const fs::path& p) {
-  std::error_code ec;
-  return fs::is_regular_file(p, ec);
-}
 
 std::string frame_name(std::size_t i) {
   char name[32];

@@ -8,6 +8,7 @@
 
 #include "camera/camera_factory.h"
 #include "common/error.h"
+#include "io/file_checks.h"
 #include "io/stream_sync.h"
 #include "io/text_table.h"
 
@@ -15,11 +16,6 @@ namespace geoflow {
 namespace {
 
 namespace fs = std::filesystem;
-
-bool is_file(const fs::path& p) {
-  std::error_code ec;
-  return fs::is_regular_file(p, ec);
-}
 
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });

@@ -60,7 +60,9 @@ Triangulator::Triangulator(std::shared_ptr<const Rig> rig, const FeatureFrontend
         overlapping_pairs_.emplace_back(static_cast<int>(i), static_cast<int>(j));
         const Eigen::Matrix3d R_ci_cj = rig_->T_ci_cj(i, j).rotation();
         const double axis_angle_deg = std::acos(std::clamp(R_ci_cj(2, 2), -1.0, 1.0)) / kDegToRad;
-        pair_views_.push_back(axis_angle_deg > options_.rotated_view_min_axis_angle_deg
+        const bool pinholes = rig_->model(i).type_name() == "pinhole-radtan" &&
+                              rig_->model(j).type_name() == "pinhole-radtan";
+        pair_views_.push_back(pinholes && axis_angle_deg > options_.rotated_view_min_axis_angle_deg
                                   ? std::make_shared<const RotatedView>(rig_->model(i), rig_->model(j), R_ci_cj)
                                   : nullptr);
       }

@@ -27,8 +27,11 @@ struct TriangulatorOptions {
   double epipolar_threshold_deg = 0.5;
   double max_descriptor_distance = 0.0;
   double descriptor_ratio = 0.8;
-  // Pairs whose optical axes are further apart than this match camera j's keypoints described
-  // on its image warped into camera i's geometry (RotatedView), when the images are given.
+  // Pinhole pairs whose optical axes are further apart than this match camera j's keypoints
+  // described on its image warped into camera i's geometry (RotatedView), when the images are
+  // given. Not fisheye pairs: on corridor-loop-rig3 (three fisheyes) the start at rest it gave
+  // made the lap without loop closure 0.31 m instead of 0.14 m (scale 0.972 against 0.993: the
+  // few edge points fixed a metric scale the IMU then kept).
   double rotated_view_min_axis_angle_deg = 30.0;
   // On those pairs, camera i's keypoints that found no match are searched along their
   // epipolar curve in camera j's warped image (RotatedView::search_range): a point observed by

@@ -16,10 +16,19 @@ TEST(DepthSampling, AFlatSurfaceGivesItsDepth) {
   EXPECT_FLOAT_EQ(sample_valid_depth(flat(1.5f), {30.2f, 20.7f}, DepthValidity()), 1.5f);
 }
 
+TEST(DepthSampling, ByDefaultOnlyThePixelItselfMustHoldAMeasurement) {
+  cv::Mat d = flat(2.0f);
+  d.at<float>(20, 31) = 0.0f;
+  d.colRange(33, 64).setTo(1.0f);
+  EXPECT_FLOAT_EQ(sample_valid_depth(d, {30.0f, 20.0f}, DepthValidity()), 2.0f);
+  EXPECT_EQ(sample_valid_depth(d, {31.0f, 20.0f}, DepthValidity()), 0.0f);
+}
+
 TEST(DepthSampling, HolesEdgesRangeAndTheBorderGiveNoDepth) {
   DepthValidity v;
   v.min_depth_m = 0.5;
   v.max_depth_m = 4.0;
+  v.edge_radius_px = 2;
   cv::Mat d = flat(2.0f);
   d.at<float>(20, 32) = 0.0f;  // a hole two pixels from (30, 20)
   EXPECT_EQ(sample_valid_depth(d, {30.0f, 20.0f}, v), 0.0f);
@@ -29,12 +38,18 @@ TEST(DepthSampling, HolesEdgesRangeAndTheBorderGiveNoDepth) {
   EXPECT_EQ(sample_valid_depth(edge, {39.0f, 20.0f}, v), 0.0f);
   EXPECT_EQ(sample_valid_depth(edge, {41.0f, 20.0f}, v), 0.0f);
   EXPECT_FLOAT_EQ(sample_valid_depth(edge, {44.0f, 20.0f}, v), 1.0f);
-  cv::Mat slope = flat(2.0f);  // 2 % per pixel at column 10: within 5 % over two pixels, not three
-  for (int c = 0; c < slope.cols; ++c) slope.col(c).setTo(2.0f + 0.05f * c);
-  EXPECT_GT(sample_valid_depth(slope, {10.0f, 20.0f}, v), 0.0f);
+  // A slanted plane (inverse depth linear in u), 4 % deeper per pixel, is not an edge.
+  cv::Mat slope = flat(2.0f);
+  for (int c = 0; c < slope.cols; ++c) slope.col(c).setTo(static_cast<float>(1.0 / (0.8 - 0.01 * c)));
+  EXPECT_NEAR(sample_valid_depth(slope, {10.0f, 20.0f}, v), 1.0 / 0.7, 1e-5);
   v.edge_radius_px = 3;
-  EXPECT_EQ(sample_valid_depth(slope, {10.0f, 20.0f}, v), 0.0f);
+  EXPECT_GT(sample_valid_depth(slope, {10.0f, 20.0f}, v), 0.0f);
   v.edge_radius_px = 2;
+  // A step of 6 % of the depth is an edge.
+  cv::Mat step = flat(2.0f);
+  step.colRange(32, 64).setTo(2.12f);
+  EXPECT_EQ(sample_valid_depth(step, {31.0f, 20.0f}, v), 0.0f);
+  EXPECT_FLOAT_EQ(sample_valid_depth(step, {28.0f, 20.0f}, v), 2.0f);
   EXPECT_EQ(sample_valid_depth(flat(4.5f), {30.0f, 20.0f}, v), 0.0f);
   EXPECT_EQ(sample_valid_depth(flat(0.3f), {30.0f, 20.0f}, v), 0.0f);
   EXPECT_EQ(sample_valid_depth(flat(2.0f), {-1.0f, 20.0f}, v), 0.0f);
