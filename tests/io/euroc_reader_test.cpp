@@ -368,18 +368,7 @@ class EurocReaderErrors : public ::testing::Test {
     return mav0("cam" + std::to_string(k) + "/data/" + std::to_string(fake_.camera_t[static_cast<std::size_t>(k)][static_cast<std::size_t>(i)]) + ".png");
   }
   void replace_line(const std::string& file, int line_number, const std::string& text) {
-    std::string all = test::read_file(file);
-    std::vector<std::string> lines;
-    std::size_t start = 0;
-    while (start < all.size()) {
-      const std::size_t end = all.find('\n', start);
-      lines.push_back(all.substr(start, end - start));
-      start = end == std::string::npos ? all.size() : end + 1;
-    }
-    lines[static_cast<std::size_t>(line_number - 1)] = text;
-    std::string out;
-    for (const auto& l : lines) out += l + "\n";
-    write_file(file, out);
+    test::replace_line(file, line_number, text);
   }
 
   TempDir dir_;

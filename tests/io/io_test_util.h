@@ -59,6 +59,22 @@ inline std::string read_file(const fs::path& path) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
+// Replaces line `line_number` (1-based) of a text file; every line ends in '\n' afterwards.
+inline void replace_line(const fs::path& file, int line_number, const std::string& text) {
+  const std::string all = read_file(file);
+  std::vector<std::string> lines;
+  std::size_t start = 0;
+  while (start < all.size()) {
+    const std::size_t end = all.find('\n', start);
+    lines.push_back(all.substr(start, end - start));
+    start = end == std::string::npos ? all.size() : end + 1;
+  }
+  lines.at(static_cast<std::size_t>(line_number - 1)) = text;
+  std::string out;
+  for (const std::string& l : lines) out += l + "\n";
+  write_file(file, out);
+}
+
 // Runs f and returns the InputError it throws (the test fails when it throws nothing or another
 // type).
 template <class F>

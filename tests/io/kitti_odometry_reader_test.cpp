@@ -93,21 +93,6 @@ FakeKitti make_fake_kitti(const fs::path& root, int num_frames = 5, bool with_po
   return fake;
 }
 
-void replace_line(const fs::path& file, int line_index, const std::string& text) {
-  std::string all = test::read_file(file);
-  std::vector<std::string> lines;
-  std::size_t start = 0;
-  while (start < all.size()) {
-    const std::size_t end = all.find('\n', start);
-    lines.push_back(all.substr(start, end - start));
-    start = end == std::string::npos ? all.size() : end + 1;
-  }
-  lines.at(static_cast<std::size_t>(line_index)) = text;
-  std::string out;
-  for (const std::string& l : lines) out += l + "\n";
-  write_file(file, out);
-}
-
 // The InputError the reader throws on the sequence, with its message checked.
 void expect_reader_error(const FakeKitti& fake, const fs::path& file, int line, const std::string& part) {
   const InputError e = expect_input_error([&] { KittiOdometryReader reader(fake.sequence.string()); });
@@ -222,43 +207,43 @@ TEST(KittiOdometryReaderErrors, CalibMissingOrMalformed) {
   expect_reader_error(fake, calib, 0, "calib.txt not found");
 
   write_file(calib, good);
-  replace_line(calib, 1, "P1 718.8 0 607.1 -386.1 0 718.8 185.2 0 0 0 1 0");
+  test::replace_line(calib, 2, "P1 718.8 0 607.1 -386.1 0 718.8 185.2 0 0 0 1 0");
   expect_reader_error(fake, calib, 2, "expected 'KEY: 12 numbers'");
 
   write_file(calib, good);
-  replace_line(calib, 1, "P1: 718.8 0 607.1 -386.1 0 718.8 185.2 0 0 0 1");
+  test::replace_line(calib, 2, "P1: 718.8 0 607.1 -386.1 0 718.8 185.2 0 0 0 1");
   expect_reader_error(fake, calib, 2, "P1: expected 12 numbers");
 
   write_file(calib, good);
-  replace_line(calib, 0, "P0: 718.8 0 607.1 0 0 nan 185.2 0 0 0 1 0");
+  test::replace_line(calib, 1, "P0: 718.8 0 607.1 0 0 nan 185.2 0 0 0 1 0");
   expect_reader_error(fake, calib, 1, "not finite");
 
   write_file(calib, good);
-  replace_line(calib, 0, "P0: 718.8 0 607.1 0 0 inf 185.2 0 0 0 1 0");
+  test::replace_line(calib, 1, "P0: 718.8 0 607.1 0 0 inf 185.2 0 0 0 1 0");
   expect_reader_error(fake, calib, 1, "not finite");
 
   write_file(calib, good);
-  replace_line(calib, 0, "P0: 718.8 0 607.1 0 0 718.8 185.2 0 0 0 1 zero");
+  test::replace_line(calib, 1, "P0: 718.8 0 607.1 0 0 718.8 185.2 0 0 0 1 zero");
   expect_reader_error(fake, calib, 1, "expected a number for P0 value 12");
 
   write_file(calib, good);
-  replace_line(calib, 1, "P1: -718.8 0 607.1 -386.1 0 718.8 185.2 0 0 0 1 0");
+  test::replace_line(calib, 2, "P1: -718.8 0 607.1 -386.1 0 718.8 185.2 0 0 0 1 0");
   expect_reader_error(fake, calib, 2, "P1: focal lengths must be positive");
 
   write_file(calib, good);
-  replace_line(calib, 1, "P1: 718.8 0 607.1 -386.1 0 0 185.2 0 0 0 1 0");
+  test::replace_line(calib, 2, "P1: 718.8 0 607.1 -386.1 0 0 185.2 0 0 0 1 0");
   expect_reader_error(fake, calib, 2, "P1: focal lengths must be positive");
 
   write_file(calib, good);
-  replace_line(calib, 1, "P1: 718.8 3 607.1 -386.1 0 718.8 185.2 0 0 0 1 0");
+  test::replace_line(calib, 2, "P1: 718.8 3 607.1 -386.1 0 718.8 185.2 0 0 0 1 0");
   expect_reader_error(fake, calib, 2, "expected a rectified projection matrix");
 
   write_file(calib, good);
-  replace_line(calib, 1, "# P1 removed");
+  test::replace_line(calib, 2, "# P1 removed");
   expect_reader_error(fake, calib, 0, "no P1 line");
 
   write_file(calib, good);
-  replace_line(calib, 1, p_line("P0", 0.0).substr(0, p_line("P0", 0.0).size() - 1));
+  test::replace_line(calib, 2, p_line("P0", 0.0).substr(0, p_line("P0", 0.0).size() - 1));
   expect_reader_error(fake, calib, 2, "P0 given twice");
 }
 
@@ -272,19 +257,19 @@ TEST(KittiOdometryReaderErrors, TimesMissingMalformedOrNotIncreasing) {
   expect_reader_error(fake, times, 0, "times.txt not found");
 
   write_file(times, good);
-  replace_line(times, 2, "0.2s");
+  test::replace_line(times, 3, "0.2s");
   expect_reader_error(fake, times, 3, "expected a time in seconds");
 
   write_file(times, good);
-  replace_line(times, 2, "0.2 0.3");
+  test::replace_line(times, 3, "0.2 0.3");
   expect_reader_error(fake, times, 3, "expected one time in seconds per line");
 
   write_file(times, good);
-  replace_line(times, 2, "1.000000e-01");
+  test::replace_line(times, 3, "1.000000e-01");
   expect_reader_error(fake, times, 3, "duplicate timestamp");
 
   write_file(times, good);
-  replace_line(times, 3, "5.000000e-02");
+  test::replace_line(times, 4, "5.000000e-02");
   expect_reader_error(fake, times, 4, "out of order");
 
   write_file(times, "# only a comment\n");
@@ -335,15 +320,15 @@ TEST(KittiOdometryReaderErrors, PosesMalformedOrOtherRowCount) {
   const FakeKitti fake = make_fake_kitti(dir.path(), 4);
   const std::string good = test::read_file(fake.poses);
 
-  replace_line(fake.poses, 1, "1 0 0 0 0 1 0 0 0 0 1");
+  test::replace_line(fake.poses, 2, "1 0 0 0 0 1 0 0 0 0 1");
   expect_reader_error(fake, fake.poses, 2, "expected 12 numbers per line");
 
   write_file(fake.poses, good);
-  replace_line(fake.poses, 2, "1 0 0 0 0 1 0 0 0 0 1 nan");
+  test::replace_line(fake.poses, 3, "1 0 0 0 0 1 0 0 0 0 1 nan");
   expect_reader_error(fake, fake.poses, 3, "not finite");
 
   write_file(fake.poses, good);
-  replace_line(fake.poses, 2, "2 0 0 0 0 1 0 0 0 0 1 0");
+  test::replace_line(fake.poses, 3, "2 0 0 0 0 1 0 0 0 0 1 0");
   expect_reader_error(fake, fake.poses, 3, "not a rotation matrix");
 
   write_file(fake.poses, good + "1 0 0 0 0 1 0 0 0 0 1 9\n");

@@ -22,16 +22,6 @@ namespace {
 
 using test::PipelineRun;
 using test::PipelineRunOptions;
-using test::SimSequenceRequest;
-
-std::string sequence(const std::string& preset, double seconds) {
-  SimSequenceRequest r;
-  r.preset = preset;
-  r.seconds = seconds;
-  r.seed = 1;
-  r.image_scale = 0.5;
-  return test::sim_sequence(r);
-}
 
 PipelineRun run(const std::string& dataset, const std::string& config, bool deterministic = true) {
   PipelineRunOptions o;
@@ -53,7 +43,7 @@ void expect_initialised_within(const PipelineRun& r, double seconds) {
 }
 
 TEST(EndToEnd, Rig3FisheyeNoLossAndCentimetreAte) {
-  const PipelineRun r = run(sequence("room-rig3-fisheye", 15), "sim_room_rig3_fisheye.yaml");
+  const PipelineRun r = run(test::half_resolution_sequence("room-rig3-fisheye", 15), "sim_room_rig3_fisheye.yaml");
   EXPECT_EQ(r.mode, "3-camera-inertial");
   expect_initialised_within(r, 2.5);
   EXPECT_EQ(r.stats.tracking_losses, 0u);
@@ -64,7 +54,7 @@ TEST(EndToEnd, Rig3FisheyeNoLossAndCentimetreAte) {
 }
 
 TEST(EndToEnd, MonocularInertialScaleFromTheImu) {
-  const PipelineRun r = run(sequence("room-mono", 20), "sim_room_mono.yaml");
+  const PipelineRun r = run(test::half_resolution_sequence("room-mono", 20), "sim_room_mono.yaml");
   EXPECT_EQ(r.mode, "monocular-inertial");
   expect_initialised_within(r, 3.0);
   ASSERT_TRUE(r.report);
@@ -73,7 +63,7 @@ TEST(EndToEnd, MonocularInertialScaleFromTheImu) {
 }
 
 TEST(EndToEnd, StereoInertial) {
-  const PipelineRun r = run(sequence("room-stereo", 15), "sim_room_stereo.yaml");
+  const PipelineRun r = run(test::half_resolution_sequence("room-stereo", 15), "sim_room_stereo.yaml");
   EXPECT_EQ(r.mode, "stereo-inertial");
   expect_initialised_within(r, 2.5);
   ASSERT_TRUE(r.report);
@@ -81,7 +71,7 @@ TEST(EndToEnd, StereoInertial) {
 }
 
 TEST(EndToEnd, FiveCameraInertial) {
-  const PipelineRun r = run(sequence("rig5-pinhole", 15), "sim_rig5_pinhole.yaml");
+  const PipelineRun r = run(test::half_resolution_sequence("rig5-pinhole", 15), "sim_rig5_pinhole.yaml");
   EXPECT_EQ(r.mode, "5-camera-inertial");
   expect_initialised_within(r, 2.5);
   ASSERT_TRUE(r.report);
@@ -89,7 +79,7 @@ TEST(EndToEnd, FiveCameraInertial) {
 }
 
 TEST(EndToEnd, BlackoutOfOneCameraKeepsTracking) {
-  const PipelineRun r = run(sequence("room-rig3-blackout", 15), "sim_room_rig3_blackout.yaml");
+  const PipelineRun r = run(test::half_resolution_sequence("room-rig3-blackout", 15), "sim_room_rig3_blackout.yaml");
   expect_initialised_within(r, 2.5);
   EXPECT_EQ(r.stats.tracking_losses, 0u);
   EXPECT_EQ(r.stats.maps, 1u);
@@ -102,7 +92,7 @@ TEST(EndToEnd, BlackoutOfOneCameraKeepsTracking) {
 }
 
 TEST(EndToEnd, RgbdInertial) {
-  const PipelineRun r = run(sequence("room-rgbd", 15), "sim_room_rgbd.yaml");
+  const PipelineRun r = run(test::half_resolution_sequence("room-rgbd", 15), "sim_room_rgbd.yaml");
   EXPECT_EQ(r.mode, "rgbd-inertial");
   expect_initialised_within(r, 2.5);
   ASSERT_TRUE(r.report);
@@ -113,7 +103,7 @@ TEST(EndToEnd, RgbdFromTheTumLayoutWithoutImu) {
   PipelineRunOptions o;
   o.format = "tum";
   o.max_frames = 150;
-  PipelineRun r = test::run_pipeline(sequence("room-rgbd", 15), o);
+  PipelineRun r = test::run_pipeline(test::half_resolution_sequence("room-rgbd", 15), o);
   std::printf("%s\n", test::describe_run(r).c_str());
   EXPECT_EQ(r.mode, "rgbd");
   ASSERT_TRUE(r.report);
@@ -125,7 +115,7 @@ TEST(EndToEnd, StereoVisualOnly) {
   o.config_file = "sim_room_stereo.yaml";
   o.use_imu = false;
   o.max_frames = 150;
-  PipelineRun r = test::run_pipeline(sequence("room-stereo", 15), o);
+  PipelineRun r = test::run_pipeline(test::half_resolution_sequence("room-stereo", 15), o);
   std::printf("%s\n", test::describe_run(r).c_str());
   EXPECT_EQ(r.mode, "stereo");
   ASSERT_TRUE(r.report);
@@ -136,7 +126,7 @@ TEST(EndToEnd, RealtimeModeTracksToo) {
   PipelineRunOptions o;
   o.config_file = "sim_room_stereo.yaml";
   o.deterministic = false;
-  PipelineRun r = test::run_pipeline(sequence("room-stereo", 15), o);
+  PipelineRun r = test::run_pipeline(test::half_resolution_sequence("room-stereo", 15), o);
   std::printf("%s\n", test::describe_run(r).c_str());
   EXPECT_FALSE(r.stats.deterministic);
   ASSERT_TRUE(r.report);
@@ -154,7 +144,7 @@ TEST(EndToEnd, TotalBlackoutCoastsThenStartsANewMap) {
     if (f->t_ns < t0 || f->t_ns >= t1) return;
     for (cv::Mat& im : f->images) im = cv::Mat::zeros(im.size(), im.type());
   };
-  const PipelineRun r = test::run_pipeline(sequence("room-stereo", 15), o);
+  const PipelineRun r = test::run_pipeline(test::half_resolution_sequence("room-stereo", 15), o);
   std::printf("%s\n", test::describe_run(r).c_str());
   EXPECT_EQ(r.stats.tracking_losses, 1u);
   EXPECT_EQ(r.stats.maps, 2u);
@@ -184,7 +174,7 @@ std::string file_text(const std::string& path) {
 }
 
 TEST(EndToEnd, DeterministicRunsAreBitIdentical) {
-  const std::string dataset = sequence("room-rig3-fisheye", 15);
+  const std::string dataset = test::half_resolution_sequence("room-rig3-fisheye", 15);
   PipelineRunOptions o;
   o.config_file = "sim_room_rig3_fisheye.yaml";
   o.max_frames = 120;

@@ -26,15 +26,6 @@
 namespace geoflow {
 namespace {
 
-std::string rendered(const std::string& preset, double seconds) {
-  test::SimSequenceRequest r;
-  r.preset = preset;
-  r.seconds = seconds;
-  r.seed = 1;
-  r.image_scale = 0.5;
-  return test::sim_sequence(r);
-}
-
 // The steps of test::run_pipeline with a config edited in code.
 test::PipelineRun run_sequence(const std::string& dataset, const std::string& config_file, bool loop_closure,
                                const std::string& vocabulary, bool deterministic = true,
@@ -167,7 +158,7 @@ void expect_every_keyframe_queried(const test::PipelineRun& run) {
 // but no false one, and keeps the accuracy.
 TEST(LoopClosure, RoomRunQueriesEveryKeyframeWithoutFalseLoops) {
   Trajectory truth;
-  const test::PipelineRun on = run_sequence(rendered("room-rig3-fisheye", 15), "sim_room_rig3_fisheye.yaml", true,
+  const test::PipelineRun on = run_sequence(test::half_resolution_sequence("room-rig3-fisheye", 15), "sim_room_rig3_fisheye.yaml", true,
                                             test::corridor_vocabulary_file(), true, &truth);
   ASSERT_TRUE(on.report);
   EXPECT_TRUE(on.stats.loop.active);
@@ -187,7 +178,7 @@ TEST(LoopClosure, RoomRunQueriesEveryKeyframeWithoutFalseLoops) {
 // is metres off).
 TEST(LoopClosure, RoomRunRealtimeQueriesEveryKeyframe) {
   Trajectory truth;
-  const test::PipelineRun on = run_sequence(rendered("room-rig3-fisheye", 15), "sim_room_rig3_fisheye.yaml", true,
+  const test::PipelineRun on = run_sequence(test::half_resolution_sequence("room-rig3-fisheye", 15), "sim_room_rig3_fisheye.yaml", true,
                                             test::corridor_vocabulary_file(), false, &truth);
   ASSERT_TRUE(on.report);
   EXPECT_FALSE(on.stats.deterministic);
@@ -207,7 +198,7 @@ class CorridorLoop : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     const std::string vocabulary = test::corridor_vocabulary_file();
-    const std::string dataset = rendered("corridor-loop-rig3", 45);
+    const std::string dataset = test::half_resolution_sequence("corridor-loop-rig3", 45);
     off_ = new test::PipelineRun(run_sequence(dataset, "sim_corridor_loop_rig3.yaml", false, vocabulary));
     truth_ = new Trajectory();
     on_ = new test::PipelineRun(run_sequence(dataset, "sim_corridor_loop_rig3.yaml", true, vocabulary, true, truth_));

@@ -16,12 +16,8 @@ namespace geoflow {
 namespace {
 
 test::PipelineRun run_preset(const std::string& preset, double seconds) {
-  test::SimSequenceRequest request;
-  request.preset = preset;
-  request.seconds = seconds;
-  request.seed = 1;
-  request.image_scale = 0.5;
-  test::PipelineRun r = test::run_pipeline(test::sim_sequence(request), test::PipelineRunOptions());
+  test::PipelineRun r =
+      test::run_pipeline(test::half_resolution_sequence(preset, seconds), test::PipelineRunOptions());
   std::printf("%s\n", test::describe_run(r).c_str());
   return r;
 }

@@ -20,20 +20,11 @@ namespace {
 
 using test::PipelineRun;
 using test::PipelineRunOptions;
-using test::SimSequenceRequest;
+using test::half_resolution_sequence;
 
 constexpr double kKinectSeconds = 6.0;
 constexpr double kRollingShutterSeconds = 8.0;
 constexpr double kStreetSeconds = 8.0;
-
-std::string half_resolution_sequence(const std::string& preset, double seconds) {
-  SimSequenceRequest r;
-  r.preset = preset;
-  r.seconds = seconds;
-  r.seed = 1;
-  r.image_scale = 0.5;
-  return test::sim_sequence(r);
-}
 
 PipelineRun run_logged(const std::string& dataset, const PipelineRunOptions& options) {
   PipelineRun r = test::run_pipeline(dataset, options);

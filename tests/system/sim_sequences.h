@@ -75,4 +75,14 @@ inline std::string sim_sequence(const SimSequenceRequest& request) {
   return dir.string();
 }
 
+// The system tests' usual sequence: seed 1 at half resolution.
+inline std::string half_resolution_sequence(const std::string& preset, double seconds) {
+  SimSequenceRequest request;
+  request.preset = preset;
+  request.seconds = seconds;
+  request.seed = 1;
+  request.image_scale = 0.5;
+  return sim_sequence(request);
+}
+
 }  // namespace geoflow::test
