@@ -85,6 +85,8 @@ KeyFrameId LocalMapper::insert_keyframe(const Frame& frame) {
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
     ++stats_.keyframes_inserted;
+    std::vector<cv::Mat>& images = pending_images_[id];
+    for (const FrameCamera& c : frame.cameras) images.push_back(c.image);
   }
   process_keyframe(id);
   return id;
@@ -173,6 +175,15 @@ LocalMappingStats LocalMapper::stats() const {
 void LocalMapper::process(KeyFrameId id) {
   const auto start = std::chrono::steady_clock::now();
   LocalMappingStats step;
+  std::vector<cv::Mat> images;
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    const auto it = pending_images_.find(id);
+    if (it != pending_images_.end()) {
+      images = std::move(it->second);
+      pending_images_.erase(it);
+    }
+  }
   {
     std::lock_guard<std::mutex> lock(map_->update_mutex());
     const KeyFrame* kf = map_->keyframe(id);
@@ -183,7 +194,7 @@ void LocalMapper::process(KeyFrameId id) {
       return;
     }
     if (!options_.metric.has_value() && !metric_ && has_depth(*kf)) metric_ = true;
-    step.last_new_points = triangulate(id, &step.last_triangulation);
+    step.last_new_points = triangulate(id, images, &step.last_triangulation);
     step.last_culled_points = cull_recent_points();
   }
   ++processed_count_;
@@ -212,7 +223,7 @@ void LocalMapper::process(KeyFrameId id) {
   }
 }
 
-int LocalMapper::triangulate(KeyFrameId id, TriangulationStats* stats) {
+int LocalMapper::triangulate(KeyFrameId id, const std::vector<cv::Mat>& images, TriangulationStats* stats) {
   // Tracks are searched over the covisible keyframes and the newest ones in time (a track
   // without a point yet has no covisibility).
   std::vector<KeyFrameId> others = map_->local_keyframes(id, options_.triangulation_keyframes);
@@ -222,7 +233,7 @@ int LocalMapper::triangulate(KeyFrameId id, TriangulationStats* stats) {
     k = map_->keyframe(k)->previous;
   }
   std::vector<MapPointId> created;
-  if (metric_) created = triangulator_.triangulate_across_cameras(map_, id, stats);
+  if (metric_) created = triangulator_.triangulate_across_cameras(map_, id, stats, images.empty() ? nullptr : &images);
   const std::vector<MapPointId> from_depth = triangulator_.points_from_depth(map_, id, stats);
   created.insert(created.end(), from_depth.begin(), from_depth.end());
   const std::vector<MapPointId> from_tracks = triangulator_.triangulate_tracks(map_, id, others, stats);

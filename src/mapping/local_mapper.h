@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <unordered_map>
 #include <vector>
 
 #include "backend/ba_types.h"
@@ -179,7 +180,7 @@ class LocalMapper {
  private:
   void worker();
   void process(KeyFrameId id);
-  int triangulate(KeyFrameId id, TriangulationStats* stats);
+  int triangulate(KeyFrameId id, const std::vector<cv::Mat>& images, TriangulationStats* stats);
   int cull_recent_points();
   void run_local_ba(KeyFrameId id, LocalMappingStats* stats);
   int cull_keyframes(KeyFrameId id);
@@ -206,6 +207,9 @@ class LocalMapper {
   mutable std::mutex state_mutex_;  // stats_, imu state, queue
   std::condition_variable queue_cv_, idle_cv_;
   std::deque<KeyFrameId> queue_;
+  // The images of inserted keyframes until they are processed (sub-pixel cross-camera
+  // matches); cv::Mat shares the frame's pixels.
+  std::unordered_map<KeyFrameId, std::vector<cv::Mat>> pending_images_;
   bool busy_ = false;
   bool stopping_ = false;
   std::thread thread_;

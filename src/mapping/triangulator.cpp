@@ -3,12 +3,16 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 #include <unordered_map>
+
+#include <opencv2/imgproc.hpp>
 
 #include "common/error.h"
 #include "features/matcher.h"
 #include "geometry/epipolar.h"
+#include "mapping/match_refinement.h"
 
 namespace geoflow {
 namespace {
@@ -47,6 +51,8 @@ void TriangulationStats::add(const TriangulationStats& o) {
   cross_camera_attached += o.cross_camera_attached;
   cross_camera_rotated_pairs += o.cross_camera_rotated_pairs;
   cross_camera_searched_points += o.cross_camera_searched_points;
+  cross_camera_refined += o.cross_camera_refined;
+  cross_camera_unrefined += o.cross_camera_unrefined;
   depth_points += o.depth_points;
 }
 
@@ -62,9 +68,10 @@ Triangulator::Triangulator(std::shared_ptr<const Rig> rig, const FeatureFrontend
         const double axis_angle_deg = std::acos(std::clamp(R_ci_cj(2, 2), -1.0, 1.0)) / kDegToRad;
         const bool pinholes = rig_->model(i).type_name() == "pinhole-radtan" &&
                               rig_->model(j).type_name() == "pinhole-radtan";
-        pair_views_.push_back(pinholes && axis_angle_deg > options_.rotated_view_min_axis_angle_deg
-                                  ? std::make_shared<const RotatedView>(rig_->model(i), rig_->model(j), R_ci_cj)
-                                  : nullptr);
+        const bool rotated = pinholes && axis_angle_deg > options_.rotated_view_min_axis_angle_deg;
+        pair_views_.push_back(rotated ? std::make_shared<const RotatedView>(rig_->model(i), rig_->model(j), R_ci_cj)
+                                      : nullptr);
+        pair_refined_.push_back(pinholes && !rotated && options_.match_refinement.enabled);
       }
     }
   }
@@ -336,6 +343,28 @@ std::vector<MapPointId> Triangulator::triangulate_across_cameras(Map* map, KeyFr
     const SE3 T_ci_cj = rig_->T_ci_cj(static_cast<std::size_t>(ci), static_cast<std::size_t>(cj));
     const std::vector<Eigen::Vector3d>& fa = bearings[static_cast<std::size_t>(ci)];
     const std::vector<Eigen::Vector3d>& fb = bearings[static_cast<std::size_t>(cj)];
+    // Sub-pixel refinement of new points' matches on near-parallel pinhole pairs when the images
+    // are given (see TriangulatorOptions::match_refinement).
+    const bool refine = pair_refined_[pair_index] && images != nullptr &&
+                        static_cast<std::size_t>(std::max(ci, cj)) < images->size() &&
+                        !(*images)[static_cast<std::size_t>(ci)].empty() &&
+                        !(*images)[static_cast<std::size_t>(cj)].empty();
+    // The pair's images on the pyramid levels of the keypoints refined, made on first use.
+    std::map<int, std::pair<cv::Mat, cv::Mat>> levels;
+    const auto level_images = [&](int octave, float scale) -> const std::pair<cv::Mat, cv::Mat>& {
+      auto it = levels.find(octave);
+      if (it != levels.end()) return it->second;
+      const cv::Mat& full_i = (*images)[static_cast<std::size_t>(ci)];
+      const cv::Mat& full_j = (*images)[static_cast<std::size_t>(cj)];
+      std::pair<cv::Mat, cv::Mat> level(full_i, full_j);
+      if (scale > 1.0f) {
+        const cv::Size size(static_cast<int>(std::lround(full_i.cols / scale)),
+                            static_cast<int>(std::lround(full_i.rows / scale)));
+        cv::resize(full_i, level.first, size, 0, 0, cv::INTER_AREA);
+        cv::resize(full_j, level.second, size, 0, 0, cv::INTER_AREA);
+      }
+      return levels.emplace(octave, std::move(level)).first->second;
+    };
 
     // Epipolar-feasible pairs within the distance bound, then best / second best per side.
     constexpr float kInf = std::numeric_limits<float>::infinity();
@@ -393,11 +422,35 @@ std::vector<MapPointId> Triangulator::triangulate_across_cameras(Map* map, KeyFr
       }
       const std::vector<SE3> poses{kf->T_w_b * rig_->T_b_c(static_cast<std::size_t>(ci)),
                                    kf->T_w_b * rig_->T_b_c(static_cast<std::size_t>(cj))};
-      const TriangulationResult r = triangulate_bearings(
+      TriangulationResult r = triangulate_bearings(
           poses, {fa[static_cast<std::size_t>(a)], fb[static_cast<std::size_t>(b)]}, topt);
       if (!r.success) {
         ++(r.status == TriangulationStatus::kLowParallax ? local.rejected_parallax : local.rejected_geometry);
         continue;
+      }
+      if (refine) {
+        // Camera j's keypoint moves to where camera i's patch aligns; a match that does not align
+        // is not trusted with a metric point.
+        Keypoint& kp_b = kf->cameras[static_cast<std::size_t>(cj)].features.keypoints[static_cast<std::size_t>(b)];
+        const Keypoint& kp_a = A.features.keypoints[static_cast<std::size_t>(a)];
+        const double range = (poses[0].inverse() * r.point_w).norm();
+        const std::pair<cv::Mat, cv::Mat>& level = level_images(kp_a.octave, kp_a.scale);
+        const std::optional<Eigen::Vector2d> uv = refine_match(
+            rig_->model(static_cast<std::size_t>(ci)), rig_->model(static_cast<std::size_t>(cj)), T_ci_cj.inverse(),
+            level.first, level.second, std::max(1.0f, kp_a.scale), kp_a.uv.cast<double>(), kp_b.uv.cast<double>(), range,
+            options_.match_refinement);
+        Eigen::Vector3d f;
+        if (!uv || !rig_->model(static_cast<std::size_t>(cj)).unproject(*uv, &f)) {
+          ++local.cross_camera_unrefined;
+          continue;
+        }
+        r = triangulate_bearings(poses, {fa[static_cast<std::size_t>(a)], f}, topt);
+        if (!r.success) {
+          ++(r.status == TriangulationStatus::kLowParallax ? local.rejected_parallax : local.rejected_geometry);
+          continue;
+        }
+        kp_b.uv = uv->cast<float>();
+        ++local.cross_camera_refined;
       }
       if (!reprojects(*kf, ci, a, r.point_w) || !reprojects(*kf, cj, b, r.point_w)) {
         ++local.rejected_geometry;

@@ -10,6 +10,7 @@
 #include "features/frontend.h"
 #include "geometry/triangulation.h"
 #include "map/map.h"
+#include "mapping/match_refinement.h"
 #include "mapping/rotated_view.h"
 
 namespace geoflow {
@@ -38,6 +39,12 @@ struct TriangulatorOptions {
   // camera i alone, at the range the search found (like a depth camera's point).
   bool epipolar_search = true;
   EpipolarSearchOptions search;
+  // New points of near-parallel pinhole pairs: camera j's keypoint refined to sub-pixel on the
+  // keypoint's pyramid level (given images). On the KITTI piece the disparity error against dense
+  // stereo fell from 0.68 to 0.20 px (median absolute) and the ATE from 1.42 to 1.12 m. Not on
+  // fisheye pairs: on corridor-loop-rig3 the ranges improved (interquartile 12.6 -> 3.7 %) but the
+  // loop-closed lap came out at 0.137 m instead of 0.039 m (scale 0.987), not understood yet.
+  MatchRefinementOptions match_refinement;
   // RGB-D: depths outside this range are not used.
   double min_depth_m = 0.1;
   double max_depth_m = 8.0;
@@ -54,6 +61,8 @@ struct TriangulationStats {
   int cross_camera_attached = 0;
   int cross_camera_rotated_pairs = 0;  // pairs matched on rotated views
   int cross_camera_searched_points = 0;  // new points of the epipolar search (one observation)
+  int cross_camera_refined = 0;    // matches refined to sub-pixel before their point was made
+  int cross_camera_unrefined = 0;  // matches whose patches did not align: no point
   int depth_points = 0;
   void add(const TriangulationStats& o);
 };
@@ -114,6 +123,7 @@ class Triangulator {
   TriangulatorOptions options_;
   std::vector<std::pair<int, int>> overlapping_pairs_;
   std::vector<std::shared_ptr<const RotatedView>> pair_views_;  // per pair; null: near parallel
+  std::vector<bool> pair_refined_;  // per pair: matches refined to sub-pixel (match_refinement)
 };
 
 }  // namespace geoflow

@@ -90,6 +90,12 @@ MappingLink::InsertReport MappingLink::insert_keyframe(const Frame& frame) {
     const LocalMappingStats s = mapper_->stats();
     report.mapping_ms = s.last_process_ms;
     report.local_ba_ms = s.last_local_ba_ms;
+    const TriangulationStats& t = s.last_triangulation;
+    spdlog::debug("mapping: keyframe {} (frame {}): {} new points (tracks {} of {} tried, {} attached; cameras {} of {} "
+                  "matches, {} attached, {} refined, {} unaligned; depth {}; rejected parallax {} geometry {}), {} culled",
+                  report.id, frame.index, s.last_new_points, t.track_points, t.tracks_tried, t.track_attached,
+                  t.cross_camera_points, t.cross_camera_matches, t.cross_camera_attached, t.cross_camera_refined, t.cross_camera_unrefined, t.depth_points,
+                  t.rejected_parallax, t.rejected_geometry, s.last_culled_points);
   }
   poll();
   return report;

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "tracking/patch_alignment.h"
+#include "features/patch_alignment.h"
 #include "tracking/tracker.h"
 #include "tracking/tracker_work.h"
 

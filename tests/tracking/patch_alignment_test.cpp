@@ -1,4 +1,4 @@
-#include "tracking/patch_alignment.h"
+#include "features/patch_alignment.h"
 
 #include <gtest/gtest.h>
 
