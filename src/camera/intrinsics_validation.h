@@ -11,7 +11,8 @@ namespace geoflow {
 std::string format_camera_value(double value);
 
 // Throws geoflow::Error "<model> camera: ..." when width/height <= 0 (or absurdly large), fx/fy
-// are not finite or <= 0, or cx/cy are not finite or lie more than one image size outside the image.
+// are not finite, <= 0 or implausible for the image size (outside side/20 .. 1000 x side, the
+// larger side; or more than a factor of 4 apart), or cx/cy are not finite or lie outside the image.
 void validate_pinhole_intrinsics(const std::string& model, int width, int height, double fx,
                                  double fy, double cx, double cy);
 

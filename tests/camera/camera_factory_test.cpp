@@ -120,11 +120,13 @@ TEST(CameraFactory, RejectsNonPositiveFocalLengthsAndSizes) {
   EXPECT_THAT(factory_error("kannala-brandt", 848, 0, kT265Intrinsics, kT265Distortion), HasSubstr("height"));
 }
 
-TEST(CameraFactory, RejectsPrincipalPointFarOutsideTheImage) {
+TEST(CameraFactory, RejectsPrincipalPointOutsideTheImage) {
   EXPECT_THAT(factory_error("pinhole-radtan", 752, 480, {458.654, 457.296, 3672.15, 248.375}, {}),
-              HasSubstr("cx = 3672.15 is far outside the image"));
+              HasSubstr("cx = 3672.15 is outside the image"));
   EXPECT_THAT(factory_error("pinhole-radtan", 752, 480, {458.654, 457.296, 367.215, -600.0}, {}),
-              HasSubstr("cy = -600 is far outside"));
+              HasSubstr("cy = -600 is outside"));
+  EXPECT_THAT(factory_error("pinhole-radtan", 752, 480, {458.654, 457.296, 752.0, 240.0}, {}),
+              HasSubstr("cx = 752 is outside the image (width 752, allowed -0.5 .. 751.5)"));
   // Off-centre (cropped sensor) is fine.
   EXPECT_EQ(factory_error("pinhole-radtan", 752, 480, {458.654, 457.296, 700.0, 30.0}, {}), "");
 }
