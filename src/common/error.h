@@ -13,7 +13,12 @@ class Error : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// `text` with every byte that is not printable ASCII or part of valid UTF-8 (control
+// characters, binary garbage) written as \xNN.
+std::string printable_text(const std::string& text);
+
 // A problem with one input file. what() reads "FILE:LINE: MESSAGE" (":LINE" only when known).
+// Non-printable bytes in the file name or message are escaped (printable_text).
 class InputError : public Error {
  public:
   InputError(const std::string& file, const std::string& message, int line = 0);

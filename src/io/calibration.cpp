@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "camera/camera_factory.h"
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "geometry/so3.h"
 #include "io/yaml_util.h"
@@ -72,13 +73,7 @@ std::string euroc_matrix_yaml(const Eigen::Matrix4d& T) {
   return text + "]\n";
 }
 
-void write_text_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw Error(path + ": cannot open for writing");
-  out << text;
-  out.close();
-  if (!out) throw Error(path + ": write failed");
-}
+void write_text_file(const std::string& path, const std::string& text) { write_file_atomically(path, text); }
 
 std::string int_pair(int a, int b) { return "[" + std::to_string(a) + ", " + std::to_string(b) + "]"; }
 

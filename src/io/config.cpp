@@ -11,6 +11,7 @@ namespace geoflow {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kMaxOffsetS = 1e9;
 
 struct Range {
   double lo = -kInf;
@@ -22,7 +23,6 @@ struct Range {
 Range closed(double lo, double hi) { return {lo, hi, false, false}; }
 Range above(double lo, double hi = kInf) { return {lo, hi, true, false}; }
 Range at_least(double lo) { return {lo, kInf, false, false}; }
-Range any_value() { return {}; }
 
 std::string number_text(double v, bool integer) {
   if (integer && std::abs(v) < 9e15) return std::to_string(static_cast<int64_t>(v));
@@ -73,9 +73,12 @@ void visit_config(SystemConfig& c, ConfigVisitor& v) {
           "euroc (ASL folders, N cameras) | tum (TUM RGB-D) | kitti (KITTI odometry sequence)");
   v.field("sync_tolerance_ms", c.dataset.sync_tolerance_ms, closed(0.0, 1000.0), "camera timestamps within this form one multi-frame");
   v.field("depth_tolerance_ms", c.dataset.depth_tolerance_ms, closed(0.0, 1000.0), "depth <-> image association window");
-  v.field("start_s", c.dataset.start_s, at_least(0.0), "skip frames before first frame + start_s");
-  v.field("end_s", c.dataset.end_s, any_value(), "stop after first frame + end_s; < 0 = to the end");
+  // Offsets are int64 nanoseconds inside (9.2e9 s at most); 1e9 s (31 years) is far beyond any recording.
+  v.field("start_s", c.dataset.start_s, closed(0.0, kMaxOffsetS), "skip frames before first frame + start_s");
+  v.field("end_s", c.dataset.end_s, closed(-kInf, kMaxOffsetS), "stop after first frame + end_s; < 0 = to the end");
   v.field("grayscale", c.dataset.grayscale, "convert colour images to gray");
+  v.field("image_bits", c.dataset.image_bits, closed(0, 16),
+          "bits in use of 16-bit intensity images (e.g. 12); 0 = detected from each camera's first image");
   v.field("tum_intrinsics", c.dataset.tum_intrinsics, {"", "fr1", "fr2", "fr3", "ros"}, "TUM without camchain.yaml: fr1|fr2|fr3|ros; empty = from the folder name");
   v.field("camera_count", c.dataset.camera_count, closed(0, 64), "use the first N cameras only (1: monocular); 0 = all");
 
@@ -168,6 +171,10 @@ std::optional<std::pair<std::string, std::string>> consistency_violation(const S
     return std::make_pair(std::string("dataset.end_s"),
                           "must be > start_s (" + format_double_exact(c.dataset.start_s) +
                               ") or negative (to the end), got " + format_double_exact(c.dataset.end_s));
+  }
+  if (c.dataset.image_bits != 0 && c.dataset.image_bits < 9) {
+    return std::make_pair(std::string("dataset.image_bits"),
+                          "must be 0 (detected) or 9..16 (16-bit images), got " + std::to_string(c.dataset.image_bits));
   }
   if (c.depth.min_depth_m >= c.depth.max_depth_m) {
     return std::make_pair(std::string("depth.min_depth_m"),
@@ -373,6 +380,7 @@ DatasetReaderOptions SystemConfig::reader_options() const {
   o.start_offset_ns = std::llround(dataset.start_s * 1e9);
   o.end_offset_ns = dataset.end_s < 0.0 ? -1 : std::llround(dataset.end_s * 1e9);
   o.grayscale = dataset.grayscale;
+  o.image_bits = dataset.image_bits;
   o.tum_intrinsics = dataset.tum_intrinsics;
   return o;
 }

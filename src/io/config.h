@@ -26,6 +26,7 @@ struct DatasetConfig {
   double start_s = 0.0;                // skip frames before first frame + start_s
   double end_s = -1.0;                 // stop after first frame + end_s; < 0 = to the end
   bool grayscale = true;               // convert colour images to gray
+  int image_bits = 0;                  // bits in use of 16-bit intensity images (9..16); 0 = detected
   std::string tum_intrinsics;          // TUM without camchain.yaml: fr1|fr2|fr3|ros ("" = from the folder name)
   int camera_count = 0;                // use cameras 0..camera_count-1 only (e.g. 1: EuRoC mono); 0 = all
 };

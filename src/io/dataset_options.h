@@ -21,6 +21,10 @@ struct DatasetReaderOptions {
   int64_t end_offset_ns = -1;
   // Convert colour images to 8-bit gray (both front-ends work on gray images).
   bool grayscale = true;
+  // Bits in use of 16-bit intensity images (12-bit sensors store 0..4095): they are scaled by
+  // 2^(8 - bits) to 8 bits. 0 = detected per camera from its first image (the bits its maximum
+  // needs, at least 10); 16-bit depth images are never scaled so.
+  int image_bits = 0;
   // TUM RGB-D without camchain.yaml: "fr1", "fr2", "fr3" or "ros" (525/525/319.5/239.5);
   // empty = guess from the folder name (rgbd_dataset_freiburg1_* -> fr1).
   std::string tum_intrinsics;

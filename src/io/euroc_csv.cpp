@@ -1,26 +1,14 @@
 #include "io/euroc_csv.h"
 
-#include <fstream>
+#include <sstream>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
+#include "io/imu_checks.h"
 #include "io/text_table.h"
 #include "io/yaml_util.h"
 
 namespace geoflow {
-namespace {
-
-std::ofstream open_for_writing(const std::string& path) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw Error(path + ": cannot open for writing");
-  return out;
-}
-
-void finish_writing(std::ofstream& out, const std::string& path) {
-  out.close();
-  if (!out) throw Error(path + ": write failed");
-}
-
-}  // namespace
 
 std::vector<EurocImageEntry> read_euroc_image_csv(const std::string& path) {
   std::vector<EurocImageEntry> entries;
@@ -31,7 +19,7 @@ std::vector<EurocImageEntry> read_euroc_image_csv(const std::string& path) {
     if (fields.size() != 2 || fields[1].empty()) {
       throw InputError(path,
                        "expected 'timestamp [ns],filename' (2 fields), got " +
-                           std::to_string(fields.size()) + " field(s): '" + line.text + "'",
+                           std::to_string(fields.size()) + " field(s): " + line_excerpt(line.text),
                        line.number);
     }
     EurocImageEntry entry;
@@ -47,10 +35,10 @@ std::vector<EurocImageEntry> read_euroc_image_csv(const std::string& path) {
 }
 
 void write_euroc_image_csv(const std::string& path, const std::vector<EurocImageEntry>& entries) {
-  std::ofstream out = open_for_writing(path);
+  std::ostringstream out;
   out << "#timestamp [ns],filename\n";
   for (const EurocImageEntry& e : entries) out << e.t_ns << ',' << e.filename << '\n';
-  finish_writing(out, path);
+  write_file_atomically(path, out.str());
 }
 
 ImuSamples read_euroc_imu_csv(const std::string& path) {
@@ -64,7 +52,7 @@ ImuSamples read_euroc_imu_csv(const std::string& path) {
     if (fields.size() != 7) {
       throw InputError(path,
                        "expected 7 fields (timestamp [ns], 3 gyro [rad/s], 3 accel [m/s^2]), got " +
-                           std::to_string(fields.size()) + ": '" + line.text + "'",
+                           std::to_string(fields.size()) + ": " + line_excerpt(line.text),
                        line.number);
     }
     ImuSample s;
@@ -73,6 +61,7 @@ ImuSamples read_euroc_imu_csv(const std::string& path) {
     for (int i = 0; i < 6; ++i) v[i] = parse_double_field(fields[i + 1], path, line.number, kNames[i]);
     s.gyro = Eigen::Vector3d(v[0], v[1], v[2]);
     s.accel = Eigen::Vector3d(v[3], v[4], v[5]);
+    check_imu_sample(s.gyro, s.accel, path, line.number);
     check_increasing_timestamp(s.t_ns, previous_t, previous_line, path, line.number);
     previous_t = s.t_ns;
     previous_line = line.number;
@@ -82,7 +71,7 @@ ImuSamples read_euroc_imu_csv(const std::string& path) {
 }
 
 void write_euroc_imu_csv(const std::string& path, const ImuSamples& samples) {
-  std::ofstream out = open_for_writing(path);
+  std::ostringstream out;
   out << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
          "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
   for (const ImuSample& s : samples) {
@@ -91,7 +80,7 @@ void write_euroc_imu_csv(const std::string& path, const ImuSamples& samples) {
     for (int i = 0; i < 3; ++i) out << ',' << format_double_exact(s.accel[i]);
     out << '\n';
   }
-  finish_writing(out, path);
+  write_file_atomically(path, out.str());
 }
 
 }  // namespace geoflow

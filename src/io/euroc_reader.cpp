@@ -8,6 +8,7 @@
 
 #include "common/error.h"
 #include "io/euroc_csv.h"
+#include "io/imu_checks.h"
 #include "io/file_checks.h"
 #include "io/stream_sync.h"
 
@@ -73,21 +74,21 @@ EurocReader::EurocReader(const std::string& dataset_dir, const DatasetReaderOpti
   // IMU.
   const fs::path imu_dir = mav0 / "imu0";
   SE3 T_B_imu;
-  if (is_file(imu_dir / "data.csv")) {
+  if (optional_input_file(imu_dir / "data.csv")) {
     imu_ = read_euroc_imu_csv((imu_dir / "data.csv").string());
   } else {
     spdlog::warn("{}: no imu0/data.csv: reading without IMU", dataset_dir);
   }
-  if (is_file(imu_dir / "sensor.yaml")) {
+  if (optional_input_file(imu_dir / "sensor.yaml")) {
     const ImuSensor sensor = read_imu_sensor_yaml((imu_dir / "sensor.yaml").string());
     imu_noise_ = sensor.noise;
     T_B_imu = sensor.T_B_S;
   }
-  if (is_file(base / "imu.yaml")) imu_noise_ = read_imu_yaml((base / "imu.yaml").string());
+  if (optional_input_file(base / "imu.yaml")) imu_noise_ = read_imu_yaml((base / "imu.yaml").string());
 
   // Calibration.
   const fs::path camchain = base / "camchain.yaml";
-  if (is_file(camchain)) {
+  if (optional_input_file(camchain)) {
     calibration_ = read_kalibr_rig_calibration(camchain.string());
     if (calibration_.rig.size() != num_cameras) {
       throw InputError(camchain.string(),
@@ -141,7 +142,7 @@ EurocReader::EurocReader(const std::string& dataset_dir, const DatasetReaderOpti
   // Optional depth per camera, matched to that camera's frames.
   for (std::size_t k = 0; k < num_cameras; ++k) {
     const fs::path depth_dir = mav0 / ("depth" + std::to_string(k));
-    if (!is_file(depth_dir / "data.csv")) continue;
+    if (!optional_input_file(depth_dir / "data.csv")) continue;
     if (!has_depth_) {
       has_depth_ = true;
       for (FrameFiles& f : frames_) {
@@ -167,9 +168,18 @@ EurocReader::EurocReader(const std::string& dataset_dir, const DatasetReaderOpti
     }
   }
 
+  // How the IMU covers the images: warn about gaps, a late start, an empty file; refuse an IMU
+  // on another clock (no overlap at all).
+  if (is_file(imu_dir / "data.csv") && !frames_.empty()) {
+    for (const std::string& w : imu_coverage_warnings(imu_, frames_.front().t_ns, frames_.back().t_ns,
+                                                      (imu_dir / "data.csv").string())) {
+      spdlog::warn("{}", w);
+    }
+  }
+
   // Optional ground truth.
   const fs::path gt = mav0 / "state_groundtruth_estimate0" / "data.csv";
-  if (is_file(gt)) {
+  if (optional_input_file(gt)) {
     ground_truth_states_ = read_euroc_groundtruth(gt.string());
     for (const GroundTruthState& s : ground_truth_states_) ground_truth_.push_back({s.t_ns, s.T_w_b});
   }

@@ -27,6 +27,14 @@ cv::Mat read_image_checked(const std::string& file, int flags) {
   if (image.empty()) {
     throw InputError(file, "cannot read image (corrupt or not a supported image format)");
   }
+  if (image.depth() != CV_8U && image.depth() != CV_16U) {
+    // e.g. a float TIFF under a .png name: OpenCV decodes by content, not by extension.
+    static const char* kDepthNames[] = {"8-bit", "8-bit signed", "16-bit", "16-bit signed",
+                                        "32-bit integer", "32-bit float", "64-bit float", "16-bit float"};
+    const int depth = image.depth();
+    throw InputError(file, std::string("is a ") + (depth >= 0 && depth < 8 ? kDepthNames[depth] : "non-integer") +
+                               " image; expected 8- or 16-bit unsigned pixels");
+  }
   return image;
 }
 
@@ -94,8 +102,31 @@ cv::Mat FileDatasetReader::load_image(const std::string& file, std::size_t camer
     image = gray;
   }
   if (options_.grayscale && image.depth() == CV_16U) {
+    // 16-bit intensity: 10-, 12- or 14-bit sensors fill only the low bits; dividing by 256 would
+    // leave them near black. The bits in use are the config's or settled at the first image.
+    if (image_bits_.size() <= camera) {
+      image_bits_.resize(camera + 1, 0);
+      image_bits_exceeded_.resize(camera + 1, false);
+    }
+    double max_value = 0.0;
+    cv::minMaxLoc(image, nullptr, &max_value);
+    int& bits = image_bits_[camera];
+    if (bits == 0) {
+      bits = options_.image_bits;
+      if (bits == 0) {
+        bits = 10;
+        while (bits < 16 && max_value >= static_cast<double>(1 << bits)) ++bits;
+        spdlog::info("{}: 16-bit images with values up to {}: read as {}-bit (dataset.image_bits sets it)",
+                     rig().camera(camera).name, static_cast<int>(max_value), bits);
+      }
+    }
+    if (max_value >= static_cast<double>(1 << bits) && !image_bits_exceeded_[camera]) {
+      image_bits_exceeded_[camera] = true;
+      spdlog::warn("{}: {} has values up to {}, beyond {}-bit: they saturate (set dataset.image_bits)", rig().camera(camera).name,
+                   file, static_cast<int>(max_value), bits);
+    }
     cv::Mat gray8;
-    image.convertTo(gray8, CV_8U, 1.0 / 256.0);  // 16-bit intensity images: keep the top 8 bits
+    image.convertTo(gray8, CV_8U, 1.0 / static_cast<double>(1 << (bits - 8)));
     image = gray8;
   }
   return image;

@@ -56,6 +56,10 @@ class FileDatasetReader : public DatasetReader {
 
   std::string path_;
   DatasetReaderOptions options_;
+  // Per camera: the bits in use of its 16-bit images, settled at its first one (0 = not yet),
+  // and whether a later image exceeding them was reported.
+  mutable std::vector<int> image_bits_;
+  mutable std::vector<bool> image_bits_exceeded_;
   std::vector<std::size_t> imu_end_;  // imu_[imu_end_[i-1] .. imu_end_[i]) belong to frame i
   std::size_t first_ = 0;
   std::size_t last_ = 0;

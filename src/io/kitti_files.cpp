@@ -74,7 +74,7 @@ KittiCalibration read_kitti_calib(const std::string& path) {
     const std::size_t colon = line.text.find(':');
     const std::string key = colon == std::string::npos ? "" : line.text.substr(0, colon);
     if (colon == std::string::npos || key.empty() || key.find_first_of(" \t") != std::string::npos) {
-      throw InputError(path, "expected 'KEY: 12 numbers' (e.g. 'P0: ...'), got '" + line.text + "'", line.number);
+      throw InputError(path, "expected 'KEY: 12 numbers' (e.g. 'P0: ...'), got " + line_excerpt(line.text), line.number);
     }
     const bool is_p = key.size() == 2 && key[0] == 'P' && key[1] >= '0' && key[1] <= '3';
     if (!is_p && key != "Tr") continue;  // other keys (e.g. Tr_imu_velo) are not used
@@ -121,7 +121,7 @@ std::vector<int64_t> read_kitti_times(const std::string& path) {
     const std::vector<std::string> fields = split_fields(line.text, ' ');
     if (fields.size() != 1) {
       throw InputError(path, "expected one time in seconds per line, got " + std::to_string(fields.size()) +
-                                 " fields: '" + line.text + "'",
+                                 " fields: " + line_excerpt(line.text),
                        line.number);
     }
     const int64_t t = parse_seconds_to_ns(fields[0], path, line.number, "time");

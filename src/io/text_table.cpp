@@ -23,6 +23,11 @@ std::string quoted(const std::string& field) { return "'" + field + "'"; }
 
 }  // namespace
 
+std::string line_excerpt(const std::string& text) {
+  constexpr std::size_t kMax = 80;
+  return quoted(text.size() <= kMax ? text : text.substr(0, kMax) + "...");
+}
+
 std::vector<TextLine> read_text_lines(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(path, "file not found");
@@ -141,7 +146,19 @@ int64_t parse_seconds_to_ns(const std::string& field, const std::string& file, i
 
 void check_increasing_timestamp(int64_t t_ns, int64_t previous_t_ns, int previous_line,
                                 const std::string& file, int line) {
-  if (previous_line <= 0 || t_ns > previous_t_ns) return;
+  if (previous_line <= 0) return;
+  // A recording does not pause for a day between two rows: such a step is a wrong timestamp
+  // (a typo, another unit), and whatever came after it would be tracked across the "gap".
+  constexpr int64_t kMaxStepNs = 86'400'000'000'000;
+  if (t_ns > previous_t_ns && t_ns - previous_t_ns > kMaxStepNs) {
+    throw InputError(file,
+                     "timestamp " + std::to_string(t_ns) + " ns is " +
+                         std::to_string((t_ns - previous_t_ns) / 1'000'000'000) + " s after " +
+                         std::to_string(previous_t_ns) + " ns of line " + std::to_string(previous_line) +
+                         " (more than a day): a wrong timestamp",
+                     line);
+  }
+  if (t_ns > previous_t_ns) return;
   const std::string kind = t_ns == previous_t_ns ? "duplicate timestamp " : "timestamp out of order: ";
   throw InputError(file,
                    kind + std::to_string(t_ns) + " ns is not after " + std::to_string(previous_t_ns) +

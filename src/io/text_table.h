@@ -20,6 +20,10 @@ std::vector<TextLine> read_text_lines(const std::string& path);
 // Fields are trimmed.
 std::vector<std::string> split_fields(const std::string& text, char delimiter);
 
+// A line quoted in a message: in single quotes, cut to its first 80 characters ("..." after);
+// InputError escapes any non-printable byte.
+std::string line_excerpt(const std::string& text);
+
 // Whole-field parsing; `what` names the field in the message ("timestamp", "gyro x", ...).
 int64_t parse_int64_field(const std::string& field, const std::string& file, int line,
                           const std::string& what);
@@ -32,7 +36,8 @@ int64_t parse_seconds_to_ns(const std::string& field, const std::string& file, i
                             const std::string& what);
 
 // Throws InputError(file, "...", line) unless t_ns > previous_t_ns (strictly increasing:
-// out-of-order and duplicate timestamps are both rejected). `previous_line` 0 = first row.
+// out-of-order and duplicate timestamps are both rejected), and unless it is at most a day
+// after it (a larger step is a wrong timestamp). `previous_line` 0 = first row.
 void check_increasing_timestamp(int64_t t_ns, int64_t previous_t_ns, int previous_line,
                                 const std::string& file, int line);
 

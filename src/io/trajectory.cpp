@@ -4,8 +4,10 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <system_error>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "io/text_table.h"
 
@@ -134,16 +136,6 @@ void check_writable_pose(int64_t t_ns, const SE3& T, std::size_t index, int64_t 
   }
 }
 
-std::ofstream open_for_writing(const std::string& path) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw Error("cannot open " + path + " for writing");
-  return out;
-}
-
-void finish_writing(std::ofstream& out, const std::string& path) {
-  out.flush();
-  if (!out) throw Error("write error on " + path);
-}
 
 }  // namespace
 
@@ -168,21 +160,22 @@ Trajectory read_trajectory(const std::string& path) {
 }
 
 void write_tum_trajectory(const std::string& path, const Trajectory& trajectory) {
-  std::ofstream out = open_for_writing(path);
+  std::ostringstream out;
   out << "# timestamp tx ty tz qx qy qz qw\n";
   for (std::size_t i = 0; i < trajectory.size(); ++i) {
     const StampedPose& p = trajectory[i];
     check_writable_pose(p.t_ns, p.T_w_b, i, i > 0 ? trajectory[i - 1].t_ns : 0, path);
     const Eigen::Vector3d& t = p.T_w_b.translation();
     const Eigen::Quaterniond& q = p.T_w_b.quaternion();
+    if (p.coasted) out << "# coasted\n";
     out << seconds_9_decimals(p.t_ns) << ' ' << exact(t.x()) << ' ' << exact(t.y()) << ' ' << exact(t.z()) << ' '
         << exact(q.x()) << ' ' << exact(q.y()) << ' ' << exact(q.z()) << ' ' << exact(q.w()) << '\n';
   }
-  finish_writing(out, path);
+  write_file_atomically(path, out.str());  // the old file stays whole if this fails
 }
 
 void write_euroc_groundtruth(const std::string& path, const std::vector<GroundTruthState>& states) {
-  std::ofstream out = open_for_writing(path);
+  std::ostringstream out;
   out << kEurocHeader << '\n';
   for (std::size_t i = 0; i < states.size(); ++i) {
     const GroundTruthState& s = states[i];
@@ -199,7 +192,7 @@ void write_euroc_groundtruth(const std::string& path, const std::vector<GroundTr
     }
     out << '\n';
   }
-  finish_writing(out, path);
+  write_file_atomically(path, out.str());  // the old file stays whole if this fails
 }
 
 }  // namespace geoflow

@@ -14,6 +14,9 @@ namespace geoflow {
 struct StampedPose {
   int64_t t_ns = 0;
   SE3 T_w_b;
+  // A guess, not a tracked pose (the IMU or the motion model carried it while tracking was
+  // lost); write_tum_trajectory marks it with a "# coasted" comment line before it.
+  bool coasted = false;
 };
 using Trajectory = std::vector<StampedPose>;
 
@@ -32,7 +35,9 @@ struct GroundTruthState {
 // file, a wrong column count, a non-number/NaN/inf, a quaternion whose norm is not ~1, a
 // duplicate or out-of-order timestamp, or a file without poses.
 Trajectory read_tum_trajectory(const std::string& path);
-// Timestamps with 9 decimals, values in shortest round-trip form (reads back bit-exactly).
+// Timestamps with 9 decimals, values in shortest round-trip form (reads back bit-exactly). A
+// coasted pose is preceded by the comment line "# coasted" (TUM readers skip comments). Atomic
+// (common/atomic_file.h): a failed write leaves the old file.
 // Throws geoflow::Error if the file cannot be written or timestamps are not increasing.
 void write_tum_trajectory(const std::string& path, const Trajectory& trajectory);
 

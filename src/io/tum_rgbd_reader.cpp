@@ -10,6 +10,7 @@
 #include "common/error.h"
 #include "io/file_checks.h"
 #include "io/stream_sync.h"
+#include "io/imu_checks.h"
 #include "io/text_table.h"
 
 namespace geoflow {
@@ -74,7 +75,7 @@ std::vector<TumImageEntry> read_tum_image_list(const std::string& path) {
     if (fields.size() != 2) {
       throw InputError(path,
                        "expected 'timestamp filename' (2 fields), got " + std::to_string(fields.size()) +
-                           ": '" + line.text + "'",
+                           ": " + line_excerpt(line.text),
                        line.number);
     }
     TumImageEntry e;
@@ -97,7 +98,7 @@ std::vector<AccelerometerSample> read_tum_accelerometer(const std::string& path)
     const std::vector<std::string> fields = split_fields(line.text, ' ');
     if (fields.size() != 4) {
       throw InputError(path, "expected 'timestamp ax ay az' (4 fields), got " + std::to_string(fields.size()) +
-                                 ": '" + line.text + "'",
+                                 ": " + line_excerpt(line.text),
                        line.number);
     }
     AccelerometerSample s;
@@ -106,6 +107,7 @@ std::vector<AccelerometerSample> read_tum_accelerometer(const std::string& path)
       s.accel[i] = parse_double_field(fields[static_cast<std::size_t>(i + 1)], path, line.number,
                                       std::string("a") + "xyz"[i]);
     }
+    check_accelerometer_sample(s.accel, path, line.number);
     check_increasing_timestamp(s.t_ns, previous_t, previous_line, path, line.number);
     previous_t = s.t_ns;
     previous_line = line.number;
@@ -124,7 +126,7 @@ TumRgbdReader::TumRgbdReader(const std::string& dataset_dir, const DatasetReader
 
   // Calibration.
   const fs::path camchain = dir / "camchain.yaml";
-  if (is_file(camchain)) {
+  if (optional_input_file(camchain)) {
     calibration_ = read_kalibr_rig_calibration(camchain.string());
     if (calibration_.rig.size() != 1) {
       throw InputError(camchain.string(), "a TUM RGB-D folder has one camera, the file has " +
@@ -154,7 +156,7 @@ TumRgbdReader::TumRgbdReader(const std::string& dataset_dir, const DatasetReader
   const fs::path depth_list = dir / "depth.txt";
   std::vector<TumImageEntry> depth;
   std::vector<long> match(rgb.size(), -1);
-  if (is_file(depth_list)) {
+  if (optional_input_file(depth_list)) {
     has_depth_ = true;
     depth = read_tum_image_list(depth_list.string());
     std::vector<int64_t> depth_t;
@@ -181,8 +183,8 @@ TumRgbdReader::TumRgbdReader(const std::string& dataset_dir, const DatasetReader
     frames_.push_back(std::move(f));
   }
 
-  if (is_file(dir / "groundtruth.txt")) ground_truth_ = read_tum_trajectory((dir / "groundtruth.txt").string());
-  if (is_file(dir / "accelerometer.txt")) accelerometer_ = read_tum_accelerometer((dir / "accelerometer.txt").string());
+  if (optional_input_file(dir / "groundtruth.txt")) ground_truth_ = read_tum_trajectory((dir / "groundtruth.txt").string());
+  if (optional_input_file(dir / "accelerometer.txt")) accelerometer_ = read_tum_accelerometer((dir / "accelerometer.txt").string());
 
   finalize();
 }

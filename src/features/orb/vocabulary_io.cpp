@@ -6,12 +6,15 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/input_file.h"
 
 namespace geoflow {
 namespace {
@@ -24,6 +27,7 @@ constexpr std::size_t kChecksumBytes = 8;
 // ---- whole-file reads and writes ----
 
 std::string read_file_bytes(const std::string& path) {
+  require_input_file(path, "vocabulary file");  // fopen opens a directory, whose size is nonsense
   std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
   if (!f)
     throw InputError(path, std::string("cannot open vocabulary file: ") + std::strerror(errno));
@@ -444,6 +448,7 @@ Vocabulary read_binary(uint64_t size, Read&& read, const std::string& source) {
 using FilePtr = std::unique_ptr<FILE, int (*)(FILE*)>;
 
 FilePtr open_for_reading(const std::string& path) {
+  require_input_file(path, "vocabulary file");
   FilePtr f(std::fopen(path.c_str(), "rb"), &std::fclose);
   if (!f)
     throw InputError(path, std::string("cannot open vocabulary file: ") + std::strerror(errno));
@@ -461,6 +466,25 @@ uint64_t file_size(FILE* f, const std::string& path) {
 Vocabulary read_binary_file(FILE* f, uint64_t size, const std::string& path) {
   return read_binary(
       size, [f](char* dst, std::size_t n) { return std::fread(dst, 1, n, f); }, path);
+}
+
+using ChunkSink = std::function<void(const char*, std::size_t)>;
+
+// Streams the chunks `fill` produces to `path` atomically (common/atomic_file.h), buffered.
+void write_vocabulary_file(const std::string& path, const std::function<void(const ChunkSink&)>& fill) {
+  write_file_atomically(path, [&](int fd, const std::string& tmp) {
+    std::string buffer;
+    const std::size_t kChunk = std::size_t{1} << 20;
+    buffer.reserve(kChunk);
+    fill([&](const char* data, std::size_t size) {
+      buffer.append(data, size);
+      if (buffer.size() >= kChunk) {
+        write_all(fd, buffer.data(), buffer.size(), tmp);
+        buffer.clear();
+      }
+    });
+    write_all(fd, buffer.data(), buffer.size(), tmp);
+  });
 }
 
 }  // namespace
@@ -515,28 +539,12 @@ Vocabulary load_vocabulary(const std::string& path) {
 
 void save_vocabulary_text(const std::string& path, const Vocabulary& vocabulary) {
   if (vocabulary.empty()) throw Error("cannot write an empty vocabulary");
-  FilePtr f(std::fopen(path.c_str(), "wb"), &std::fclose);
-  if (!f) throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
-  write_text(vocabulary, [&](const char* data, std::size_t size) {
-    if (std::fwrite(data, 1, size, f.get()) != size) {
-      throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
-    }
-  });
-  if (std::fclose(f.release()) != 0)
-    throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
+  write_vocabulary_file(path, [&](const ChunkSink& sink) { write_text(vocabulary, sink); });
 }
 
 void save_vocabulary_binary(const std::string& path, const Vocabulary& vocabulary) {
   if (vocabulary.empty()) throw Error("cannot write an empty vocabulary");
-  FilePtr f(std::fopen(path.c_str(), "wb"), &std::fclose);
-  if (!f) throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
-  write_binary(vocabulary, [&](const char* data, std::size_t size) {
-    if (std::fwrite(data, 1, size, f.get()) != size) {
-      throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
-    }
-  });
-  if (std::fclose(f.release()) != 0)
-    throw Error("cannot write vocabulary file " + path + ": " + std::strerror(errno));
+  write_vocabulary_file(path, [&](const ChunkSink& sink) { write_binary(vocabulary, sink); });
 }
 
 void save_vocabulary(const std::string& path, const Vocabulary& vocabulary,
