@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "map/binary_stream.h"
 #include "map/map_io_records.h"
@@ -204,31 +205,12 @@ void save_map(const std::string& path, const Map& map, const Rig& rig) {
   }
   const SavedLinks links = links_to_save(map);
 
-  // Streamed to path.tmp, flushed to disk and renamed: `path` is either the old file or the
-  // complete new one, whatever happens meanwhile.
-  const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) {
-    throw Error("save_map: cannot write the map to " + path + " (opening " + tmp + "): " +
-                std::strerror(errno));
-  }
+  // Streamed to a temporary file, flushed to disk and renamed (common/atomic_file.h): `path` is
+  // either the old file or the complete new one, whatever happens meanwhile.
   try {
-    write_map_file(fd, tmp, map, rig, links);
-    if (::fsync(fd) != 0) throw Error("cannot flush " + tmp + " to disk: " + std::strerror(errno));
-  } catch (const std::exception& e) {
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    throw Error(std::string("save_map: ") + e.what() + " (saving " + path + ")");
-  }
-  if (::close(fd) != 0) {
-    const std::string reason = std::strerror(errno);
-    ::unlink(tmp.c_str());
-    throw Error("save_map: cannot write " + tmp + ": " + reason + " (saving " + path + ")");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    ::unlink(tmp.c_str());
-    throw Error("save_map: cannot rename " + tmp + " to " + path + ": " + reason);
+    write_file_atomically(path, [&](int fd, const std::string& tmp) { write_map_file(fd, tmp, map, rig, links); });
+  } catch (const Error& e) {
+    throw Error(std::string("save_map: ") + e.what());
   }
 }
 
@@ -323,6 +305,11 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
                                ") than the given rig (" + map_io::describe_cameras(rig_cameras) +
                                "): " + map_io::first_difference(file_cameras, rig_cameras));
   }
+  // The header's fingerprint matched: the rig section must say the same (a file re-signed after
+  // its rig section was edited would otherwise load with a calibration nobody checked).
+  if (const std::string d = map_io::record_difference(file_cameras, map_io::rig_records(rig)); !d.empty()) {
+    throw InputError(path, "the rig section disagrees with the header's calibration fingerprint: " + d);
+  }
 
   ByteReader meta = section_reader(0);
   const KeyFrameId next_keyframe_id = meta.i64();
@@ -351,6 +338,32 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
     }
   }
   expect_end(pt_in);
+
+  // One descriptor shape in the whole map: matching compares any keyframe's rows with any point's.
+  {
+    int type = -1, cols = 0;
+    std::string first;
+    auto check_shape = [&](const cv::Mat& d, const std::string& owner) {
+      if (d.empty()) return;
+      if (type < 0) {
+        type = d.type();
+        cols = d.cols;
+        first = owner;
+      } else if (d.type() != type || d.cols != cols) {
+        throw InputError(path, "inconsistent map: the descriptors of " + owner + " (" + std::to_string(d.cols) +
+                                   " columns, OpenCV type " + std::to_string(d.type()) + ") differ from those of " +
+                                   first + " (" + std::to_string(cols) + " columns, OpenCV type " +
+                                   std::to_string(type) + ")");
+      }
+    };
+    for (const std::unique_ptr<KeyFrame>& kf : keyframes) {
+      for (std::size_t c = 0; c < kf->cameras.size(); ++c) {
+        check_shape(kf->cameras[c].features.descriptors,
+                    "keyframe " + std::to_string(kf->id) + " camera " + std::to_string(c));
+      }
+    }
+    for (const std::unique_ptr<MapPoint>& p : points) check_shape(p->descriptor, "map point " + std::to_string(p->id));
+  }
 
   // Assemble. Ids are kept: the counter is set to each saved id before it is added.
   auto inconsistent = [&](const std::string& what) {

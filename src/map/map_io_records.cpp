@@ -86,6 +86,47 @@ void write_feature_set(ByteWriter& out, const FeatureSet& fs) {
   out.f32(fs.scale_factor);
 }
 
+// Values the checksums cannot vouch for (a re-signed file): what matching and projection use
+// must be in range, or they index out of the pyramid or overflow the pixel arithmetic.
+void check_feature_values(ByteReader& in, const FeatureSet& fs) {
+  constexpr int kMaxImageSide = 100000;  // as the camera models allow
+  constexpr int kMaxLevels = 32;
+  if (fs.keypoints.empty()) return;  // a camera that saw nothing: no size or pyramid is used
+  if (fs.image_width <= 0 || fs.image_width > kMaxImageSide || fs.image_height <= 0 ||
+      fs.image_height > kMaxImageSide) {
+    in.fail("the image size " + std::to_string(fs.image_width) + "x" + std::to_string(fs.image_height) +
+            " is not in 1.." + std::to_string(kMaxImageSide));
+  }
+  if (fs.levels < 1 || fs.levels > kMaxLevels) {
+    in.fail("the pyramid levels " + std::to_string(fs.levels) + " are not in 1.." + std::to_string(kMaxLevels));
+  }
+  if (!std::isfinite(fs.scale_factor) || fs.scale_factor < 1.0f || fs.scale_factor > 4.0f) {
+    in.fail("the pyramid scale factor " + std::to_string(fs.scale_factor) + " is not in [1, 4]");
+  }
+  // Keypoints may sit a little outside after flow, never an image away.
+  const float w = static_cast<float>(fs.image_width), h = static_cast<float>(fs.image_height);
+  for (std::size_t i = 0; i < fs.keypoints.size(); ++i) {
+    const Keypoint& kp = fs.keypoints[i];
+    const std::string name = "keypoint " + std::to_string(i);
+    if (!std::isfinite(kp.uv.x()) || !std::isfinite(kp.uv.y()) || kp.uv.x() < -w || kp.uv.x() > 2.0f * w ||
+        kp.uv.y() < -h || kp.uv.y() > 2.0f * h) {
+      in.fail(name + " at (" + std::to_string(kp.uv.x()) + ", " + std::to_string(kp.uv.y()) +
+              ") is not finite or far outside the " + std::to_string(fs.image_width) + "x" +
+              std::to_string(fs.image_height) + " image");
+    }
+    if (kp.octave < 0 || kp.octave >= fs.levels) {
+      in.fail(name + " has octave " + std::to_string(kp.octave) + ", not in 0.." + std::to_string(fs.levels - 1));
+    }
+    if (!std::isfinite(kp.scale) || kp.scale <= 0.0f || !std::isfinite(kp.angle) || !std::isfinite(kp.response)) {
+      in.fail(name + " has a non-finite or non-positive scale, angle or response");
+    }
+  }
+  if (!fs.descriptors.empty() && static_cast<std::size_t>(fs.descriptors.rows) != fs.keypoints.size()) {
+    in.fail("has " + std::to_string(fs.descriptors.rows) + " descriptors for " + std::to_string(fs.keypoints.size()) +
+            " keypoints");
+  }
+}
+
 FeatureSet read_feature_set(ByteReader& in) {
   FeatureSet fs;
   const std::size_t n = in.count(kKeypointBytes, "keypoints");
@@ -113,6 +154,7 @@ FeatureSet read_feature_set(ByteReader& in) {
   fs.image_height = in.i32();
   fs.levels = in.i32();
   fs.scale_factor = in.f32();
+  check_feature_values(in, fs);
   return fs;
 }
 
@@ -396,7 +438,10 @@ std::unique_ptr<KeyFrame> read_keyframe(ByteReader& in, std::size_t num_cameras)
     cam.depth.resize(n);
     cam.track_ids.resize(n);
     for (MapPointId& id : cam.point_ids) id = in.i64();
-    for (float& d : cam.depth) d = in.f32();
+    for (float& d : cam.depth) {
+      d = in.f32();
+      if (!std::isfinite(d) || d < 0.0f) in.fail("a keypoint depth is " + std::to_string(d) + " (0 = none, else > 0 m)");
+    }
     for (int64_t& id : cam.track_ids) id = in.i64();
   }
   if (in.flag()) kf->imu_from_previous = read_preintegration(in);
@@ -441,6 +486,12 @@ std::unique_ptr<MapPoint> read_point(ByteReader& in, RowArena& descriptors) {
   p->normal_w = read_vec3(in);
   p->min_distance = in.f64();
   p->max_distance = in.f64();
+  if (!p->normal_w.allFinite()) in.fail("the viewing direction is not finite");
+  if (!std::isfinite(p->min_distance) || !std::isfinite(p->max_distance) || p->min_distance < 0.0 ||
+      p->min_distance > p->max_distance) {
+    in.fail("the distance range [" + std::to_string(p->min_distance) + ", " + std::to_string(p->max_distance) +
+            "] is not finite, negative or inverted");
+  }
   p->first_keyframe = in.i64();
   p->visible = in.i32();
   p->found = in.i32();

@@ -77,7 +77,7 @@ std::string describe_cameras(const std::vector<CameraRecord>& cams) {
   return s;
 }
 
-std::string first_difference(const std::vector<CameraRecord>& file, const std::vector<CameraRecord>& rig) {
+std::string record_difference(const std::vector<CameraRecord>& file, const std::vector<CameraRecord>& rig) {
   if (file.size() != rig.size()) return "the number of cameras differs";
   auto values = [](const char* what, const std::vector<double>& a, const std::vector<double>& b) {
     if (a.size() != b.size()) return std::string(what) + " have different lengths";
@@ -107,7 +107,12 @@ std::string first_difference(const std::vector<CameraRecord>& file, const std::v
       }
     }
   }
-  return "the calibration fingerprints differ";
+  return std::string();
+}
+
+std::string first_difference(const std::vector<CameraRecord>& file, const std::vector<CameraRecord>& rig) {
+  const std::string d = record_difference(file, rig);
+  return d.empty() ? "the calibration fingerprints differ" : d;
 }
 
 }  // namespace map_io

@@ -31,6 +31,8 @@ std::string describe_cameras(const std::vector<CameraRecord>& cameras);
 // The first value (at the fingerprint's 1e-9 quantum) that differs between the calibration a
 // map was saved with and a rig, in words.
 std::string first_difference(const std::vector<CameraRecord>& saved, const std::vector<CameraRecord>& rig);
+// The same, "" when the two agree to the fingerprint's quantum.
+std::string record_difference(const std::vector<CameraRecord>& saved, const std::vector<CameraRecord>& rig);
 
 }  // namespace map_io
 }  // namespace geoflow

@@ -475,6 +475,8 @@ TEST(MapIoRoundTrip, FloatDescriptorsDenseGlobalAndEmptyMatrices) {
   f.descriptors.at<float>(1, 7) = std::numeric_limits<float>::quiet_NaN();  // bits survive
   f.keypoints.resize(3);
   f.keypoints[2].angle = -1.0f;
+  f.image_width = 640;  // keypoints need an image size (the loader checks them against it)
+  f.image_height = 480;
   f.global.dense = Eigen::VectorXf::Random(4096);
   auto kf2 = std::make_unique<KeyFrame>();
   kf2->cameras.resize(1);  // no keypoints, no descriptors at all
