@@ -12,4 +12,8 @@ void add_vocab_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_localize_command(CLI::App& app);
 
+// A whole non-negative integer that fits in a long long (CLI11 alone accepts
+// "99999999999999999999"): what --max-frames takes.
+CLI::Validator frame_count_validator();
+
 }  // namespace geoflow::app

@@ -4,7 +4,9 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/input_file.h"
 #include "io/calibration.h"
 #include "system/rig_defaults.h"
 
@@ -34,6 +36,7 @@ std::string detect_format(const std::string& dir) {
 }
 
 Rig calibration_override(const std::string& path, const Rig& dataset_rig) {
+  require_input_file(path, "Kalibr camchain file");
   const RigCalibration calib = read_kalibr_rig_calibration(path);
   if (calib.rig.size() != dataset_rig.size()) {
     throw InputError(path, "has " + std::to_string(calib.rig.size()) + " cameras but the dataset has " +
@@ -65,7 +68,20 @@ ConfiguredDataset open_configured_dataset(const DatasetArguments& args,
   out.reader = open_dataset(config.dataset.format, args.dataset, config.reader_options());
   out.sensors = sensors_from_reader(*out.reader);
   if (!args.calib.empty()) out.sensors.rig = calibration_override(args.calib, out.sensors.rig);
+  // The options that depend on the rig are checked against it now, before any frame runs.
+  const std::size_t cameras = out.sensors.rig.size();
+  if (config.dataset.camera_count > 0 && static_cast<std::size_t>(config.dataset.camera_count) > cameras) {
+    throw InputError(config.source, "dataset.camera_count is " + std::to_string(config.dataset.camera_count) +
+                                        " but the dataset " + args.dataset + " has " + std::to_string(cameras) +
+                                        " camera(s)");
+  }
   out.sensors.rig = first_cameras(out.sensors.rig, config.dataset.camera_count);
+  if (config.output.trajectory_frame == "camera" &&
+      static_cast<std::size_t>(config.output.trajectory_camera) >= out.sensors.rig.size()) {
+    throw InputError(config.source, "output.trajectory_camera is " + std::to_string(config.output.trajectory_camera) +
+                                        " but the rig has " + std::to_string(out.sensors.rig.size()) +
+                                        " camera(s) (0.." + std::to_string(out.sensors.rig.size() - 1) + ")");
+  }
   config = adapt_config_to_rig(config, out.sensors.rig, &out.notes);
   validate_system_config(config);
   return out;
@@ -79,12 +95,6 @@ std::size_t frames_to_run(const DatasetReader& reader, long long max_frames, con
   return total;
 }
 
-void write_text_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::trunc);
-  if (!out) throw Error("cannot open " + path + " for writing");
-  out << text;
-  out.flush();
-  if (!out) throw Error("write error on " + path);
-}
+void write_text_file(const std::string& path, const std::string& text) { write_file_atomically(path, text); }
 
 }  // namespace geoflow

@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/dataset_setup.h"
+#include "app/output_paths.h"
 #include "common/error.h"
 #include "eval/evaluation.h"
 #include "io/kitti_files.h"
@@ -49,6 +51,8 @@ void run_eval(const EvalArguments& args) {
   options.max_dt_ns = std::llround(args.max_dt_s * 1e9);
   options.rpe_lengths_m = args.rpe_lengths_m;
 
+  check_output_paths({{"--json-out", args.json_out}},
+                     {{"--est", args.est_path}, {"--gt", args.gt_path}, {"--gt-times", args.gt_times}}, {});
   if (looks_like_kitti_poses(args.est_path)) {
     throw InputError(args.est_path, "looks like a KITTI poses file (12 numbers per line); the estimate must be "
                                     "TUM (t tx ty tz qx qy qz qw) or EuRoC CSV, as geoflow run writes it");
@@ -69,11 +73,7 @@ void run_eval(const EvalArguments& args) {
   if (kitti_gt) j["gt_times_file"] = gt_times;
 
   if (!args.json_out.empty()) {
-    std::ofstream out(args.json_out, std::ios::trunc);
-    if (!out) throw Error("cannot open " + args.json_out + " for writing");
-    out << j.dump(2) << '\n';
-    out.flush();
-    if (!out) throw Error("write error on " + args.json_out);
+    write_text_file(args.json_out, j.dump(2) + "\n");
   }
   if (args.json) {
     std::printf("%s\n", j.dump(2).c_str());

@@ -12,6 +12,7 @@
 
 #include "app/commands.h"
 #include "app/dataset_setup.h"
+#include "app/output_paths.h"
 #include "common/error.h"
 #include "eval/evaluation.h"
 #include "features/orb/orb_frontend.h"
@@ -84,6 +85,13 @@ void run_localize(const LocalizeArguments& args) {
     throw Error("localize: features.frontend '" + config.features.frontend + "' is not available (only orb)");
   }
 
+  check_output_paths({{"--out", args.out}, {"--stats", args.stats}},
+                     {{"--map", args.map},
+                      {"--calib", args.calib},
+                      {"--config", args.config},
+                      {"--vocabulary", args.vocabulary},
+                      {"--map-trajectory", args.map_trajectory}},
+                     {{"--dataset", args.dataset}, {"--map-dataset", args.map_dataset}});
   // The map must have been built with this rig (load_map compares the calibration fingerprints).
   std::unique_ptr<Map> map = load_map(args.map, sensors.rig);
   if (map->num_keyframes() == 0) throw InputError(args.map, "the map has no keyframes");
@@ -205,7 +213,8 @@ void add_localize_command(CLI::App& app) {
   cmd->add_flag("--deterministic", args->deterministic, "one OpenCV thread: bit-identical results run after run");
   cmd->add_flag("--no-imu", args->no_imu, "constant-velocity prediction even when the dataset has an IMU");
   cmd->add_option("--max-frames", args->max_frames, "stop after this many multi-frames (0 = all)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(frame_count_validator());
   cmd->add_flag("--quiet", args->quiet, "no progress output");
   cmd->add_flag("--verbose", args->verbose, "debug messages");
   cmd->callback([args]() { run_localize(*args); });

@@ -20,7 +20,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every usage error exits 1 like any other bad input
+    // (CLI11's own codes 100-120 are not documented).
+    return app.exit(e) == 0 ? 0 : 1;
   } catch (const geoflow::Error& e) {
     std::fprintf(stderr, "geoflow: error: %s\n", e.what());
     return 1;

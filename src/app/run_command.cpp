@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -12,6 +13,7 @@
 
 #include "app/commands.h"
 #include "app/dataset_setup.h"
+#include "app/output_paths.h"
 #include "common/error.h"
 #include "eval/evaluation.h"
 #include "io/config.h"
@@ -74,6 +76,13 @@ void run_pipeline(const RunArguments& args) {
   const SystemSensors& sensors = setup.sensors;
   const std::vector<std::string>& notes = setup.notes;
   const std::size_t total = frames_to_run(*reader, args.max_frames, args.dataset);
+  // Before the first frame: a bad output path is reported now, not after the whole run.
+  check_output_paths({{"--out", args.out}, {"--stats", args.stats}, {"--save-map", args.save_map}},
+                     {{"--calib", args.calib},
+                      {"--config", args.config},
+                      {"--load-map", args.load_map},
+                      {"--vocabulary", config.loop.vocabulary}},
+                     {{"--dataset", args.dataset}});
 
   std::unique_ptr<Map> loaded;
   if (!args.load_map.empty()) {
@@ -116,24 +125,33 @@ void run_pipeline(const RunArguments& args) {
   }
   system.finish();
   progress.finish(system.progress());
-  if (!args.save_map.empty()) {
-    // The map being built at the end; when the run ends in several maps (a loss never rejoined,
-    // or a session that never met the loaded map) its frame is not the trajectory's.
-    if (system.num_maps() > 1) {
-      std::fprintf(stderr, "run: warning: the run ended in %zu maps (never merged), %s holds the last one only\n",
-                   system.num_maps(), args.save_map.c_str());
-    }
-    save_map(args.save_map, system.current_map(), sensors.rig);
-  }
 
-  const Trajectory trajectory = system.trajectory();
-  write_tum_trajectory(args.out, trajectory);
+  // Every output is attempted even when one fails (a failed map does not lose the trajectory);
+  // the failures are reported together at the end.
+  std::vector<std::string> failures;
+  auto attempt = [&failures](const std::function<void()>& write) {
+    try {
+      write();
+      return true;
+    } catch (const Error& e) {
+      failures.push_back(e.what());
+      return false;
+    }
+  };
+  Trajectory trajectory;
+  const bool trajectory_written = attempt([&] {
+    trajectory = system.trajectory();
+    write_tum_trajectory(args.out, trajectory);
+  });
   const RunStats stats = system.stats();
   nlohmann::json json = to_json(stats);
   json["dataset"] = args.dataset;
   json["format"] = config.dataset.format;
-  json["trajectory_file"] = args.out;
+  json["trajectory_file"] = trajectory_written ? args.out : "";
   json["trajectory_poses"] = trajectory.size();
+  std::size_t coasted = 0;
+  for (const StampedPose& p : trajectory) coasted += p.coasted ? 1 : 0;
+  json["trajectory_coasted_poses"] = coasted;
   json["config"] = args.config;
 
   std::printf("%s", format_summary(stats).c_str());
@@ -151,17 +169,37 @@ void run_pipeline(const RunArguments& args) {
       std::printf("ATE: not computed (%s)\n", e.what());
     }
   }
-  std::printf("trajectory: %s (%zu poses, %s frame)\n", args.out.c_str(), trajectory.size(),
-              config.output.trajectory_frame.c_str());
-  if (!args.stats.empty()) {
-    write_text_file(args.stats, json.dump(2) + "\n");
+  if (trajectory_written) {
+    std::printf("trajectory: %s (%zu poses, %s frame%s)\n", args.out.c_str(), trajectory.size(),
+                config.output.trajectory_frame.c_str(),
+                coasted > 0 ? (", " + std::to_string(coasted) + " coasted, marked '# coasted'").c_str() : "");
+  }
+  if (!args.stats.empty() && attempt([&] { write_text_file(args.stats, json.dump(2) + "\n"); })) {
     std::printf("stats: %s\n", args.stats.c_str());
   }
   if (!args.save_map.empty()) {
-    std::printf("map: %s (%zu keyframes, %zu points)\n", args.save_map.c_str(), system.current_map().num_keyframes(),
-                system.current_map().num_points());
+    const Map& map = system.current_map();
+    // The map being built at the end; when the run ends in several maps (a loss never rejoined,
+    // or a session that never met the loaded map) its frame is not the trajectory's.
+    if (system.num_maps() > 1) {
+      std::fprintf(stderr, "run: warning: the run ended in %zu maps (never merged), %s holds the last one only\n",
+                   system.num_maps(), args.save_map.c_str());
+    }
+    if (map.num_keyframes() == 0) {
+      // localize and --load-map refuse such a file: writing it would only hide the failure.
+      failures.push_back("--save-map " + args.save_map +
+                         " not written: the map has no keyframes (tracking never initialised)");
+    } else if (attempt([&] { save_map(args.save_map, map, sensors.rig); })) {
+      std::printf("map: %s (%zu keyframes, %zu points)\n", args.save_map.c_str(), map.num_keyframes(),
+                  map.num_points());
+    }
   }
   std::fflush(stdout);
+  if (!failures.empty()) {
+    std::string message = failures.front();
+    for (std::size_t k = 1; k < failures.size(); ++k) message += "; " + failures[k];
+    throw Error("run: " + message);
+  }
 }
 
 }  // namespace
@@ -197,7 +235,8 @@ void add_run_command(CLI::App& app) {
                 "realtime mode: hand frames over at the sensor's rate (their timestamps), as a live rig would");
   cmd->add_flag("--no-imu", args->no_imu, "visual-only even when the dataset has an IMU");
   cmd->add_option("--max-frames", args->max_frames, "stop after this many multi-frames (0 = all)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(frame_count_validator());
   cmd->add_flag("--quiet", args->quiet, "no progress output");
   cmd->add_flag("--print-config", args->print_config, "print the effective configuration");
   cmd->add_flag("--verbose", args->verbose, "debug messages of the pipeline stages");

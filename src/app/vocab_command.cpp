@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/output_paths.h"
 #include "common/error.h"
 #include "features/orb/orb_extractor.h"
 #include "features/orb/vocabulary.h"
@@ -95,6 +96,9 @@ void run_train(const TrainArguments& args) {
   if (args.max_images < 0) throw Error("vocab train: --max-images must be >= 0");
   if (args.threads < 0) throw Error("vocab train: --threads must be >= 0");
   const VocabularyFormat format = parse_vocabulary_format(args.format);
+  std::vector<NamedPath> image_folders_in;
+  for (const std::string& dir : args.images) image_folders_in.push_back({"--images", dir});
+  check_output_paths({{"--out", args.out}}, {}, image_folders_in);
   const int threads = args.threads == 0
                           ? std::max(1, static_cast<int>(std::thread::hardware_concurrency()))
                           : args.threads;
@@ -234,6 +238,7 @@ struct ConvertArguments {
 
 void run_convert(const ConvertArguments& args) {
   const Clock::time_point start = Clock::now();
+  check_output_paths({{"out", args.out}}, {{"in", args.in}}, {});
   const VocabularyFormat in_format = detect_vocabulary_format(args.in);
   const VocabularyFormat out_format =
       args.format.empty() ? (in_format == VocabularyFormat::kText ? VocabularyFormat::kBinary

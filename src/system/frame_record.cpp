@@ -78,7 +78,7 @@ Trajectory refine_frame_poses(const std::vector<FrameRecord>& records, const std
     const FrameRecord& r = records[i];
     if (!r.has_pose) continue;
     if (!out.empty() && r.t_ns <= out.back().t_ns) continue;  // never a repeated time
-    out.push_back({r.t_ns, r.map_index < maps.size() ? T_out_w[r.map_index] * refined[i] : refined[i]});
+    out.push_back({r.t_ns, r.map_index < maps.size() ? T_out_w[r.map_index] * refined[i] : refined[i], r.coasted});
   }
   return out;
 }

@@ -17,6 +17,7 @@ struct FrameRecord {
   std::size_t index = 0;
   int64_t t_ns = 0;
   bool has_pose = false;
+  bool coasted = false;                    // the pose is a guess (coasting while lost), not tracked
   std::size_t map_index = 0;
   SE3 T_w_b;                               // as tracked, in the map's world frame
   KeyFrameId reference = kNoKeyFrame;      // the keyframe it was tracked against

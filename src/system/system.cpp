@@ -8,6 +8,7 @@
 #include "common/error.h"
 #include "features/orb/orb_frontend.h"
 #include "imu/imu_propagation.h"
+#include "io/imu_checks.h"
 #include "map/map.h"
 #include "system/frontend_options.h"
 #include "system/system_impl.h"
@@ -121,6 +122,16 @@ bool System::Impl::coast_state_at(int64_t t_ns, NavState* state) const {
     return true;
   }
   if (coast.imu.empty() || t_ns < coast.t_ns) return false;
+  // Not across a gap in the IMU: integrating the last rate over seconds without samples is no
+  // estimate (5 s cut from the images and the IMU gave a 5 m jump).
+  const int64_t max_gap_ns = static_cast<int64_t>(kMaxImuGapS * 1e9);
+  int64_t previous = coast.t_ns;
+  for (const ImuSample& s : coast.imu) {
+    if (s.t_ns > t_ns) break;
+    if (s.t_ns - previous > max_gap_ns) return false;
+    previous = s.t_ns;
+  }
+  if (t_ns - previous > max_gap_ns) return false;
   try {
     const Eigen::Vector3d g_w(0.0, 0.0, -config.imu.gravity_magnitude);
     ImuSamples samples;
@@ -222,7 +233,18 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   KeyFrameId relocalized_keyframe = kNoKeyFrame;
   if (wants_relocalization(result.state)) relocalized = try_relocalization(&result, &relocalized_keyframe);
   const std::size_t map_index = maps.size() - 1;
-  const bool has_pose = result.state == TrackingState::kTracking || result.state == TrackingState::kLost;
+  // A lost frame's pose is coasted (a guess) and ends max_coast_s after the last tracked frame,
+  // whatever the tracker counts from: after a gap in the recording its first lost frame is
+  // already past the limit, and a pose carried across the gap would be made up.
+  const bool coasted = result.state == TrackingState::kLost;
+  const bool past_coasting =
+      coasted && has_tracked &&
+      1e-9 * static_cast<double>(input.t_ns - last_tracked_t_ns) > tracker->options().max_coast_s;
+  const bool has_pose = result.state == TrackingState::kTracking || (coasted && !past_coasting);
+  if (result.state == TrackingState::kTracking) {
+    has_tracked = true;
+    last_tracked_t_ns = input.t_ns;
+  }
 
   // The frame's record, relative to its reference keyframe as it is now (before local mapping
   // moves it).
@@ -230,6 +252,7 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   record.index = input.index;
   record.t_ns = input.t_ns;
   record.has_pose = has_pose;
+  record.coasted = has_pose && coasted;
   record.map_index = map_index;
   record.T_w_b = result.frame.T_w_b;
   record.reference = result.frame.reference_keyframe;

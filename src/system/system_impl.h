@@ -69,6 +69,9 @@ struct System::Impl {
   RunStats stats;
   TrackingState last_state = TrackingState::kNotInitialized;
   bool was_tracking = false;
+  // The last frame the tracker tracked: coasting ends max_coast_s after it (docs/run.md).
+  bool has_tracked = false;
+  int64_t last_tracked_t_ns = 0;
   bool need_map_alignment = false;  // a new map's first pose is to be tied to the last output pose
   SE3 last_output_pose;
   bool has_last_output_pose = false;

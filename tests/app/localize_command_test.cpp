@@ -127,7 +127,10 @@ TEST_F(LocalizeCommandTest, MapOfAnotherCalibrationFailsNamingTheFile) {
   std::string camchain = read_file(fs::path(*dataset_) / "camchain.yaml");
   const std::size_t at = camchain.find("intrinsics: [");
   ASSERT_NE(at, std::string::npos);
-  camchain.insert(at + 13, "1");  // 183.58 -> 1183.58
+  // fx 10 % larger (a plausible calibration, only not the map's).
+  const std::size_t fx_end = camchain.find(',', at + 13);
+  const double fx = std::stod(camchain.substr(at + 13, fx_end - (at + 13)));
+  camchain.replace(at + 13, fx_end - (at + 13), std::to_string(1.1 * fx));
   std::ofstream(path("other_camchain.yaml")) << camchain;
   const Result r = geoflow(localize_args(path("room.map"), path("wrong.txt")) + " --calib " +
                            shell_quoted(path("other_camchain.yaml")));

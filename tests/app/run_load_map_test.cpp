@@ -122,7 +122,10 @@ TEST_F(RunLoadMapTest, MapOfAnotherCalibrationFailsNamingTheFile) {
   std::string camchain = read_file(fs::path(*session1_) / "camchain.yaml");
   const std::size_t at = camchain.find("intrinsics: [");
   ASSERT_NE(at, std::string::npos);
-  camchain.insert(at + 13, "1");  // a focal length ten times larger
+  // fx 10 % larger (a plausible calibration, only not the map's).
+  const std::size_t fx_end = camchain.find(',', at + 13);
+  const double fx = std::stod(camchain.substr(at + 13, fx_end - (at + 13)));
+  camchain.replace(at + 13, fx_end - (at + 13), std::to_string(1.1 * fx));
   std::ofstream(path("other_camchain.yaml")) << camchain;
   const Result r = geoflow(continue_args(path("s1.map"), path("d.txt")) + " --calib " + shell_quoted(path("other_camchain.yaml")));
   EXPECT_EQ(r.exit_code, 1) << r.output;
