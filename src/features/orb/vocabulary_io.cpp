@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
@@ -26,8 +27,15 @@ constexpr std::size_t kChecksumBytes = 8;
 
 // ---- whole-file reads and writes ----
 
+// fopen opens a directory too, and its "size" then makes a nonsense allocation: a path that
+// exists but is no regular file is refused by name (a missing one is fopen's to report).
+void reject_non_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) require_input_file(path, "vocabulary file");
+}
+
 std::string read_file_bytes(const std::string& path) {
-  require_input_file(path, "vocabulary file");  // fopen opens a directory, whose size is nonsense
+  reject_non_file(path);
   std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
   if (!f)
     throw InputError(path, std::string("cannot open vocabulary file: ") + std::strerror(errno));
@@ -448,7 +456,7 @@ Vocabulary read_binary(uint64_t size, Read&& read, const std::string& source) {
 using FilePtr = std::unique_ptr<FILE, int (*)(FILE*)>;
 
 FilePtr open_for_reading(const std::string& path) {
-  require_input_file(path, "vocabulary file");
+  reject_non_file(path);
   FilePtr f(std::fopen(path.c_str(), "rb"), &std::fclose);
   if (!f)
     throw InputError(path, std::string("cannot open vocabulary file: ") + std::strerror(errno));
