@@ -212,6 +212,34 @@ TEST_F(HostileCli, NoMadeUpPoseAfterALongGap) {
   EXPECT_NE(r.output.find("coasted, marked '# coasted'"), std::string::npos) << r.output;
 }
 
+// Defect 6, through the reader: an empty IMU file ran silently visual-only, gyro 1e9 rad/s on
+// every line gave 0 poses with exit 0.
+TEST_F(HostileCli, ImuProblemsAreReportedByTheRun) {
+  const fs::path ds = copy_dataset("ds_imu");
+  const fs::path imu = ds / "mav0" / "imu0" / "data.csv";
+  const std::string original = read_file(imu);
+  write_file(imu, original.substr(0, original.find('\n') + 1));  // the header only
+  CliResult r = run_geoflow("run --dataset " + shell_quoted(ds.string()) + " --deterministic --quiet --max-frames 5 --out " +
+                            shell_quoted(path("imu.txt")));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find(imu.string() + ": no IMU samples: the run is visual-only"), std::string::npos) << r.output;
+  // Every gyro x set to 1e9 rad/s: refused at the first sample, naming the line.
+  std::istringstream in(original);
+  std::string line, spoiled;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] != '#') {
+      const std::size_t a = line.find(','), b = line.find(',', a + 1);
+      line = line.substr(0, a + 1) + "1e9" + line.substr(b);
+    }
+    spoiled += line + "\n";
+  }
+  write_file(imu, spoiled);
+  r = run_geoflow("run --dataset " + shell_quoted(ds.string()) + " --quiet --out " + shell_quoted(path("imu.txt")));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(imu.string() + ":2: gyro x = 1e+09 rad/s is beyond any real IMU"), std::string::npos)
+      << r.output;
+}
+
 // Defect 4: a vocabulary path that is a directory: "internal error: basic_string::_M_create".
 TEST_F(HostileCli, VocabularyThatIsAFolderNamesIt) {
   const std::string folder = path("vocab_dir");
