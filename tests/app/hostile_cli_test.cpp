@@ -23,12 +23,7 @@ using cli_test::CliResult;
 using cli_test::run_geoflow;
 using cli_test::shell_quoted;
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using cli_test::read_file;
 
 void write_file(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
 
@@ -62,13 +57,10 @@ bool ran_frames(const CliResult& r) { return r.output.find("ms per frame") != st
 class HostileCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / ("geoflow_hostile_cli_" + std::to_string(::getpid())));
-    fs::create_directories(*dir_);
+    dir_ = cli_test::make_scratch_dir("geoflow_hostile_cli_");
   }
   static void TearDownTestSuite() {
-    std::error_code ec;
-    fs::remove_all(*dir_, ec);
-    delete dir_;
+    cli_test::remove_scratch_dir(&dir_);
   }
   static std::string path(const std::string& name) { return (*dir_ / name).string(); }
   static std::string dataset() { return cli_test::tiny_room_stereo_dataset(); }

@@ -41,15 +41,12 @@ class LocalizeCommandTest : public ::testing::Test {
   // The tiny dataset (3 s stereo at 0.4 resolution, shared with the run command tests), its map
   // from `geoflow run --save-map` and a small vocabulary trained on its images, once per process.
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / ("geoflow_loccmd_" + std::to_string(::getpid())));
-    fs::create_directories(*dir_);
+    dir_ = cli_test::make_scratch_dir("geoflow_loccmd_");
     dataset_ = new std::string(tiny_dataset());
     cli_test::save_map_and_train_vocabulary(*dataset_, path("run.txt"), path("room.map"), path("voc.bin"));
   }
   static void TearDownTestSuite() {
-    std::error_code ec;
-    fs::remove_all(*dir_, ec);
-    delete dir_;
+    cli_test::remove_scratch_dir(&dir_);
     delete dataset_;
   }
   static std::string path(const std::string& name) { return (*dir_ / name).string(); }

@@ -30,13 +30,10 @@ std::string read_file(const fs::path& p) {
 class RunCommandTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / ("geoflow_runcmd_" + std::to_string(::getpid())));
-    fs::create_directories(*dir_);
+    dir_ = cli_test::make_scratch_dir("geoflow_runcmd_");
   }
   static void TearDownTestSuite() {
-    std::error_code ec;
-    fs::remove_all(*dir_, ec);
-    delete dir_;
+    cli_test::remove_scratch_dir(&dir_);
   }
   static std::string path(const std::string& name) { return (*dir_ / name).string(); }
   // The shared 3 s stereo recording at 0.4 resolution (tiny_dataset.h).

@@ -28,26 +28,18 @@ Result geoflow(const std::string& args) { return cli_test::run_geoflow(args); }
 
 using cli_test::shell_quoted;
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using cli_test::read_file;
 
 class RunLoadMapTest : public ::testing::Test {
  protected:
   // Session 1's map and a small vocabulary trained on its images, once per process.
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / ("geoflow_loadmap_" + std::to_string(::getpid())));
-    fs::create_directories(*dir_);
+    dir_ = cli_test::make_scratch_dir("geoflow_loadmap_");
     session1_ = new std::string(cli_test::tiny_room_stereo_dataset());
     cli_test::save_map_and_train_vocabulary(*session1_, path("s1.txt"), path("s1.map"), path("voc.bin"));
   }
   static void TearDownTestSuite() {
-    std::error_code ec;
-    fs::remove_all(*dir_, ec);
-    delete dir_;
+    cli_test::remove_scratch_dir(&dir_);
     delete session1_;
   }
   static std::string path(const std::string& name) { return (*dir_ / name).string(); }
