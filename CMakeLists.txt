@@ -18,8 +18,13 @@ endif()
 
 option(GEOFLOW_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(GEOFLOW_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# Sanitizer and fuzz builds live in their own folders (make asan, make tsan, scripts/fuzz.sh);
+# the normal build sets neither.
+set(GEOFLOW_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined or thread")
+option(GEOFLOW_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 
 include(cmake/Dependencies.cmake)
+include(cmake/Sanitizers.cmake)
 include(cmake/GeoflowModule.cmake)
 
 enable_testing()
@@ -41,6 +46,10 @@ add_subdirectory(src/system)
 add_subdirectory(src/eval)
 add_subdirectory(src/sim)
 add_subdirectory(src/app)
+
+if(GEOFLOW_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(GEOFLOW_BUILD_BENCH)
   if(TARGET geoflow_app_commands)

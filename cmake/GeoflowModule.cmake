@@ -4,6 +4,10 @@
 include(GoogleTest)
 
 set(GEOFLOW_WARNINGS -Wall -Wextra -Werror -Wno-deprecated-declarations)
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  # -Werror is gcc's contract (the normal build); clang's sanitizer and fuzz builds only show them.
+  list(APPEND GEOFLOW_WARNINGS -Wno-error)
+endif()
 
 function(geoflow_module name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})

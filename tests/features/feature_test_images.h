@@ -12,6 +12,13 @@
 namespace geoflow {
 namespace test {
 
+// One (dx, dy) offset, dy drawn first (see make_textured_image).
+inline cv::Point2d draw_offset(std::uniform_real_distribution<double>& d, std::mt19937_64& rng) {
+  const double dy = d(rng);
+  const double dx = d(rng);
+  return {dx, dy};
+}
+
 // Random filled circles, rectangles, triangles and lines of random grey levels, spread uniformly
 // over a grey background, lightly blurred so edges span a pixel or two like a real lens.
 inline cv::Mat make_textured_image(int width, int height, uint64_t seed, int shapes = 0) {
@@ -22,7 +29,12 @@ inline cv::Mat make_textured_image(int width, int height, uint64_t seed, int sha
   cv::Mat image(height, width, CV_8UC1, cv::Scalar(128));
   if (shapes <= 0) shapes = width * height / 300;
   for (int i = 0; i < shapes; ++i) {
-    const cv::Point2d c(x(rng), y(rng));
+    // Draws in statements of their own: the order of a call's arguments is unspecified (gcc
+    // evaluates them right to left, clang left to right), and every compiler must see one image.
+    // The order is gcc's, so the images the tests were tuned on stay the same.
+    const double cy = y(rng);
+    const double cx = x(rng);
+    const cv::Point2d c(cx, cy);
     const double s = size(rng);
     const cv::Scalar colour(grey(rng));
     switch (kind(rng)) {
@@ -37,14 +49,14 @@ inline cv::Mat make_textured_image(int width, int height, uint64_t seed, int sha
         break;
       case 2: {
         std::uniform_real_distribution<double> d(-s, s);
-        const cv::Point pts[3] = {cv::Point(c), cv::Point(c + cv::Point2d(d(rng), d(rng))),
-                                  cv::Point(c + cv::Point2d(d(rng), d(rng)))};
+        const cv::Point2d p1 = draw_offset(d, rng), p2 = draw_offset(d, rng);
+        const cv::Point pts[3] = {cv::Point(c), cv::Point(c + p1), cv::Point(c + p2)};
         cv::fillConvexPoly(image, pts, 3, colour, cv::LINE_AA);
         break;
       }
       default: {
         std::uniform_real_distribution<double> d(-2 * s, 2 * s);
-        cv::line(image, c, c + cv::Point2d(d(rng), d(rng)), colour, 2, cv::LINE_AA);
+        cv::line(image, c, c + draw_offset(d, rng), colour, 2, cv::LINE_AA);
         break;
       }
     }

@@ -91,7 +91,7 @@ TEST(BowDatabase, QueryMatchesBruteForceScoringForEveryScoring) {
     ASSERT_EQ(top5.size(), 5u);
     for (std::size_t r = 0; r < 5; ++r) EXPECT_EQ(top5[r].id, results[r].id);
   }
-  EXPECT_THROW(BowDatabase(BowScoring::kKl), Error);
+  EXPECT_THROW((void)BowDatabase(BowScoring::kKl), Error);  // (void): clang reads a declaration
 }
 
 TEST(BowDatabase, AddQueryEraseAndSharedWords) {

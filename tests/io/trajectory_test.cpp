@@ -65,7 +65,7 @@ void expect_same_poses(const Trajectory& a, const Trajectory& b) {
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i].t_ns, b[i].t_ns) << i;
-    EXPECT_LT((a[i].T_w_b.matrix() - b[i].T_w_b.matrix()).norm(), 1e-15) << i;
+    EXPECT_LT((a[i].T_w_b.matrix() - b[i].T_w_b.matrix()).norm(), 4e-15) << i;  // a few ulps: clang and gcc round the quaternion apart
   }
 }
 
