@@ -1,6 +1,7 @@
 // libFuzzer target: the Kalibr camchain reader (io/calibration.h) on arbitrary YAML bytes.
 // A geoflow::Error is the expected answer to bad input; anything else escaping is a finding.
 #include "common/error.h"
+#include "fuzz/fuzz_quiet_log.h"
 #include "fuzz/fuzz_input_file.h"
 #include "io/calibration.h"
 

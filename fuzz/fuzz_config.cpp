@@ -1,6 +1,7 @@
 // libFuzzer target: the system configuration YAML (io/config.h), parsed from memory and
 // validated as `run --config` does.
 #include "common/error.h"
+#include "fuzz/fuzz_quiet_log.h"
 #include "io/config.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {

@@ -1,6 +1,7 @@
 // libFuzzer target: EuRoC's CSV files (io/euroc_csv.h, io/trajectory.h): the same bytes read as
 // an image list, as IMU samples and as ground truth. Only geoflow::Error may escape a reader.
 #include "common/error.h"
+#include "fuzz/fuzz_quiet_log.h"
 #include "fuzz/fuzz_input_file.h"
 #include "io/euroc_csv.h"
 #include "io/trajectory.h"

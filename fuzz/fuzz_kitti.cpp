@@ -1,6 +1,7 @@
 // libFuzzer target: KITTI odometry's text files (io/kitti_files.h): the same bytes read as
 // calib.txt, times.txt and a poses file.
 #include "common/error.h"
+#include "fuzz/fuzz_quiet_log.h"
 #include "fuzz/fuzz_input_file.h"
 #include "io/kitti_files.h"
 

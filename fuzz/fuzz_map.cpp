@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "fuzz/fuzz_quiet_log.h"
 #include "fuzz/fuzz_input_file.h"
 #include "fuzz/fuzz_rig.h"
 #include "map/binary_stream.h"

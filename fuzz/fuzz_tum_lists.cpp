@@ -1,6 +1,7 @@
 // libFuzzer target: TUM RGB-D's text lists (io/tum_rgbd_reader.h, io/trajectory.h): the same
 // bytes read as rgb.txt / depth.txt, accelerometer.txt and a TUM trajectory.
 #include "common/error.h"
+#include "fuzz/fuzz_quiet_log.h"
 #include "fuzz/fuzz_input_file.h"
 #include "io/trajectory.h"
 #include "io/tum_rgbd_reader.h"

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "fuzz/fuzz_quiet_log.h"
 #include "features/orb/vocabulary_io.h"
 #include "fuzz/fuzz_input_file.h"
 

@@ -132,15 +132,20 @@ int64_t parse_seconds_to_ns(const std::string& field, const std::string& file, i
   if (i != field.size() || (int_end == int_begin && fraction.empty())) throw bad();
   const std::string integer = field.substr(int_begin, int_end - int_begin);
   if (integer.size() > 10) throw InputError(file, what + " out of range: " + quoted(field), line);
-  int64_t ns = 0;
-  for (char c : integer) ns = ns * 10 + (c - '0');
-  ns *= 1000000000LL;
+  int64_t seconds = 0;  // at most 10 digits: fits
+  for (char c : integer) seconds = seconds * 10 + (c - '0');
   int64_t frac_ns = 0;
   for (std::size_t k = 0; k < 9; ++k) {
     frac_ns = frac_ns * 10 + (k < fraction.size() ? fraction[k] - '0' : 0);
   }
   if (fraction.size() > 9 && fraction[9] >= '5') ++frac_ns;  // round half up at 1 ns
-  ns += frac_ns;
+  // 10 digits reach 9999999999 s, past int64's 9223372036.854775807 s: the multiplication
+  // overflowed (UB; found by fuzz_tum_lists) and gave a wrapped timestamp.
+  constexpr int64_t kMaxNs = std::numeric_limits<int64_t>::max();
+  if (seconds > (kMaxNs - frac_ns) / 1'000'000'000LL) {
+    throw InputError(file, what + " out of range (more than 9223372036 s): " + quoted(field), line);
+  }
+  const int64_t ns = seconds * 1'000'000'000LL + frac_ns;
   return negative ? -ns : ns;
 }
 

@@ -204,6 +204,11 @@ cv::Mat read_mat_into(ByteReader& in, const char* what, RowArena* arena) {
     in.fail(std::string("the ") + what + " matrix has a negative size " + std::to_string(rows) +
             "x" + std::to_string(cols));
   }
+  // rows x 0 is never written (an empty matrix is 0 x cols) and would cost one pass per row:
+  // 2^31 rows of nothing hung the loader (found by fuzz_map, > 5 s per input).
+  if (rows > 0 && cols == 0) {
+    in.fail(std::string("the ") + what + " matrix has " + std::to_string(rows) + " rows of 0 columns");
+  }
   const std::size_t element = CV_ELEM_SIZE(type);
   const std::size_t row_bytes = static_cast<std::size_t>(cols) * element;
   if (rows > 0 && row_bytes > 0 && static_cast<std::size_t>(rows) > in.remaining() / row_bytes) {

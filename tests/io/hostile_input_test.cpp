@@ -16,6 +16,7 @@
 #include "io/config.h"
 #include "io/euroc_csv.h"
 #include "io/euroc_reader.h"
+#include "io/text_table.h"
 #include "io/imu_checks.h"
 #include "io/trajectory.h"
 #include "io/tum_rgbd_reader.h"
@@ -245,6 +246,23 @@ TEST(HostileInput, CamchainThatIsAFolderIsAnError) {
   const InputError e = expect_input_error([&] { EurocReader reader(dir.path().string()); });
   EXPECT_EQ(e.file(), (dir.path() / "camchain.yaml").string());
   EXPECT_NE(what(e).find("is a directory"), std::string::npos) << what(e);
+}
+
+// Found by fuzz_tum_lists (scripts/fuzz.sh, UBSan): ten digits of seconds past 9223372036 s
+// overflowed the nanosecond count (signed overflow, a wrapped timestamp); now out of range.
+TEST(HostileInput, SecondsBeyondTheNanosecondRangeAreOutOfRange) {
+  TempDir dir;
+  const std::string path = dir.file("accelerometer.txt");
+  write_file(path, "# accelerometer data\n9300000005.000000 -0.1 -9.7 -0.8\n");
+  const InputError e = expect_input_error([&] { read_tum_accelerometer(path); });
+  EXPECT_EQ(e.file(), path);
+  EXPECT_EQ(e.line(), 2);
+  EXPECT_NE(what(e).find("out of range"), std::string::npos) << what(e);
+  // The largest representable time still parses exactly; one nanosecond more does not.
+  EXPECT_EQ(parse_seconds_to_ns("9223372036.854775807", "f", 1, "t"), std::numeric_limits<int64_t>::max());
+  EXPECT_EQ(parse_seconds_to_ns("-9223372036.854775807", "f", 1, "t"), -std::numeric_limits<int64_t>::max());
+  EXPECT_THROW(parse_seconds_to_ns("9223372036.854775808", "f", 1, "t"), InputError);
+  EXPECT_THROW(parse_seconds_to_ns("9999999999", "f", 1, "t"), InputError);
 }
 
 }  // namespace

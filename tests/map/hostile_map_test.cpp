@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -14,7 +15,9 @@
 
 #include "camera/camera_factory.h"
 #include "common/error.h"
+#include "map/binary_stream.h"
 #include "map/map_io.h"
+#include "map/map_io_records.h"
 
 namespace geoflow {
 namespace {
@@ -165,6 +168,22 @@ TEST_F(HostileMap, RigSectionMustAgreeWithTheHeaderFingerprint) {
     EXPECT_NE(std::string(e.what()).find("the rig section disagrees with the header's calibration fingerprint"),
               std::string::npos)
         << e.what();
+  }
+}
+
+// Found by fuzz_map (scripts/fuzz.sh, -timeout=5): a matrix record of 2^31 - 1 rows and 0 columns
+// passed the size check (0 bytes needed) and the loader looped over every empty row.
+TEST(HostileMapRecords, RowsOfZeroColumnsAreRefused) {
+  const int32_t header[3] = {CV_8U, std::numeric_limits<int32_t>::max(), 0};  // type, rows, cols
+  uint8_t bytes[sizeof(header)];
+  std::memcpy(bytes, header, sizeof(header));
+  ByteReader in(bytes, sizeof(bytes), "fuzz.map", "keyframes section");
+  try {
+    map_io::read_mat(in, "descriptor");
+    FAIL() << "a 2147483647 x 0 matrix was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "fuzz.map");
+    EXPECT_NE(std::string(e.what()).find("2147483647 rows of 0 columns"), std::string::npos) << e.what();
   }
 }
 
