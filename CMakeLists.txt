@@ -18,7 +18,7 @@ endif()
 
 option(GEOFLOW_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(GEOFLOW_BUILD_BENCH "Build the Google Benchmark programs" ON)
-# Sanitizer and fuzz builds live in their own folders (make asan, make tsan, scripts/fuzz.sh);
+# Sanitizer and fuzz builds live in their own folders (make asan, scripts/fuzz.sh; thread: by hand);
 # the normal build sets neither.
 set(GEOFLOW_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined or thread")
 option(GEOFLOW_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
