@@ -18,6 +18,7 @@
 #include "map/binary_stream.h"
 #include "map/map_io.h"
 #include "map/map_io_records.h"
+#include "map/small_valid_map.h"
 
 namespace geoflow {
 namespace {
@@ -28,47 +29,6 @@ Rig one_camera_rig(double fx = 458.654) {
   Rig rig;
   rig.add_camera({"cam0", make_camera_model("pinhole-radtan", 752, 480, {fx, 457.296, 367.215, 248.375}, {}), SE3()});
   return rig;
-}
-
-// Two keyframes of 6 keypoints and 3 points seen by both: a map every check accepts.
-std::unique_ptr<Map> small_map(const Rig& rig) {
-  auto map = std::make_unique<Map>();
-  map->set_rig(std::make_shared<const Rig>(rig));
-  std::vector<KeyFrameId> ids;
-  for (int k = 0; k < 2; ++k) {
-    auto kf = std::make_unique<KeyFrame>();
-    kf->t_ns = 1'000'000'000 + k * 100'000'000;
-    kf->T_w_b = SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.1 * k, 0.0, 0.0));
-    kf->cameras.resize(1);
-    FeatureSet& f = kf->cameras[0].features;
-    f.levels = 8;
-    f.scale_factor = 1.2f;
-    f.image_width = 752;
-    f.image_height = 480;
-    f.descriptors = cv::Mat(6, 32, CV_8U, cv::Scalar(k + 1));
-    for (int i = 0; i < 6; ++i) {
-      Keypoint kp;
-      kp.uv = Eigen::Vector2f(100.0f + 50.0f * i, 200.0f);
-      kp.octave = i % 3;
-      kp.scale = std::pow(1.2f, static_cast<float>(kp.octave));
-      f.keypoints.push_back(kp);
-    }
-    kf->cameras[0].resize_associations();
-    kf->cameras[0].depth[0] = 2.5f;
-    ids.push_back(map->add_keyframe(std::move(kf)));
-  }
-  for (int p = 0; p < 3; ++p) {
-    auto point = std::make_unique<MapPoint>();
-    point->P_w = Eigen::Vector3d(p, 1.0, 5.0);
-    const MapPointId pid = map->add_point(std::move(point));
-    for (KeyFrameId id : ids) map->add_observation(pid, id, 0, p);
-    MapPoint* q = map->point(pid);
-    q->descriptor = cv::Mat(1, 32, CV_8U, cv::Scalar(7));
-    q->normal_w = Eigen::Vector3d(0.0, 0.0, 1.0);
-    q->min_distance = 1.0;
-    q->max_distance = 10.0;
-  }
-  return map;
 }
 
 class HostileMap : public ::testing::Test {
@@ -86,7 +46,7 @@ class HostileMap : public ::testing::Test {
   // The message load_map gives for the small map after `spoil` (empty when it loads).
   std::string load_error(const std::function<void(Map&)>& spoil) {
     const Rig rig = one_camera_rig();
-    std::unique_ptr<Map> map = small_map(rig);
+    std::unique_ptr<Map> map = test::small_valid_map(rig);
     spoil(*map);
     const std::string file = path("spoiled.map");
     save_map(file, *map, rig);
@@ -153,8 +113,8 @@ TEST_F(HostileMap, DescriptorShapesThatDisagreeAreRefused) {
 TEST_F(HostileMap, RigSectionMustAgreeWithTheHeaderFingerprint) {
   const Rig rig = one_camera_rig(), other = one_camera_rig(460.0);
   const std::string a = path("a.map"), b = path("b.map"), mixed = path("mixed.map");
-  save_map(a, *small_map(rig), rig);
-  save_map(b, *small_map(other), other);
+  save_map(a, *test::small_valid_map(rig), rig);
+  save_map(b, *test::small_valid_map(other), other);
   auto bytes = [](const std::string& p) {
     std::ifstream in(p, std::ios::binary);
     return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
