@@ -351,11 +351,12 @@ std::vector<MapPointId> Triangulator::triangulate_across_cameras(Map* map, KeyFr
                         !(*images)[static_cast<std::size_t>(cj)].empty();
     // The pair's images on the pyramid levels of the keypoints refined, made on first use.
     std::map<int, std::pair<cv::Mat, cv::Mat>> levels;
+    const std::size_t image_i = static_cast<std::size_t>(ci), image_j = static_cast<std::size_t>(cj);
     const auto level_images = [&](int octave, float scale) -> const std::pair<cv::Mat, cv::Mat>& {
       auto it = levels.find(octave);
       if (it != levels.end()) return it->second;
-      const cv::Mat& full_i = (*images)[static_cast<std::size_t>(ci)];
-      const cv::Mat& full_j = (*images)[static_cast<std::size_t>(cj)];
+      const cv::Mat& full_i = (*images)[image_i];
+      const cv::Mat& full_j = (*images)[image_j];
       std::pair<cv::Mat, cv::Mat> level(full_i, full_j);
       if (scale > 1.0f) {
         const cv::Size size(static_cast<int>(std::lround(full_i.cols / scale)),
