@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <stdexcept>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 
 namespace geoflow {
@@ -72,13 +73,7 @@ void ByteWriter::flush() {
     const std::size_t from = crc_start_ > flushed_ ? crc_start_ - flushed_ : 0;
     crc_ = crc32(data_.get() + from, size_ - from, crc_);
   }
-  std::size_t done = 0;
-  while (done < size_) {
-    const ssize_t n = ::write(fd_, data_.get() + done, size_ - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) throw Error("cannot write " + name_ + ": " + std::strerror(n < 0 ? errno : EIO));
-    done += static_cast<std::size_t>(n);
-  }
+  write_all(fd_, data_.get(), size_, name_);
   flushed_ += size_;
   size_ = 0;
 }

@@ -10,13 +10,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <map>
 #include <utility>
 #include <vector>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/input_file.h"
 #include "map/binary_stream.h"
 #include "map/map_io_records.h"
 #include "map/map_io_rig.h"
@@ -64,9 +64,7 @@ struct Section {
 class FileBytes {
  public:
   explicit FileBytes(const std::string& path) {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) throw InputError(path, "no such map file");
-    if (std::filesystem::is_directory(path, ec)) throw InputError(path, "is a directory, not a map file");
+    require_input_file(path, "map file");
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) throw InputError(path, std::string("cannot open the map file: ") + std::strerror(errno));
     struct stat st {};
