@@ -10,6 +10,8 @@
 #include <fstream>
 #include <string>
 
+#include "common/error.h"
+
 namespace geoflow::fuzz {
 
 // Writes `size` bytes to <TMPDIR>/geoflow_fuzz_<pid><suffix> (the same file every call; the
@@ -23,6 +25,19 @@ inline std::string write_input_file(const uint8_t* data, std::size_t size, const
   out.close();
   if (!out) std::abort();  // the harness, not the reader, failed: stop rather than fuzz nothing
   return path;
+}
+
+// Hands `path` to each reader in turn. A geoflow::Error is a reader's expected answer to bad
+// bytes; anything else (another exception, a crash, a sanitizer report) escapes to libFuzzer.
+template <typename... Reader>
+void read_with_each(const std::string& path, const Reader&... readers) {
+  const auto read = [&path](const auto& reader) {
+    try {
+      reader(path);
+    } catch (const geoflow::Error&) {
+    }
+  };
+  (read(readers), ...);
 }
 
 }  // namespace geoflow::fuzz

@@ -1,6 +1,5 @@
 // libFuzzer target: TUM RGB-D's text lists (io/tum_rgbd_reader.h, io/trajectory.h): the same
 // bytes read as rgb.txt / depth.txt, accelerometer.txt and a TUM trajectory.
-#include "common/error.h"
 #include "fuzz/fuzz_quiet_log.h"
 #include "fuzz/fuzz_input_file.h"
 #include "io/trajectory.h"
@@ -8,17 +7,10 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   const std::string path = geoflow::fuzz::write_input_file(data, size, "-list.txt");
-  try {
-    geoflow::read_tum_image_list(path);
-  } catch (const geoflow::Error&) {
-  }
-  try {
-    geoflow::read_tum_accelerometer(path);
-  } catch (const geoflow::Error&) {
-  }
-  try {
-    geoflow::read_tum_trajectory(path);
-  } catch (const geoflow::Error&) {
-  }
+  geoflow::fuzz::read_with_each(
+      path,
+      [](const std::string& p) { geoflow::read_tum_image_list(p); },
+      [](const std::string& p) { geoflow::read_tum_accelerometer(p); },
+      [](const std::string& p) { geoflow::read_tum_trajectory(p); });
   return 0;
 }

@@ -351,12 +351,12 @@ std::vector<MapPointId> Triangulator::triangulate_across_cameras(Map* map, KeyFr
                         !(*images)[static_cast<std::size_t>(cj)].empty();
     // The pair's images on the pyramid levels of the keypoints refined, made on first use.
     std::map<int, std::pair<cv::Mat, cv::Mat>> levels;
-    const std::size_t image_i = static_cast<std::size_t>(ci), image_j = static_cast<std::size_t>(cj);
+    const std::size_t camera_i = static_cast<std::size_t>(ci), camera_j = static_cast<std::size_t>(cj);
     const auto level_images = [&](int octave, float scale) -> const std::pair<cv::Mat, cv::Mat>& {
       auto it = levels.find(octave);
       if (it != levels.end()) return it->second;
-      const cv::Mat& full_i = (*images)[image_i];
-      const cv::Mat& full_j = (*images)[image_j];
+      const cv::Mat& full_i = (*images)[camera_i];
+      const cv::Mat& full_j = (*images)[camera_j];
       std::pair<cv::Mat, cv::Mat> level(full_i, full_j);
       if (scale > 1.0f) {
         const cv::Size size(static_cast<int>(std::lround(full_i.cols / scale)),
@@ -423,10 +423,13 @@ std::vector<MapPointId> Triangulator::triangulate_across_cameras(Map* map, KeyFr
       }
       const std::vector<SE3> poses{kf->T_w_b * rig_->T_b_c(static_cast<std::size_t>(ci)),
                                    kf->T_w_b * rig_->T_b_c(static_cast<std::size_t>(cj))};
+      const auto count_failure = [&local](const TriangulationResult& failed) {
+        ++(failed.status == TriangulationStatus::kLowParallax ? local.rejected_parallax : local.rejected_geometry);
+      };
       TriangulationResult r = triangulate_bearings(
           poses, {fa[static_cast<std::size_t>(a)], fb[static_cast<std::size_t>(b)]}, topt);
       if (!r.success) {
-        ++(r.status == TriangulationStatus::kLowParallax ? local.rejected_parallax : local.rejected_geometry);
+        count_failure(r);
         continue;
       }
       if (refine) {
@@ -447,7 +450,7 @@ std::vector<MapPointId> Triangulator::triangulate_across_cameras(Map* map, KeyFr
         }
         r = triangulate_bearings(poses, {fa[static_cast<std::size_t>(a)], f}, topt);
         if (!r.success) {
-          ++(r.status == TriangulationStatus::kLowParallax ? local.rejected_parallax : local.rejected_geometry);
+          count_failure(r);
           continue;
         }
         kp_b.uv = uv->cast<float>();
