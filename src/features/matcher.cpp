@@ -8,17 +8,7 @@
 #include <string>
 
 #include "common/error.h"
-
-// The x86-64 baseline has no POPCNT instruction, and __builtin_popcountll without it is a slow
-// library call (4x slower matching); clone the hot loops for CPUs that have it, chosen at load.
-#if defined(__x86_64__) && defined(__has_attribute)
-#if __has_attribute(target_clones)
-#define GEOFLOW_POPCNT_CLONES __attribute__((target_clones("popcnt", "default")))
-#endif
-#endif
-#ifndef GEOFLOW_POPCNT_CLONES
-#define GEOFLOW_POPCNT_CLONES
-#endif
+#include "features/popcount_clones.h"
 
 namespace geoflow {
 namespace {

@@ -40,7 +40,7 @@ struct BitCounter {
 };
 
 // Index of the first nearest centre.
-GEOFLOW_VOCABULARY_POPCNT int nearest_centre(const BinaryDescriptor& d,
+GEOFLOW_POPCNT_MEMBER_CLONES int nearest_centre(const BinaryDescriptor& d,
                                              const std::vector<BinaryDescriptor>& centres) {
   int best = 0;
   int best_distance = hamming_distance(d, centres[0]);
@@ -75,7 +75,7 @@ void drop_empty_centres(KMediansResult* result) {
 // a few candidates drawn with probability proportional to the squared distance to the nearest
 // chosen centre. In Hamming space clusters are only a few times tighter than the gaps between
 // them, so single-draw k-means++ often seeds one cluster twice; the candidates fix most of that.
-GEOFLOW_VOCABULARY_POPCNT std::vector<BinaryDescriptor> seed_kmeanspp(
+GEOFLOW_POPCNT_MEMBER_CLONES std::vector<BinaryDescriptor> seed_kmeanspp(
     const std::vector<BinaryDescriptor>& all, const std::vector<uint32_t>& members, int k,
     uint64_t seed) {
   std::mt19937_64 rng(seed);

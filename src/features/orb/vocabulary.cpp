@@ -140,7 +140,7 @@ void Vocabulary::set_word_weights(const std::vector<double>& weights) {
   for (std::size_t w = 0; w < weights.size(); ++w) nodes_[word_nodes_[w]].weight = weights[w];
 }
 
-GEOFLOW_VOCABULARY_POPCNT
+GEOFLOW_POPCNT_MEMBER_CLONES
 uint32_t Vocabulary::transform(const BinaryDescriptor& descriptor, int direct_level,
                                uint32_t* direct_node) const {
   if (empty()) throw Error("vocabulary: transform on an empty vocabulary");

@@ -8,17 +8,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-// The x86-64 baseline has no POPCNT instruction and __builtin_popcountll without it is a slow
-// library call; the descent and clustering loops are cloned for CPUs that have it (picked at
-// load time).
-#if defined(__x86_64__) && defined(__has_attribute) && !defined(__clang__)  // clang 14: no resolver for member clones
-#if __has_attribute(target_clones)
-#define GEOFLOW_VOCABULARY_POPCNT __attribute__((target_clones("popcnt", "default")))
-#endif
-#endif
-#ifndef GEOFLOW_VOCABULARY_POPCNT
-#define GEOFLOW_VOCABULARY_POPCNT
-#endif
+#include "features/popcount_clones.h"
 
 namespace geoflow {
 
