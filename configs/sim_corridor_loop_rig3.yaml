@@ -1,8 +1,9 @@
 # Simulator preset corridor-loop-rig3 (geoflow simulate --preset corridor-loop-rig3 --out DIR): the three fisheyes around a 30 x 12 m corridor ring.
 # Pixel-sized options (pyramid, flow window, search radius, keyframe parallax) are left to the
 # defaults derived from the calibration, so the file suits any --image-scale.
-# Loop closure needs a vocabulary (none is shipped; docs/vocabulary.md, docs/loop_closure.md):
-# add loop.vocabulary: FILE (e.g. ORBvoc.txt). Without one loop closure is off, with a warning.
+# Loop closure needs a vocabulary (docs/vocabulary.md, docs/loop_closure.md): the default one the
+# build trains, unless loop.vocabulary: FILE (e.g. ORBvoc.txt) or --vocabulary names another.
+# Without any (loop.vocabulary: none, or no default) loop closure is off, with a warning.
 # Usage: geoflow run --dataset DIR --config configs/sim_corridor_loop_rig3.yaml --out traj.txt
 run:
   mode: realtime

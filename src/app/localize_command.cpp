@@ -12,6 +12,7 @@
 
 #include "app/commands.h"
 #include "app/dataset_setup.h"
+#include "app/default_vocabulary.h"
 #include "app/output_paths.h"
 #include "common/error.h"
 #include "eval/evaluation.h"
@@ -79,6 +80,10 @@ void run_localize(const LocalizeArguments& args) {
         if (args.deterministic) cv::setNumThreads(1);
       });
   const SystemConfig& config = setup.config;
+  const VocabularyChoice vocabulary_choice =
+      choose_vocabulary(args.vocabulary, config.loop.vocabulary, default_vocabulary_path());
+  if (vocabulary_choice.path.empty())
+    throw Error("localize needs a vocabulary to relocalize into the map: " + vocabulary_choice.reason);
   DatasetReader* reader = setup.reader.get();
   const SystemSensors& sensors = setup.sensors;
   if (config.features.frontend != "orb") {
@@ -89,13 +94,14 @@ void run_localize(const LocalizeArguments& args) {
                      {{"--map", args.map},
                       {"--calib", args.calib},
                       {"--config", args.config},
-                      {"--vocabulary", args.vocabulary},
+                      {"--vocabulary", vocabulary_choice.path},
                       {"--map-trajectory", args.map_trajectory}},
                      {{"--dataset", args.dataset}, {"--map-dataset", args.map_dataset}});
   // The map must have been built with this rig (load_map compares the calibration fingerprints).
   std::unique_ptr<Map> map = load_map(args.map, sensors.rig);
   if (map->num_keyframes() == 0) throw InputError(args.map, "the map has no keyframes");
-  const Vocabulary vocabulary = load_vocabulary(args.vocabulary);
+  std::fprintf(stderr, "localize: %s\n", vocabulary_choice.reason.c_str());
+  const Vocabulary vocabulary = load_vocabulary(vocabulary_choice.path);
   const LocalizerOptions options = localizer_options(config, args.retrieval, args.deterministic);
   const int levels_up = relocalizer_levels_up(options.relocalization, vocabulary);
   compute_place_descriptors(map.get(), vocabulary, levels_up);
@@ -199,8 +205,9 @@ void add_localize_command(CLI::App& app) {
       ->check(CLI::IsMember({"euroc", "tum", "kitti"}));
   cmd->add_option("--calib", args->calib, "Kalibr camchain.yaml replacing the dataset's calibration");
   cmd->add_option("--config", args->config, "YAML configuration (configs/*.yaml)");
-  cmd->add_option("--vocabulary", args->vocabulary, "ORB vocabulary (geoflow vocab train; text or binary)")
-      ->required();
+  cmd->add_option("--vocabulary", args->vocabulary,
+                  "ORB vocabulary (geoflow vocab train; text or binary; default: loop.vocabulary, else the one the "
+                  "build trained)");
   cmd->add_option("--out", args->out, "trajectory output, TUM format, body frame in map coordinates")->required();
   cmd->add_option("--stats", args->stats, "write relocalization and tracking statistics as JSON");
   cmd->add_option("--retrieval", args->retrieval,

@@ -13,6 +13,7 @@
 
 #include "app/commands.h"
 #include "app/dataset_setup.h"
+#include "app/default_vocabulary.h"
 #include "app/output_paths.h"
 #include "common/error.h"
 #include "eval/evaluation.h"
@@ -52,8 +53,9 @@ void run_pipeline(const RunArguments& args) {
   if (args.verbose) spdlog::set_level(spdlog::level::debug);
   if (args.max_frames < 0) throw Error("run: --max-frames must be >= 0");
 
+  std::string vocabulary_reason;
   ConfiguredDataset setup = open_configured_dataset(
-      {args.dataset, args.format, args.calib, args.config}, [&args](SystemConfig* config) {
+      {args.dataset, args.format, args.calib, args.config}, [&args, &vocabulary_reason](SystemConfig* config) {
         // Realtime unless asked otherwise: --deterministic, or run.mode in the config file.
         if (args.deterministic) {
           config->run.mode = "deterministic";
@@ -61,11 +63,14 @@ void run_pipeline(const RunArguments& args) {
           config->run.mode = "realtime";
         }
         if (args.no_imu) config->imu.use_imu = false;
-        if (!args.vocabulary.empty()) config->loop.vocabulary = args.vocabulary;
+        const VocabularyChoice vocabulary =
+            choose_vocabulary(args.vocabulary, config->loop.vocabulary, default_vocabulary_path());
+        config->loop.vocabulary = vocabulary.path;
+        vocabulary_reason = vocabulary.reason;
         if (!args.load_map.empty() && config->loop.vocabulary.empty()) {
           throw Error("run: --load-map " + args.load_map +
                       " needs a vocabulary to relocalize into the map: --vocabulary FILE or loop.vocabulary in the "
-                      "config (docs/vocabulary.md)");
+                      "config (docs/vocabulary.md); " + vocabulary.reason);
         }
         if (args.pace && config->run.mode == "deterministic") {
           throw Error("run: --pace feeds frames at the sensor rate to the realtime threads; it does not go with deterministic mode");
@@ -101,6 +106,7 @@ void run_pipeline(const RunArguments& args) {
                config.dataset.format.c_str(), sensors.rig.size(), total, system.setup().mode_name().c_str(),
                config.run.mode.c_str());
   if (!args.config.empty()) std::fprintf(stderr, "run: config %s\n", args.config.c_str());
+  std::fprintf(stderr, "run: %s\n", vocabulary_reason.c_str());
   for (const std::string& note : notes) std::fprintf(stderr, "run: derived from the calibration: %s\n", note.c_str());
   if (args.print_config) std::fprintf(stderr, "%s", config.describe().c_str());
 
@@ -223,7 +229,8 @@ void add_run_command(CLI::App& app) {
                   "continue a saved map: relocalize into it, extend it, or map on its own and merge once it is "
                   "recognised; the trajectory is in its frame (docs/multi_session.md; needs a vocabulary)");
   cmd->add_option("--vocabulary", args->vocabulary,
-                  "place-recognition vocabulary (replaces loop.vocabulary): relocalization, loop closure, merging");
+                  "place-recognition vocabulary (replaces loop.vocabulary; default: the one the build trained; "
+                  "'none': no vocabulary): relocalization, loop closure, merging");
   cmd->add_option("--relocalization-patience", args->relocalization_patience,
                   "frames with features that may fail to relocalize (after a loss, or into --load-map) before a new "
                   "map starts; 0: map at once and merge once recognised")

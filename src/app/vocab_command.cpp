@@ -13,7 +13,9 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/default_vocabulary.h"
 #include "app/output_paths.h"
+#include "app/training_images.h"
 #include "common/error.h"
 #include "features/orb/orb_extractor.h"
 #include "features/orb/vocabulary.h"
@@ -74,6 +76,7 @@ std::vector<fs::path> image_folders(const std::string& dir) {
 
 struct TrainArguments {
   std::vector<std::string> images;
+  std::vector<std::string> image_lists;
   std::string out;
   int k = 10;
   int levels = 6;
@@ -84,10 +87,12 @@ struct TrainArguments {
   int max_images = 0;
   int threads = 0;
   int max_iterations = 30;
+  int max_size = 0;  // long side in pixels after downscaling (0: as read)
 };
 
 void run_train(const TrainArguments& args) {
-  if (args.images.empty()) throw Error("vocab train: --images needs at least one folder");
+  if (args.images.empty() && args.image_lists.empty())
+    throw Error("vocab train: give --images FOLDER... or --image-list FILE...");
   if (args.out.empty()) throw Error("vocab train: --out is required");
   if (args.k < 2 || args.k > 1000) throw Error("vocab train: --k must be in [2, 1000]");
   if (args.levels < 1 || args.levels > 32) throw Error("vocab train: --levels must be in [1, 32]");
@@ -95,10 +100,13 @@ void run_train(const TrainArguments& args) {
   if (args.every < 1) throw Error("vocab train: --every must be >= 1");
   if (args.max_images < 0) throw Error("vocab train: --max-images must be >= 0");
   if (args.threads < 0) throw Error("vocab train: --threads must be >= 0");
+  if (args.max_size < 0) throw Error("vocab train: --max-size must be >= 0");
   const VocabularyFormat format = parse_vocabulary_format(args.format);
   std::vector<NamedPath> image_folders_in;
   for (const std::string& dir : args.images) image_folders_in.push_back({"--images", dir});
-  check_output_paths({{"--out", args.out}}, {}, image_folders_in);
+  std::vector<NamedPath> lists_in;
+  for (const std::string& list : args.image_lists) lists_in.push_back({"--image-list", list});
+  check_output_paths({{"--out", args.out}}, lists_in, image_folders_in);
   const int threads = args.threads == 0
                           ? std::max(1, static_cast<int>(std::thread::hardware_concurrency()))
                           : args.threads;
@@ -116,6 +124,12 @@ void run_train(const TrainArguments& args) {
         files.push_back(all[i]);
     }
   }
+  for (const std::string& list : args.image_lists) {
+    const std::vector<std::string> listed = read_image_list(list);
+    ++folders;
+    for (std::size_t i = 0; i < listed.size(); i += static_cast<std::size_t>(args.every))
+      files.push_back(listed[i]);
+  }
   if (args.max_images > 0 && files.size() > static_cast<std::size_t>(args.max_images)) {
     // Keep an even spread over all folders rather than the first ones.
     std::vector<std::string> kept;
@@ -127,8 +141,9 @@ void run_train(const TrainArguments& args) {
   if (files.size() < 2)
     throw Error("vocab train: need at least 2 training images (IDF weights count images)");
   std::printf(
-      "vocab train: %zu images from %zu folder(s), up to %d ORB features each, %d threads\n",
-      files.size(), folders, args.max_features, threads);
+      "vocab train: %zu images from %zu folder(s) or list(s), up to %d ORB features each%s, %d threads\n",
+      files.size(), folders, args.max_features,
+      args.max_size > 0 ? (", long side at most " + std::to_string(args.max_size) + " px").c_str() : "", threads);
   std::fflush(stdout);
 
   OrbOptions orb;
@@ -136,14 +151,19 @@ void run_train(const TrainArguments& args) {
   const OrbExtractor extractor(orb);
   std::vector<std::vector<BinaryDescriptor>> descriptors(files.size());
   std::vector<std::string> errors(files.size());
+  std::vector<double> megapixels(files.size(), 0.0);
   std::atomic<std::size_t> next{0}, done{0};
   auto worker = [&] {
     for (std::size_t i = next++; i < files.size(); i = next++) {
-      const cv::Mat gray = cv::imread(files[i], cv::IMREAD_GRAYSCALE);
-      if (gray.empty()) {
+      const cv::Mat read = cv::imread(files[i], cv::IMREAD_GRAYSCALE);
+      if (read.empty()) {
         errors[i] = "cannot read the image";
         continue;
       }
+      // Wallpapers of up to 16 Mpx against SLAM frames of ~0.3 Mpx: at full size their ORB
+      // features would describe texture finer than a camera at walking range ever sees.
+      const cv::Mat gray = downscale_to_max_side(read, args.max_size);
+      megapixels[i] = 1e-6 * static_cast<double>(gray.total());
       std::vector<Keypoint> keypoints;
       cv::Mat rows;
       extractor.extract(gray, cv::Mat(), &keypoints, &rows);
@@ -159,8 +179,10 @@ void run_train(const TrainArguments& args) {
   }
   std::size_t total = 0;
   for (const auto& d : descriptors) total += d.size();
-  std::printf("vocab train: %zu descriptors (%.1f per image) extracted in %.1f s\n", total,
-              static_cast<double>(total) / static_cast<double>(files.size()), seconds_since(start));
+  double total_mpx = 0.0;
+  for (double m : megapixels) total_mpx += m;
+  std::printf("vocab train: %zu descriptors (%.1f per image) from %.1f Mpx extracted in %.1f s\n", total,
+              static_cast<double>(total) / static_cast<double>(files.size()), total_mpx, seconds_since(start));
   std::fflush(stdout);
 
   VocabularyTrainingOptions options;
@@ -264,8 +286,13 @@ void add_vocab_command(CLI::App& app) {
   CLI::App* t = vocab->add_subcommand(
       "train", "Train a vocabulary from image folders or EuRoC datasets (mav0/cam*/data)");
   t->add_option("--images", train->images, "image folders or dataset folders (one or more)")
-      ->required()
       ->expected(1, -1);
+  t->add_option("--image-list", train->image_lists,
+                "text files naming one image a line (relative to the list's folder; # comments)")
+      ->expected(1, -1);
+  t->add_option("--max-size", train->max_size,
+                "downscale (INTER_AREA) so the long side is at most this many pixels (0 = as read)")
+      ->capture_default_str();
   t->add_option("--out", train->out, "output vocabulary file")->required();
   t->add_option("--k", train->k, "branching factor")->capture_default_str();
   t->add_option("--levels", train->levels, "depth L")->capture_default_str();
@@ -288,8 +315,14 @@ void add_vocab_command(CLI::App& app) {
   auto info_path = std::make_shared<std::string>();
   CLI::App* i =
       vocab->add_subcommand("info", "Print a vocabulary's parameters, size, weights and load time");
-  i->add_option("vocabulary", *info_path, "vocabulary file (text or binary)")->required();
-  i->callback([info_path]() { run_info(*info_path); });
+  i->add_option("vocabulary", *info_path,
+                "vocabulary file (text or binary; default: the one the build made, docs/vocabulary.md)");
+  i->callback([info_path]() {
+    const VocabularyChoice choice = choose_vocabulary(*info_path, "", default_vocabulary_path());
+    if (choice.path.empty()) throw Error("vocab info: " + choice.reason);
+    std::printf("source:     %s\n", choice.reason.c_str());
+    run_info(choice.path);
+  });
 
   auto convert = std::make_shared<ConvertArguments>();
   CLI::App* c =

@@ -128,10 +128,11 @@ TEST_F(RunLoadMapTest, MapOfAnotherCalibrationFailsNamingTheFile) {
 
 TEST_F(RunLoadMapTest, WithoutAVocabularyFailsNamingTheMap) {
   const Result r = geoflow("run --dataset " + shell_quoted(*session1_) + " --load-map " + shell_quoted(path("s1.map")) +
-                           " --quiet --out " + shell_quoted(path("e.txt")));
+                           " --vocabulary none --quiet --out " + shell_quoted(path("e.txt")));
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find(path("s1.map")), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("needs a vocabulary"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--vocabulary none"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(path("e.txt")));
 }
 
