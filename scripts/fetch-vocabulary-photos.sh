@@ -66,7 +66,7 @@ for pkg in "${packages[@]}"; do
   deb=$(ls "$out/debs/${pkg}"_*.deb 2>/dev/null | head -1 || true)
   if [ -z "$deb" ]; then
     t0=$(date +%s%N)
-    if ! (cd "$out/debs" && apt-get download "$pkg" >> "$log" 2>&1); then
+    if ! (cd "$out/debs" && apt-get -o Acquire::http::Timeout=30 -o Acquire::Retries=1 download "$pkg" >> "$log" 2>&1); then
       say "warning: apt-get download $pkg failed (no network or no such package): skipping its ${#need[@]} photo(s)"
       continue
     fi
