@@ -97,6 +97,37 @@ TEST_F(LocalizeCommandTest, LocalizesTheMappedSequenceInTheMapFrame) {
   EXPECT_LT(worst, 0.05);
 }
 
+// No --vocabulary: the default vocabulary the build trained from Debian's photographs (never
+// trained on this room) relocalizes the first frame and the poses agree with the mapping run's.
+TEST_F(LocalizeCommandTest, LocalizesWithTheBuildsDefaultVocabularyWithoutAFlag) {
+  if (!fs::exists(GEOFLOW_DEFAULT_VOCABULARY_FILE))
+    GTEST_SKIP() << GEOFLOW_DEFAULT_VOCABULARY_FILE << " is absent: the build could not make it";
+  const Result r = geoflow("localize --map " + shell_quoted(path("room.map")) + " --dataset " + shell_quoted(*dataset_) +
+                           " --out " + shell_quoted(path("dloc.txt")) + " --quiet --deterministic --stats " +
+                           shell_quoted(path("dloc.json")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("the default one the build trained"), std::string::npos) << r.output;
+  const nlohmann::json stats = nlohmann::json::parse(read_file(path("dloc.json")));
+  EXPECT_TRUE(stats.at("relocalized").get<bool>());
+  EXPECT_EQ(stats.at("first_relocalization_frame").get<int>(), 0);
+  const geoflow::Trajectory mapped = geoflow::read_tum_trajectory(path("run.txt"));
+  const geoflow::Trajectory localized = geoflow::read_tum_trajectory(path("dloc.txt"));
+  std::map<int64_t, geoflow::SE3> by_time;
+  for (const geoflow::StampedPose& p : localized) by_time[p.t_ns] = p.T_w_b;
+  std::size_t compared = 0;
+  double sum_sq = 0.0;
+  for (const geoflow::StampedPose& p : mapped) {
+    const auto it = by_time.find(p.t_ns);
+    if (it == by_time.end()) continue;
+    ++compared;
+    sum_sq += (it->second.translation() - p.T_w_b.translation()).squaredNorm();
+  }
+  ASSERT_GE(compared + 2, mapped.size());
+  const double rms = std::sqrt(sum_sq / static_cast<double>(compared));
+  std::printf("default vocabulary: localized vs mapping run, map frame: rms %.4f m over %zu poses\n", rms, compared);
+  EXPECT_LT(rms, 0.015);
+}
+
 TEST_F(LocalizeCommandTest, DeterministicRunsAreIdenticalAndScoreInTheMapFrame) {
   const std::string score =
       " --map-trajectory " + shell_quoted(path("run.txt")) + " --map-dataset " + shell_quoted(*dataset_);
