@@ -42,6 +42,33 @@ done < "$manifest"
 
 flat_name() { echo "${1}__$(basename "$2")"; }
 
+# Unpacks the entries of need[] ("path hash") from the .deb $2 of package $1 into OUTDIR/photos;
+# need[] keeps those that are missing or have another hash ($3 = warn: each one is a warning).
+unpack_needed() {
+  local pkg=$1 deb=$2 mode=$3 tmp entry path hash
+  say "$pkg: version $(dpkg-deb -f "$deb" Version) from $(basename "$deb")"
+  tmp=$(mktemp -d "$out/unpack.XXXXXX")
+  local members=() left=()
+  for entry in "${need[@]}"; do members+=("./${entry%% *}"); done
+  # Missing members are reported per file below, not by tar.
+  dpkg-deb --fsys-tarfile "$deb" | tar -x -C "$tmp" "${members[@]}" 2>/dev/null || true
+  for entry in "${need[@]}"; do
+    path=${entry%% *}
+    hash=${entry##* }
+    if [ ! -f "$tmp/$path" ]; then
+      [ "$mode" != warn ] || say "warning: $pkg has no $path (the package changed?): skipped"
+      left+=("$entry")
+    elif [ "$(sha "$tmp/$path")" != "$hash" ]; then
+      [ "$mode" != warn ] || say "warning: $pkg $path has SHA-256 $(sha "$tmp/$path"), the manifest says $hash: skipped"
+      left+=("$entry")
+    else
+      mv "$tmp/$path" "$out/photos/$(flat_name "$pkg" "$path")"
+    fi
+  done
+  rm -rf "$tmp"
+  need=("${left[@]+"${left[@]}"}")
+}
+
 start=$(date +%s%N)
 downloaded_bytes=0
 for pkg in "${packages[@]}"; do
@@ -63,36 +90,28 @@ for pkg in "${packages[@]}"; do
   fi
   [ ${#need[@]} -gt 0 ] || continue
 
+  # A cached .deb of an older version may no longer hold the listed files: then it is fetched
+  # again, once, and what still does not match is a warning.
   deb=$(ls "$out/debs/${pkg}"_*.deb 2>/dev/null | head -1 || true)
-  if [ -z "$deb" ]; then
-    t0=$(date +%s%N)
-    if ! (cd "$out/debs" && apt-get -o Acquire::http::Timeout=30 -o Acquire::Retries=1 download "$pkg" >> "$log" 2>&1); then
-      say "warning: apt-get download $pkg failed (no network or no such package): skipping its ${#need[@]} photo(s)"
-      continue
+  if [ -n "$deb" ]; then
+    unpack_needed "$pkg" "$deb" quiet
+    if [ ${#need[@]} -gt 0 ]; then
+      say "$pkg: ${#need[@]} photo(s) not as listed in the cached $(basename "$deb"): fetching the package again"
+      rm -f "$deb"
+      deb=""
     fi
-    deb=$(ls "$out/debs/${pkg}"_*.deb | head -1)
-    bytes=$(stat -c %s "$deb")
-    downloaded_bytes=$((downloaded_bytes + bytes))
-    say "$pkg: downloaded $(basename "$deb") ($bytes bytes) in $(elapsed "$t0") s"
   fi
-  say "$pkg: version $(dpkg-deb -f "$deb" Version) from $(basename "$deb")"
-  tmp=$(mktemp -d "$out/unpack.XXXXXX")
-  members=()
-  for entry in "${need[@]}"; do members+=("./${entry%% *}"); done
-  # Missing members are reported per file below, not by tar.
-  dpkg-deb --fsys-tarfile "$deb" | tar -x -C "$tmp" "${members[@]}" 2>/dev/null || true
-  for entry in "${need[@]}"; do
-    path=${entry%% *}
-    hash=${entry##* }
-    if [ ! -f "$tmp/$path" ]; then
-      say "warning: $pkg has no $path (the package changed?): skipped"
-    elif [ "$(sha "$tmp/$path")" != "$hash" ]; then
-      say "warning: $pkg $path has SHA-256 $(sha "$tmp/$path"), the manifest says $hash: skipped"
-    else
-      mv "$tmp/$path" "$out/photos/$(flat_name "$pkg" "$path")"
-    fi
-  done
-  rm -rf "$tmp"
+  [ ${#need[@]} -gt 0 ] || continue
+  t0=$(date +%s%N)
+  if ! (cd "$out/debs" && apt-get -o Acquire::http::Timeout=30 -o Acquire::Retries=1 download "$pkg" >> "$log" 2>&1); then
+    say "warning: apt-get download $pkg failed (no network or no such package): skipping its ${#need[@]} photo(s)"
+    continue
+  fi
+  deb=$(ls "$out/debs/${pkg}"_*.deb | head -1)
+  bytes=$(stat -c %s "$deb")
+  downloaded_bytes=$((downloaded_bytes + bytes))
+  say "$pkg: downloaded $(basename "$deb") ($bytes bytes) in $(elapsed "$t0") s"
+  unpack_needed "$pkg" "$deb" warn
 done
 
 # The list holds exactly the manifest's photos that passed the check, in manifest order.
