@@ -17,6 +17,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/input_file.h"
+#include "features/orb/vocabulary_io.h"
 #include "map/binary_stream.h"
 #include "map/map_io_records.h"
 #include "map/map_io_rig.h"
@@ -34,9 +35,14 @@ struct SectionKind {
   const char* tag;
   const char* name;
 };
-constexpr SectionKind kSections[] = {
-    {"META", "metadata"}, {"RIG ", "rig calibration"}, {"KFRM", "keyframes"}, {"MPTS", "map points"}};
+constexpr SectionKind kSections[] = {{"META", "metadata"},  {"RIG ", "rig calibration"}, {"KFRM", "keyframes"},
+                                     {"MPTS", "map points"}, {"VOCB", "vocabulary"}};
 constexpr std::size_t kNumSections = sizeof(kSections) / sizeof(kSections[0]);
+constexpr std::size_t kRequiredSections = 4;  // all but the vocabulary
+constexpr std::size_t kVocabularySection = 4;
+// The vocabulary section's first byte.
+constexpr uint8_t kVocabularyEmbedded = 1;
+constexpr uint8_t kVocabularyReference = 2;
 
 // ---- framing ----
 
@@ -152,7 +158,8 @@ SavedLinks links_to_save(const Map& map) {
 }
 
 void write_map_file(int fd, const std::string& name, const Map& map, const Rig& rig,
-                    const SavedLinks& links) {
+                    const SavedLinks& links, const MapVocabulary& vocabulary) {
+  const bool with_vocabulary = vocabulary.kind != MapVocabulary::Kind::kNone;
   ByteWriter out(fd, name);
   out.begin_crc();
   out.bytes(kMagic, sizeof(kMagic));
@@ -160,7 +167,7 @@ void write_map_file(int fd, const std::string& name, const Map& map, const Rig& 
   out.u32(0);  // flags, none defined
   out.u64(rig_fingerprint(rig));
   out.u32(static_cast<uint32_t>(rig.size()));
-  out.u32(static_cast<uint32_t>(kNumSections));
+  out.u32(static_cast<uint32_t>(kRequiredSections + (with_vocabulary ? 1 : 0)));
   out.u64(links.keyframe_points.size());
   out.u64(links.point_observations.size());
   out.u32(out.end_crc());
@@ -187,12 +194,29 @@ void write_map_file(int fd, const std::string& name, const Map& map, const Rig& 
     map_io::write_point(out, *map.point(pid), observations);
   }
   end_section(out, start);
+
+  if (with_vocabulary) {
+    start = begin_section(out, kSections[kVocabularySection].tag);
+    const bool embedded = vocabulary.kind == MapVocabulary::Kind::kEmbedded;
+    out.u8(embedded ? kVocabularyEmbedded : kVocabularyReference);
+    out.u64(vocabulary.checksum);
+    out.u64(vocabulary.words);
+    if (embedded) {
+      const std::string bytes = vocabulary_to_binary(*vocabulary.vocabulary);
+      out.u64(bytes.size());
+      out.bytes(bytes.data(), bytes.size());
+    }
+    end_section(out, start);
+  }
   out.flush();
 }
 
 }  // namespace
 
-void save_map(const std::string& path, const Map& map, const Rig& rig) {
+void save_map(const std::string& path, const Map& map, const Rig& rig, const MapVocabulary& vocabulary) {
+  if (vocabulary.kind == MapVocabulary::Kind::kEmbedded && !vocabulary.vocabulary) {
+    throw Error("save_map: an embedded vocabulary without its tree (saving " + path + ")");
+  }
   if (rig.size() == 0) throw Error("save_map: the rig has no cameras (saving " + path + ")");
   for (const auto& [id, kf] : map.all_keyframes()) {
     if (!kf->bad && kf->cameras.size() != rig.size()) {
@@ -206,7 +230,7 @@ void save_map(const std::string& path, const Map& map, const Rig& rig) {
   // Streamed to a temporary file, flushed to disk and renamed (common/atomic_file.h): `path` is
   // either the old file or the complete new one, whatever happens meanwhile.
   try {
-    write_file_atomically(path, [&](int fd, const std::string& tmp) { write_map_file(fd, tmp, map, rig, links); });
+    write_file_atomically(path, [&](int fd, const std::string& tmp) { write_map_file(fd, tmp, map, rig, links, vocabulary); });
   } catch (const Error& e) {
     throw Error(std::string("save_map: ") + e.what());
   }
@@ -214,7 +238,33 @@ void save_map(const std::string& path, const Map& map, const Rig& rig) {
 
 namespace {
 
-std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, const Rig& rig) {
+// The vocabulary section's payload (see write_map_file).
+MapVocabulary read_vocabulary_section(ByteReader& in, const std::string& path) {
+  MapVocabulary v;
+  const uint8_t kind = in.u8();
+  if (kind != kVocabularyEmbedded && kind != kVocabularyReference) {
+    in.fail("unknown vocabulary kind " + std::to_string(kind));
+  }
+  v.checksum = in.u64();
+  v.words = in.u64();
+  if (kind == kVocabularyReference) {
+    v.kind = MapVocabulary::Kind::kReference;
+    return v;
+  }
+  const uint64_t length = in.u64();
+  if (length > in.remaining()) in.fail("the embedded vocabulary is longer than the section");
+  const std::string bytes(reinterpret_cast<const char*>(in.current()), static_cast<std::size_t>(length));
+  in.skip(static_cast<std::size_t>(length));
+  auto vocabulary = std::make_shared<const Vocabulary>(parse_vocabulary_binary(bytes, path + " (vocabulary section)"));
+  if (vocabulary_identity(*vocabulary) != v.checksum || vocabulary->num_words() != v.words) {
+    in.fail("the embedded vocabulary's checksum or word count differs from the one stored beside it");
+  }
+  v.kind = MapVocabulary::Kind::kEmbedded;
+  v.vocabulary = std::move(vocabulary);
+  return v;
+}
+
+LoadedMap decode_map(const std::string& path, const FileBytes& file, const Rig& rig) {
   const uint8_t* data = file.data();
   ByteReader header(data, file.size(), path, "map header");
   uint8_t magic[8] = {};
@@ -276,7 +326,10 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
     frames.set_context("map sections");
     frames.fail(std::to_string(frames.remaining()) + " unexpected bytes after the last section");
   }
-  for (std::size_t k = 0; k < kNumSections; ++k) {
+  if (sections[kVocabularySection].present && version < 2) {
+    header.fail("a format version 1 map has no vocabulary section");
+  }
+  for (std::size_t k = 0; k < kRequiredSections; ++k) {
     if (!sections[k].present) {
       throw InputError(path, std::string("the ") + kSections[k].name + " section ('" +
                                  kSections[k].tag + "') is missing");
@@ -481,12 +534,24 @@ std::unique_ptr<Map> decode_map(const std::string& path, const FileBytes& file, 
                  std::to_string(point_links) + " observations");
   }
   map->set_next_ids(next_keyframe_id, next_point_id);
-  return map;
+
+  LoadedMap loaded;
+  loaded.map = std::move(map);
+  if (sections[kVocabularySection].present) {
+    ByteReader vocabulary_in = section_reader(kVocabularySection);
+    loaded.vocabulary = read_vocabulary_section(vocabulary_in, path);
+    expect_end(vocabulary_in);
+  }
+  return loaded;
 }
 
 }  // namespace
 
 std::unique_ptr<Map> load_map(const std::string& path, const Rig& rig) {
+  return load_map_with_vocabulary(path, rig).map;
+}
+
+LoadedMap load_map_with_vocabulary(const std::string& path, const Rig& rig) {
   const FileBytes data(path);
   try {
     return decode_map(path, data, rig);

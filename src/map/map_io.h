@@ -8,18 +8,22 @@
 
 #include "camera/rig.h"
 #include "map/map.h"
+#include "map/map_vocabulary.h"
 
 namespace geoflow {
 
-// The format version this build writes, and the newest it reads (docs/map_format.md).
-constexpr uint32_t kMapFormatVersion = 1;
+// The format version this build writes, and the newest it reads (docs/map_format.md). Version 2
+// added the optional vocabulary section; version 1 files still load (without a vocabulary).
+constexpr uint32_t kMapFormatVersion = 2;
 
 // Writes the good keyframes and good map points of `map` (culled ones are left out; links to
 // them are not written) with the id counters and the calibration of `rig`. Atomic: the file is
 // written to path + ".tmp", flushed to disk and renamed over `path`, so a crash never leaves a
 // half-written map under `path`. Throws geoflow::Error naming the path when it cannot write.
 // Byte-for-byte deterministic: saving a loaded map gives the file it was loaded from.
-void save_map(const std::string& path, const Map& map, const Rig& rig);
+// `vocabulary` (map/map_vocabulary.h), when not kNone, is stored whole or as a reference, so
+// that relocalizing into the map later needs no vocabulary named by the user.
+void save_map(const std::string& path, const Map& map, const Rig& rig, const MapVocabulary& vocabulary = {});
 
 // Reads a map written by save_map. Keyframe and point ids, previous/next links, observations in
 // both directions, descriptors and point statistics are restored exactly (no recomputation), the
@@ -30,5 +34,13 @@ void save_map(const std::string& path, const Map& map, const Rig& rig);
 // a checksum mismatch (naming the section), a rig whose fingerprint differs from the one the map
 // was built with, and any inconsistent content.
 std::unique_ptr<Map> load_map(const std::string& path, const Rig& rig);
+
+// The same, with the vocabulary the file names (kNone when it names none). An embedded
+// vocabulary is checked against its stored checksum.
+struct LoadedMap {
+  std::unique_ptr<Map> map;
+  MapVocabulary vocabulary;
+};
+LoadedMap load_map_with_vocabulary(const std::string& path, const Rig& rig);
 
 }  // namespace geoflow
