@@ -13,6 +13,7 @@
 #include "app/commands.h"
 #include "app/dataset_setup.h"
 #include "app/default_vocabulary.h"
+#include "app/map_vocabulary_choice.h"
 #include "app/output_paths.h"
 #include "common/error.h"
 #include "eval/evaluation.h"
@@ -80,10 +81,9 @@ void run_localize(const LocalizeArguments& args) {
         if (args.deterministic) cv::setNumThreads(1);
       });
   const SystemConfig& config = setup.config;
-  const VocabularyChoice vocabulary_choice =
-      choose_vocabulary(args.vocabulary, config.loop.vocabulary, default_vocabulary_path());
-  if (vocabulary_choice.path.empty())
-    throw Error("localize needs a vocabulary to relocalize into the map: " + vocabulary_choice.reason);
+  if (args.vocabulary == kNoVocabulary) {
+    throw Error("localize needs a vocabulary to relocalize into the map: --vocabulary none asks for none");
+  }
   DatasetReader* reader = setup.reader.get();
   const SystemSensors& sensors = setup.sensors;
   if (config.features.frontend != "orb") {
@@ -94,14 +94,20 @@ void run_localize(const LocalizeArguments& args) {
                      {{"--map", args.map},
                       {"--calib", args.calib},
                       {"--config", args.config},
-                      {"--vocabulary", vocabulary_choice.path},
+                      {"--vocabulary", args.vocabulary == kNoVocabulary ? std::string() : args.vocabulary},
+                      {"loop.vocabulary", config.loop.vocabulary == kNoVocabulary ? std::string() : config.loop.vocabulary},
                       {"--map-trajectory", args.map_trajectory}},
                      {{"--dataset", args.dataset}, {"--map-dataset", args.map_dataset}});
   // The map must have been built with this rig (load_map compares the calibration fingerprints).
-  std::unique_ptr<Map> map = load_map(args.map, sensors.rig);
+  LoadedMap file = load_map_with_vocabulary(args.map, sensors.rig);
+  std::unique_ptr<Map> map = std::move(file.map);
   if (map->num_keyframes() == 0) throw InputError(args.map, "the map has no keyframes");
-  std::fprintf(stderr, "localize: %s\n", vocabulary_choice.reason.c_str());
-  const Vocabulary vocabulary = load_vocabulary(vocabulary_choice.path);
+  // The flag's vocabulary, else the map's own, else the config's.
+  const ChosenVocabulary chosen =
+      vocabulary_for_map(args.map, file.vocabulary, args.vocabulary, config.loop.vocabulary, default_vocabulary_path());
+  if (!chosen.vocabulary) throw Error("localize needs a vocabulary to relocalize into the map: " + chosen.reason);
+  std::fprintf(stderr, "localize: %s\n", chosen.reason.c_str());
+  const Vocabulary& vocabulary = *chosen.vocabulary;
   const LocalizerOptions options = localizer_options(config, args.retrieval, args.deterministic);
   const int levels_up = relocalizer_levels_up(options.relocalization, vocabulary);
   compute_place_descriptors(map.get(), vocabulary, levels_up);

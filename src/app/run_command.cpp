@@ -14,6 +14,7 @@
 #include "app/commands.h"
 #include "app/dataset_setup.h"
 #include "app/default_vocabulary.h"
+#include "app/map_vocabulary_choice.h"
 #include "app/output_paths.h"
 #include "common/error.h"
 #include "eval/evaluation.h"
@@ -54,8 +55,10 @@ void run_pipeline(const RunArguments& args) {
   if (args.max_frames < 0) throw Error("run: --max-frames must be >= 0");
 
   std::string vocabulary_reason;
+  std::string config_vocabulary;  // loop.vocabulary as the config gave it
   ConfiguredDataset setup = open_configured_dataset(
-      {args.dataset, args.format, args.calib, args.config}, [&args, &vocabulary_reason](SystemConfig* config) {
+      {args.dataset, args.format, args.calib, args.config},
+      [&args, &vocabulary_reason, &config_vocabulary](SystemConfig* config) {
         // Realtime unless asked otherwise: --deterministic, or run.mode in the config file.
         if (args.deterministic) {
           config->run.mode = "deterministic";
@@ -63,15 +66,11 @@ void run_pipeline(const RunArguments& args) {
           config->run.mode = "realtime";
         }
         if (args.no_imu) config->imu.use_imu = false;
+        config_vocabulary = config->loop.vocabulary;
         const VocabularyChoice vocabulary =
             choose_vocabulary(args.vocabulary, config->loop.vocabulary, default_vocabulary_path());
         config->loop.vocabulary = vocabulary.path;
         vocabulary_reason = vocabulary.reason;
-        if (!args.load_map.empty() && config->loop.vocabulary.empty()) {
-          throw Error("run: --load-map " + args.load_map +
-                      " needs a vocabulary to relocalize into the map: --vocabulary FILE or loop.vocabulary in the "
-                      "config (docs/vocabulary.md); " + vocabulary.reason);
-        }
         if (args.pace && config->run.mode == "deterministic") {
           throw Error("run: --pace feeds frames at the sensor rate to the realtime threads; it does not go with deterministic mode");
         }
@@ -90,15 +89,25 @@ void run_pipeline(const RunArguments& args) {
                      {{"--dataset", args.dataset}});
 
   std::unique_ptr<Map> loaded;
+  SessionOptions sessions;
+  sessions.relocalization_patience_frames = args.relocalization_patience;
   if (!args.load_map.empty()) {
     // The map must have been built with this rig (load_map compares the calibration fingerprints).
-    loaded = load_map(args.load_map, sensors.rig);
+    LoadedMap file = load_map_with_vocabulary(args.load_map, sensors.rig);
+    loaded = std::move(file.map);
     if (loaded->num_keyframes() == 0) throw InputError(args.load_map, "the map has no keyframes");
+    // Relocalizing into the map needs a vocabulary: the flag's, else the map's own, else the config's.
+    const ChosenVocabulary chosen = vocabulary_for_map(args.load_map, file.vocabulary, args.vocabulary,
+                                                       config_vocabulary, default_vocabulary_path());
+    if (!chosen.vocabulary) {
+      throw Error("run: --load-map " + args.load_map + " needs a vocabulary to relocalize into the map: " +
+                  chosen.reason + " (docs/vocabulary.md)");
+    }
+    sessions.vocabulary = chosen.vocabulary;
+    vocabulary_reason = chosen.reason;
     std::fprintf(stderr, "run: continuing map %s (%zu keyframes, %zu points)\n", args.load_map.c_str(),
                  loaded->num_keyframes(), loaded->num_points());
   }
-  SessionOptions sessions;
-  sessions.relocalization_patience_frames = args.relocalization_patience;
   const std::unique_ptr<System> owned = loaded ? std::make_unique<System>(sensors, config, std::move(loaded), sessions)
                                                 : std::make_unique<System>(sensors, config, sessions);
   System& system = *owned;
@@ -195,7 +204,10 @@ void run_pipeline(const RunArguments& args) {
       // localize and --load-map refuse such a file: writing it would only hide the failure.
       failures.push_back("--save-map " + args.save_map +
                          " not written: the map has no keyframes (tracking never initialised)");
-    } else if (attempt([&] { save_map(args.save_map, map, sensors.rig); })) {
+    } else if (attempt([&] {
+                 save_map(args.save_map, map, sensors.rig,
+                          map_vocabulary_to_save(system.vocabulary(), default_vocabulary_path()));
+               })) {
       std::printf("map: %s (%zu keyframes, %zu points)\n", args.save_map.c_str(), map.num_keyframes(),
                   map.num_points());
     }

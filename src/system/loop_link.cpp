@@ -66,14 +66,16 @@ std::unique_ptr<LoopLink> LoopLink::create(const SystemConfig& config, const Sen
                                            std::shared_ptr<const Rig> rig, const FeatureFrontend& frontend, Map* map,
                                            MappingLink* mapping, std::shared_ptr<const Vocabulary> vocabulary) {
   if (!config.loop.enabled) return nullptr;
-  if (config.loop.vocabulary.empty()) {
+  if (!vocabulary && config.loop.vocabulary.empty()) {
     spdlog::warn(
         "loop: loop.enabled is true but no loop.vocabulary is given: running without loop closure (see "
         "docs/vocabulary.md for how to train or convert one)");
     return nullptr;
   }
   if (!vocabulary) vocabulary = std::make_shared<const Vocabulary>(load_vocabulary(config.loop.vocabulary));
-  spdlog::info("loop: vocabulary {} (k {}, L {}, {} words)", config.loop.vocabulary, vocabulary->branching(),
+  spdlog::info("loop: vocabulary {} (k {}, L {}, {} words)",
+               config.loop.vocabulary.empty() ? std::string("given by the caller") : config.loop.vocabulary,
+               vocabulary->branching(),
                vocabulary->levels(), vocabulary->num_words());
   const LoopCloserOptions options = loop_closer_options(config, setup, *rig, deterministic);
   auto closer = std::make_unique<LoopCloser>(map, std::move(vocabulary), frontend, std::move(rig), options);

@@ -24,9 +24,10 @@ LoopCloserOptions loop_closer_options(const SystemConfig& config, const SensorSe
 
 class LoopLink {
  public:
-  // Null when loop closure is off: loop.enabled false, or no loop.vocabulary (a warning says
-  // so). Throws InputError for a vocabulary file that cannot be read. rig, frontend, map and
-  // mapping must outlive the link. `vocabulary`: loop.vocabulary already loaded (null: load it).
+  // Null when loop closure is off: loop.enabled false, or no vocabulary (a warning says so).
+  // Throws InputError for a vocabulary file that cannot be read. rig, frontend, map and
+  // mapping must outlive the link. `vocabulary`: one already loaded (loop.vocabulary, or the one
+  // a loaded map carries); null: load loop.vocabulary.
   static std::unique_ptr<LoopLink> create(const SystemConfig& config, const SensorSetup& setup, bool deterministic,
                                           std::shared_ptr<const Rig> rig, const FeatureFrontend& frontend, Map* map,
                                           MappingLink* mapping,

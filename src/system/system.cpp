@@ -483,5 +483,6 @@ std::size_t System::num_maps() const { return impl_->maps.size(); }
 
 const SensorSetup& System::setup() const { return impl_->setup; }
 const SystemConfig& System::config() const { return impl_->config; }
+std::shared_ptr<const Vocabulary> System::vocabulary() const { return impl_->vocabulary; }
 
 }  // namespace geoflow

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "camera/rig.h"
+#include "features/orb/vocabulary.h"
 #include "geometry/se3.h"
 #include "imu/imu_types.h"
 #include "io/config.h"
@@ -54,6 +55,9 @@ struct SessionOptions {
   // (0.5 s at 20 Hz; 0: map on its own at once and merge once recognised). Black frames do
   // not count.
   int relocalization_patience_frames = 10;
+  // A place-recognition vocabulary already loaded (the one a saved map carries): used instead of
+  // reading loop.vocabulary, for relocalization, loop closure and merging.
+  std::shared_ptr<const Vocabulary> vocabulary;
 };
 
 class System {
@@ -96,6 +100,8 @@ class System {
   ProgressSnapshot progress() const;
   const SensorSetup& setup() const;
   const SystemConfig& config() const;
+  // The place-recognition vocabulary in use (null without one): what --save-map stores.
+  std::shared_ptr<const Vocabulary> vocabulary() const;
 
  private:
   struct Impl;

@@ -12,6 +12,10 @@
 namespace geoflow {
 
 void System::Impl::load_place_vocabulary() {
+  if (sessions.vocabulary) {
+    vocabulary = sessions.vocabulary;
+    return;
+  }
   if (config.loop.vocabulary.empty()) return;  // warned at the first loss that needs it
   vocabulary = std::make_shared<const Vocabulary>(load_vocabulary(config.loop.vocabulary));
 }
@@ -27,13 +31,13 @@ void System::Impl::set_up_relocalization() {
 void System::Impl::adopt_loaded_map(std::unique_ptr<Map> loaded) {
   if (!loaded) throw Error("system: no loaded map");
   if (!relocalizer) {
-    throw Error("system: continuing a saved map needs a vocabulary (loop.vocabulary, or geoflow run --vocabulary) "
-                "to relocalize into it");
+    throw Error("system: continuing a saved map needs a vocabulary (the map's own, loop.vocabulary, or geoflow run "
+                "--vocabulary) to relocalize into it");
   }
   if (loaded->num_keyframes() == 0) throw Error("system: the loaded map has no keyframes");
   if (started) throw Error("system: a map can only be loaded before the first frame");
   loaded->set_rig(rig);
-  // The map file does not say which vocabulary made its place descriptors: recompute them all.
+  // Place descriptors are not saved: recompute them all with the vocabulary of this run.
   compute_place_descriptors(loaded.get(), *vocabulary, relocalizer_levels_up(relocalizer->options(), *vocabulary));
   bool inertial = false;  // gravity-aligned with velocities: an IMU initialisation ran on it
   for (KeyFrameId id : loaded->keyframe_ids()) {

@@ -106,7 +106,11 @@ TEST_F(LocalizeCommandTest, LocalizesWithTheBuildsDefaultVocabularyWithoutAFlag)
                            " --out " + shell_quoted(path("dloc.txt")) + " --quiet --deterministic --stats " +
                            shell_quoted(path("dloc.json")));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("the default one the build trained"), std::string::npos) << r.output;
+  // The mapping run used the default vocabulary, so its map refers to it by checksum.
+  EXPECT_NE(r.output.find(std::string("localize: the default vocabulary ") + GEOFLOW_DEFAULT_VOCABULARY_FILE +
+                          " (the map refers to it by checksum"),
+            std::string::npos)
+      << r.output;
   const nlohmann::json stats = nlohmann::json::parse(read_file(path("dloc.json")));
   EXPECT_TRUE(stats.at("relocalized").get<bool>());
   EXPECT_EQ(stats.at("first_relocalization_frame").get<int>(), 0);
@@ -206,6 +210,43 @@ TEST_F(LocalizeCommandTest, ReferenceCameraRetrievalRunsToo) {
   const nlohmann::json stats = nlohmann::json::parse(read_file(path("ref.json")));
   EXPECT_EQ(stats.at("retrieval").get<std::string>(), "reference-camera");
   EXPECT_TRUE(stats.at("relocalized").get<bool>());
+}
+
+}  // namespace
+
+namespace {
+
+// Maps carry their vocabulary (issue 14): a map built with a vocabulary the build does not have
+// stores it whole, and localize needs no flag for it; a map saved without one makes localize
+// ask for --vocabulary, naming the map.
+TEST_F(LocalizeCommandTest, AMapCarriesItsOwnVocabularyAndOneWithoutAsksForIt) {
+  const std::string run = "run --dataset " + shell_quoted(*dataset_) + " --deterministic --quiet --max-frames 40";
+  Result r = geoflow(run + " --vocabulary " + shell_quoted(path("voc.bin")) + " --out " + shell_quoted(path("e.txt")) +
+                     " --save-map " + shell_quoted(path("embedded.map")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = geoflow("localize --map " + shell_quoted(path("embedded.map")) + " --dataset " + shell_quoted(*dataset_) +
+              " --out " + shell_quoted(path("eloc.txt")) + " --quiet --deterministic --stats " +
+              shell_quoted(path("eloc.json")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("localize: the vocabulary " + path("embedded.map") + " carries (an embedded vocabulary"),
+            std::string::npos)
+      << r.output;
+  EXPECT_TRUE(nlohmann::json::parse(read_file(path("eloc.json"))).at("relocalized").get<bool>());
+  // The embedded vocabulary is the one given at mapping time: the map is larger by about its size.
+  EXPECT_GT(fs::file_size(path("embedded.map")), fs::file_size(path("voc.bin")));
+
+  r = geoflow(run + " --vocabulary none --out " + shell_quoted(path("n.txt")) + " --save-map " +
+              shell_quoted(path("bare.map")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = geoflow("localize --map " + shell_quoted(path("bare.map")) + " --dataset " + shell_quoted(*dataset_) +
+              " --out " + shell_quoted(path("nloc.txt")) + " --quiet");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(path("bare.map") + ": the map carries no vocabulary"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--vocabulary FILE"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("nloc.txt")));
+  // With the flag it localizes.
+  r = geoflow(localize_args(path("bare.map"), path("nloc.txt")));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
 }
 
 }  // namespace
