@@ -94,7 +94,7 @@ void run_localize(const LocalizeArguments& args) {
                      {{"--map", args.map},
                       {"--calib", args.calib},
                       {"--config", args.config},
-                      {"--vocabulary", args.vocabulary == kNoVocabulary ? std::string() : args.vocabulary},
+                      {"--vocabulary", args.vocabulary},
                       {"loop.vocabulary", config.loop.vocabulary == kNoVocabulary ? std::string() : config.loop.vocabulary},
                       {"--map-trajectory", args.map_trajectory}},
                      {{"--dataset", args.dataset}, {"--map-dataset", args.map_dataset}});

@@ -1,19 +1,11 @@
 #include "app/map_vocabulary_choice.h"
 
-#include <cstdio>
-
 #include "app/default_vocabulary.h"
 #include "common/error.h"
 #include "features/orb/vocabulary_io.h"
 
 namespace geoflow::app {
 namespace {
-
-std::string hex(uint64_t v) {
-  char s[17];
-  std::snprintf(s, sizeof(s), "%016llx", static_cast<unsigned long long>(v));
-  return s;
-}
 
 std::shared_ptr<const Vocabulary> load_shared(const std::string& path) {
   return std::make_shared<const Vocabulary>(load_vocabulary(path));
@@ -33,7 +25,7 @@ ChosenVocabulary vocabulary_for_map(const std::string& map_path, const MapVocabu
     case MapVocabulary::Kind::kReference: {
       if (default_path.empty()) {
         throw InputError(map_path, "the map was saved with the default vocabulary of a geoflow build (checksum " +
-                                       hex(in_map.checksum) + ", " + std::to_string(in_map.words) +
+                                       checksum_hex(in_map.checksum) + ", " + std::to_string(in_map.words) +
                                        " words), and this build has no default vocabulary: give that vocabulary with "
                                        "--vocabulary FILE");
       }
@@ -41,13 +33,13 @@ ChosenVocabulary vocabulary_for_map(const std::string& map_path, const MapVocabu
       const uint64_t identity = vocabulary_identity(*fallback);
       if (identity != in_map.checksum) {
         throw InputError(map_path, "the map was saved with another build's default vocabulary (checksum " +
-                                       hex(in_map.checksum) + ", " + std::to_string(in_map.words) +
-                                       " words) than this build's (" + default_path + ", checksum " + hex(identity) +
+                                       checksum_hex(in_map.checksum) + ", " + std::to_string(in_map.words) +
+                                       " words) than this build's (" + default_path + ", checksum " + checksum_hex(identity) +
                                        ", " + std::to_string(fallback->num_words()) +
                                        " words): give the map's vocabulary with --vocabulary FILE");
       }
       return {fallback, default_path,
-              "the default vocabulary " + default_path + " (the map refers to it by checksum " + hex(identity) + ")"};
+              "the default vocabulary " + default_path + " (the map refers to it by checksum " + checksum_hex(identity) + ")"};
     }
     case MapVocabulary::Kind::kNone:
       break;

@@ -29,9 +29,14 @@ MapVocabulary referenced_map_vocabulary(const Vocabulary& vocabulary) {
   return v;
 }
 
+std::string checksum_hex(uint64_t checksum) {
+  char s[17];
+  std::snprintf(s, sizeof(s), "%016llx", static_cast<unsigned long long>(checksum));
+  return s;
+}
+
 std::string describe_map_vocabulary(const MapVocabulary& v) {
-  char checksum[17];
-  std::snprintf(checksum, sizeof(checksum), "%016llx", static_cast<unsigned long long>(v.checksum));
+  const std::string checksum = checksum_hex(v.checksum);
   switch (v.kind) {
     case MapVocabulary::Kind::kNone:
       return "no vocabulary";

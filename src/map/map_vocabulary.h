@@ -29,6 +29,9 @@ uint64_t vocabulary_identity(const Vocabulary& vocabulary);
 MapVocabulary embedded_map_vocabulary(std::shared_ptr<const Vocabulary> vocabulary);
 MapVocabulary referenced_map_vocabulary(const Vocabulary& vocabulary);
 
+// A checksum as 16 hex digits, as the messages about vocabularies show it.
+std::string checksum_hex(uint64_t checksum);
+
 // "an embedded vocabulary (k 10, L 5, 61234 words, checksum 0123abcd...)", "a reference to ...",
 // "no vocabulary".
 std::string describe_map_vocabulary(const MapVocabulary& vocabulary);
