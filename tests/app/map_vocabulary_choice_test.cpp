@@ -7,28 +7,15 @@
 
 #include <filesystem>
 #include <string>
-#include <vector>
 
 #include "common/error.h"
 #include "features/orb/vocabulary_io.h"
+#include "map/four_word_vocabulary.h"
 
 namespace geoflow::app {
 namespace {
 
 namespace fs = std::filesystem;
-
-// root -> {1, 2}; 1 -> {3, 4}; 2 -> {5, 6}: four words, told apart by their weight.
-std::shared_ptr<const Vocabulary> four_words(double weight) {
-  std::vector<VocabularyNode> nodes(7);
-  const uint64_t bits[7] = {0, 0, ~uint64_t{0}, 0, 0xffff, ~uint64_t{0}, 0xff00ff00ull};
-  for (uint32_t id = 1; id < 7; ++id) {
-    nodes[id].parent = id <= 2 ? 0 : (id <= 4 ? 1 : 2);
-    nodes[id].is_leaf = id > 2;
-    nodes[id].descriptor.words = {bits[id], 0, 0, 0};
-    nodes[id].weight = id > 2 ? weight : 0.0;
-  }
-  return std::make_shared<const Vocabulary>(2, 2, BowWeighting::kTfIdf, BowScoring::kL1, nodes);
-}
 
 class MapVocabularyChoice : public ::testing::Test {
  protected:
@@ -57,7 +44,7 @@ class MapVocabularyChoice : public ::testing::Test {
   }
 
   fs::path dir_;
-  std::shared_ptr<const Vocabulary> default_ = four_words(1.0), other_ = four_words(2.0);
+  std::shared_ptr<const Vocabulary> default_ = test::four_word_vocabulary(1.0), other_ = test::four_word_vocabulary(2.0);
 };
 
 TEST_F(MapVocabularyChoice, TheFlagWinsThenTheMapsOwnThenTheConfig) {
