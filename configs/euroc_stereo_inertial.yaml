@@ -19,6 +19,6 @@ mapping:
   keyframe_max_interval_s: 0.5
   local_window_size: 10
 loop:
-  enabled: false
+  enabled: true              # the build's default vocabulary unless loop.vocabulary or --vocabulary names one
 output:
   trajectory_frame: body

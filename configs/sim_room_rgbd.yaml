@@ -17,4 +17,4 @@ depth:
   min_depth_m: 0.2
   max_depth_m: 8.0
 loop:
-  enabled: false
+  enabled: true              # the build's default vocabulary unless loop.vocabulary or --vocabulary names one

@@ -12,7 +12,7 @@ mapping:
   keyframe_max_interval_s: 0.5
   local_window_size: 10
 loop:
-  enabled: false
+  enabled: true              # the build's default vocabulary unless loop.vocabulary or --vocabulary names one
 tracking:
   # 10 Lucas-Kanade iterations instead of 30: tracking of the three fisheyes at full resolution
   # took 8.7 ms CPU median per multi-frame instead of 13.9 ms (bench/pipeline_bench, one core),

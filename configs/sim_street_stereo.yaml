@@ -13,4 +13,4 @@ mapping:
   keyframe_max_interval_s: 0.3
   local_window_size: 10
 loop:
-  enabled: false
+  enabled: true              # the build's default vocabulary unless loop.vocabulary or --vocabulary names one

@@ -24,7 +24,7 @@ depth:
   min_depth_m: 0.3
   max_depth_m: 4.0           # Kinect depth degrades quickly beyond ~4 m
 loop:
-  enabled: false
+  enabled: true              # the build's default vocabulary unless loop.vocabulary or --vocabulary names one
 output:
   trajectory_frame: camera   # TUM ground truth is the RGB camera's pose
   trajectory_camera: 0

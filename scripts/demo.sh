@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # geoflow demo: renders a short three-fisheye sequence with `geoflow simulate` (and a preview contact
-# sheet), runs the SLAM pipeline on it, scores it against the ground truth, saves the map, and
-# relocalizes a second session in that map. Usage: scripts/demo.sh BUILD_DIR DEMO_DIR
+# sheet), runs the SLAM pipeline on it with loop closure, scores it against the ground truth, saves
+# the map, and relocalizes a second session in that map, with no vocabulary to fetch or train. Usage: scripts/demo.sh BUILD_DIR DEMO_DIR
 set -euo pipefail
 
 if [ $# -ne 2 ]; then
@@ -64,14 +64,11 @@ if [ -z "$RUN_ATE" ] || ! below "$RUN_ATE" 0.05; then
   exit 1
 fi
 
-# The project ships no vocabulary: train a small one on the first session's images.
-if [ ! -f "$DEMO_DIR/demo.voc" ]; then
-  echo "demo: training a small vocabulary (k=10, L=5) on the first session's images"
-  "$GEOFLOW" vocab train --images "$SEQ" --out "$DEMO_DIR/demo.voc" --k 10 --levels 5 --every 4
-fi
-
+# No vocabulary flag anywhere: the run closes loops and saves the map with the build's default
+# vocabulary (make build trains it from Debian's photographs), and the map names that vocabulary
+# by checksum, so localize finds it without being told (docs/vocabulary.md).
 echo "demo: geoflow localize of the second session in the saved map"
-LOC_OUT=$("$GEOFLOW" localize --map "$DEMO_DIR/room.map" --dataset "$SESSION2" --vocabulary "$DEMO_DIR/demo.voc" \
+LOC_OUT=$("$GEOFLOW" localize --map "$DEMO_DIR/room.map" --dataset "$SESSION2" \
   --out "$DEMO_DIR/localized.txt" --stats "$DEMO_DIR/localize_stats.json" --deterministic \
   --map-trajectory "$DEMO_DIR/trajectory.txt" --map-dataset "$SEQ" --quiet 2>&1)
 echo "$LOC_OUT"

@@ -41,6 +41,13 @@ if(GEOFLOW_DEFAULT_VOCABULARY)
     USES_TERMINAL VERBATIM)
   add_dependencies(default_vocabulary geoflow)
 endif()
+# The system tests run loop closure with the build's vocabulary too (and skip where it is off).
+if(TARGET test_system)
+  target_compile_definitions(test_system PRIVATE GEOFLOW_DEFAULT_VOCABULARY_FILE="${GEOFLOW_DEFAULT_VOCABULARY_FILE}")
+  if(GEOFLOW_DEFAULT_VOCABULARY)
+    add_dependencies(test_system default_vocabulary)
+  endif()
+endif()
 install(TARGETS geoflow RUNTIME DESTINATION bin)
 install(FILES "${GEOFLOW_DEFAULT_VOCABULARY_FILE}" DESTINATION share/geoflow OPTIONAL)
 

@@ -3,19 +3,33 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <filesystem>
+#include <iterator>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
 #include "cli_runner.h"
+#include "io/trajectory.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using cli_test::run_geoflow;
 using cli_test::shell_quoted;
+
+// The ground-truth pose nearest in time (TUM's motion capture runs at 100 Hz).
+geoflow::SE3 nearest_pose(const geoflow::Trajectory& truth, int64_t t_ns) {
+  const auto later = std::lower_bound(truth.begin(), truth.end(), t_ns,
+                                      [](const geoflow::StampedPose& p, int64_t t) { return p.t_ns < t; });
+  if (later == truth.begin()) return later->T_w_b;
+  if (later == truth.end()) return truth.back().T_w_b;
+  const auto earlier = std::prev(later);
+  return (t_ns - earlier->t_ns <= later->t_ns - t_ns) ? earlier->T_w_b : later->T_w_b;
+}
 
 class RealRecordingsTest : public ::testing::Test {
  protected:
@@ -68,7 +82,19 @@ TEST_F(RealRecordingsTest, TumFr1RpyKeepsOneMapAndAPoseForEveryFrame) {
   EXPECT_EQ(j["maps"], 1);
   EXPECT_EQ(j["frames_with_pose"], 300);
   EXPECT_LE(j["frames_lost"].get<int>(), 1);  // frame 114 (motion blur) with seed 0
-  EXPECT_LT(ate_se3(dataset + "/groundtruth.txt"), 0.05);  // 4.1 cm
+  // Loop closure is on in the config, with the build's default vocabulary: the camera turns
+  // about one spot, so it keeps coming back (7 loops accepted, all within 10 cm and 22 deg of
+  // their candidate in the ground truth); 4.1 cm without them, 2.7 cm with.
+  EXPECT_TRUE(j["loop"]["active"].get<bool>());
+  EXPECT_GE(j["loop"]["accepted"].get<int>(), 1);
+  const geoflow::Trajectory truth = geoflow::read_tum_trajectory(dataset + "/groundtruth.txt");
+  for (const nlohmann::json& loop : j["loop"]["closed"]) {
+    const int64_t query = loop["query_t_ns"].get<int64_t>();
+    const int64_t candidate = loop["candidate_t_ns"].get<int64_t>();
+    const double apart_m = (nearest_pose(truth, query).translation() - nearest_pose(truth, candidate).translation()).norm();
+    EXPECT_LT(apart_m, 0.25) << "loop " << query << " -> " << candidate << " is not a revisit";
+  }
+  EXPECT_LT(ate_se3(dataset + "/groundtruth.txt"), 0.035);  // 2.7 cm
 }
 
 }  // namespace

@@ -42,6 +42,17 @@ TEST(Configs, EveryFileLoadsAndValidates) {
   }
 }
 
+// Loop closure is on in every sensor mode (issue 14): a preset that turns it off must be a
+// deliberate exception, and there is none today.
+TEST(Configs, EveryPresetClosesLoops) {
+  for (const fs::path& file : config_files()) {
+    SCOPED_TRACE(file.string());
+    const SystemConfig c = load_system_config(file.string());
+    EXPECT_TRUE(c.loop.enabled);
+    EXPECT_TRUE(c.loop.vocabulary.empty()) << "a preset uses the build's default vocabulary";
+  }
+}
+
 TEST(Configs, RequiredPresetsExist) {
   for (const char* name :
        {"euroc_mono_inertial.yaml", "euroc_stereo_inertial.yaml", "tum_rgbd.yaml", "hilti2022_multicam.yaml",

@@ -2,6 +2,7 @@
 // derived from the rig, every frame) and scores the trajectory against the dataset's ground truth.
 #pragma once
 
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -31,9 +32,18 @@ struct PipelineRunOptions {
   bool deterministic = true;
   bool use_imu = true;
   std::size_t max_frames = 0;  // 0 = all
+  std::string vocabulary;      // loop.vocabulary (loop closure runs where the config enables it)
   // Applied to every frame before the system sees it (e.g. to black out cameras).
   std::function<void(MultiFrame*)> modify_frame;
 };
+
+// The vocabulary the build trains from Debian's photographs (src/app/CMakeLists.txt), or "" where
+// the build has none (GEOFLOW_DEFAULT_VOCABULARY off, or no network when it was made).
+inline std::string default_vocabulary_file() {
+  const std::string path = GEOFLOW_DEFAULT_VOCABULARY_FILE;
+  std::ifstream in(path);
+  return in ? path : std::string();
+}
 
 inline PipelineRun run_pipeline(const std::string& dataset, const PipelineRunOptions& options) {
   SystemConfig config = options.config_file.empty()
@@ -42,6 +52,7 @@ inline PipelineRun run_pipeline(const std::string& dataset, const PipelineRunOpt
   config.dataset.format = options.format;
   config.run.mode = options.deterministic ? "deterministic" : "realtime";
   if (!options.use_imu) config.imu.use_imu = false;
+  if (!options.vocabulary.empty()) config.loop.vocabulary = options.vocabulary;
   std::unique_ptr<DatasetReader> reader = open_dataset(config.dataset.format, dataset, config.reader_options());
   SystemSensors sensors = sensors_from_reader(*reader);
   sensors.rig = first_cameras(sensors.rig, config.dataset.camera_count);

@@ -127,13 +127,29 @@ TEST(RealSensorSim, RollingShutterStereoInertial) {
   EXPECT_LT(r.report->ate_se3.translation_m.rmse, 0.008);
 }
 
+// The street never comes back to a place: with loop closure on (the config's default) and the
+// build's vocabulary, every keyframe is queried and no loop may be accepted.
+void expect_no_loop(const PipelineRun& r) {
+  if (test::default_vocabulary_file().empty()) {
+    std::printf("no default vocabulary in this build: loop closure not run\n");
+    return;
+  }
+  EXPECT_TRUE(r.stats.loop.active);
+  EXPECT_GE(r.stats.loop.queries + 2, r.stats.keyframes_created);
+  EXPECT_EQ(r.stats.loop.accepted, 0u) << r.stats.loop.detected << " detected";
+  std::printf("loop closure: %zu queries, %zu detected, %zu accepted\n", r.stats.loop.queries, r.stats.loop.detected,
+              r.stats.loop.accepted);
+}
+
 // KITTI-like driving at 10 Hz: ~1.2 m and up to 2.5 deg between frames, 94 m in 8 s. The issue
 // asks for ATE < 1 % of the path; measured: 8.04 cm (0.09 %) stereo-inertial, 10.99 cm (0.12 %)
 // visual only.
 TEST(RealSensorSim, StreetStereo10HzInertial) {
   PipelineRunOptions o;
   o.config_file = "sim_street_stereo.yaml";
+  o.vocabulary = test::default_vocabulary_file();
   const PipelineRun r = run_logged(half_resolution_sequence("street-stereo-10hz", kStreetSeconds), o);
+  expect_no_loop(r);
   const double length = path_length("street-stereo-10hz", kStreetSeconds);
   EXPECT_NEAR(length, 94.0, 2.0);
   EXPECT_EQ(r.mode, "stereo-inertial");
@@ -147,7 +163,9 @@ TEST(RealSensorSim, StreetStereo10HzVisualOnly) {
   PipelineRunOptions o;
   o.config_file = "sim_street_stereo.yaml";
   o.use_imu = false;
+  o.vocabulary = test::default_vocabulary_file();
   const PipelineRun r = run_logged(half_resolution_sequence("street-stereo-10hz", kStreetSeconds), o);
+  expect_no_loop(r);
   EXPECT_EQ(r.mode, "stereo");
   expect_tracked_throughout(r);
   ASSERT_TRUE(r.report);
