@@ -12,6 +12,9 @@
 #include <sstream>
 #include <string>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include "cli_runner.h"
 #include "io/trajectory.h"
 
@@ -20,6 +23,39 @@ namespace {
 namespace fs = std::filesystem;
 using cli_test::run_geoflow;
 using cli_test::shell_quoted;
+
+// A copy of a TUM RGB-D folder (links to the published files) whose RGB and depth frames from
+// `from_s` to `to_s` after the first RGB frame are black and zero: a lens covered for a while, so
+// the run must lose track, then find its own map again when the images come back.
+void write_covered_copy(const fs::path& source, double from_s, double to_s, const fs::path& copy) {
+  for (const char* list : {"rgb.txt", "depth.txt"}) {
+    fs::create_directories(copy / (std::string(list) == "rgb.txt" ? "rgb" : "depth"));
+    std::ifstream in(source / list);
+    std::ofstream(copy / list) << in.rdbuf();
+  }
+  fs::create_symlink(source / "groundtruth.txt", copy / "groundtruth.txt");
+  double first = -1.0;
+  for (const char* list : {"rgb.txt", "depth.txt"}) {
+    std::ifstream in(source / list);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream fields(line);
+      double t = 0.0;
+      std::string file;
+      fields >> t >> file;
+      if (first < 0.0) first = t;  // rgb.txt comes first
+      const bool covered = t - first >= from_s && t - first <= to_s;
+      if (!covered) {
+        fs::create_symlink(source / file, copy / file);
+      } else if (std::string(list) == "rgb.txt") {
+        cv::imwrite((copy / file).string(), cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(0)));
+      } else {
+        cv::imwrite((copy / file).string(), cv::Mat(480, 640, CV_16UC1, cv::Scalar::all(0)));
+      }
+    }
+  }
+}
 
 // The ground-truth pose nearest in time (TUM's motion capture runs at 100 Hz).
 geoflow::SE3 nearest_pose(const geoflow::Trajectory& truth, int64_t t_ns) {
@@ -97,4 +133,28 @@ TEST_F(RealRecordingsTest, TumFr1RpyKeepsOneMapAndAPoseForEveryFrame) {
   EXPECT_LT(ate_se3(dataset + "/groundtruth.txt"), 0.035);  // 2.7 cm
 }
 
+// The lens covered for 1.5 s, 5 s in (45 frames; the camera has turned through most of what it
+// will see and goes on turning meanwhile): tracking is lost, and when the images come back the run
+// relocalizes into its own map instead of starting a new one. Measured with the cover at 2.0, 3.5,
+// 5.0 and 6.5 s: 1 loss, 1 map and 1-2 relocalizations each; ATE 6.0, 24.7, 3.9 and 4.0 cm, the
+// 24.7 from the constant-velocity guesses while covered (marked coasted; no gyroscope in TUM),
+// up to 1 m off during a fast turn. Covered for 0.5 s the tracker re-attaches its local map from
+// the last pose and needs no relocalization in 3 of the 4.
+TEST_F(RealRecordingsTest, TumFr1RpyRelocalizesIntoItsOwnMapAfterTheLensWasCovered) {
+  const fs::path dataset = GEOFLOW_SHARED_DIR "/data/tum_rgbd_freiburg1_rpy_first10s/rgbd_dataset_freiburg1_rpy";
+  if (!fs::exists(dataset / "rgb.txt")) GTEST_SKIP() << "real TUM fr1/rpy not found at " << dataset;
+  const fs::path covered = dir_ / dataset.filename();  // the name says fr1: its intrinsics
+  write_covered_copy(dataset, 5.0, 6.5, covered);
+  const nlohmann::json j = run(covered.string(), " --config " + shell_quoted(GEOFLOW_SOURCE_DIR "/configs/tum_rgbd.yaml"));
+  std::printf("losses %d, maps %d, relocalizations %d of %d, merges %d, %d of %d frames with a pose\n",
+              j["tracking_losses"].get<int>(), j["maps"].get<int>(),
+              j["sessions"]["relocalization_successes"].get<int>(), j["sessions"]["relocalization_attempts"].get<int>(),
+              j["sessions"]["merges"].get<int>(), j["frames_with_pose"].get<int>(), j["frames"].get<int>());
+  EXPECT_GE(j["tracking_losses"].get<int>(), 1);
+  EXPECT_EQ(j["maps"], 1);
+  EXPECT_GE(j["sessions"]["relocalization_successes"].get<int>(), 1);
+  EXPECT_LT(ate_se3((dataset / "groundtruth.txt").string()), 0.06);  // 3.9 cm
+}
+
 }  // namespace
+
