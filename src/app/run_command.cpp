@@ -123,13 +123,31 @@ void run_pipeline(const RunArguments& args) {
   MultiFrame frame;
   std::size_t done = 0;
   // --pace: each frame is handed over no earlier than its timestamp after the first frame, as a
-  // live rig would deliver it; a late frame is processed at once (never dropped).
+  // live rig would deliver it. A live rig does not wait for the tracker either: a frame whose
+  // successor is already due (one frame period late) is dropped, its IMU samples carried on to
+  // the next frame, and the stats count it (frames_dropped).
   const auto wall_start = std::chrono::steady_clock::now();
-  std::optional<int64_t> first_t_ns;
+  std::optional<int64_t> first_t_ns, last_t_ns;
+  std::size_t dropped = 0;
+  ImuSamples carried_imu;
   while (done < total && reader->next(&frame)) {
     if (args.pace) {
       if (!first_t_ns) first_t_ns = frame.t_ns;
-      std::this_thread::sleep_until(wall_start + std::chrono::nanoseconds(frame.t_ns - *first_t_ns));
+      const auto due = wall_start + std::chrono::nanoseconds(frame.t_ns - *first_t_ns);
+      const int64_t period_ns = last_t_ns ? frame.t_ns - *last_t_ns : 0;
+      last_t_ns = frame.t_ns;
+      if (!carried_imu.empty()) {
+        frame.imu.insert(frame.imu.begin(), carried_imu.begin(), carried_imu.end());
+        carried_imu.clear();
+      }
+      if (period_ns > 0 && done + 1 < total && std::chrono::steady_clock::now() >= due + std::chrono::nanoseconds(period_ns)) {
+        carried_imu = std::move(frame.imu);
+        frame.imu.clear();
+        ++dropped;
+        ++done;
+        continue;
+      }
+      std::this_thread::sleep_until(due);
     }
     // Drop the cameras the configuration leaves out (camera_count).
     if (frame.images.size() > sensors.rig.size()) frame.images.resize(sensors.rig.size());
@@ -168,8 +186,13 @@ void run_pipeline(const RunArguments& args) {
   for (const StampedPose& p : trajectory) coasted += p.coasted ? 1 : 0;
   json["trajectory_coasted_poses"] = coasted;
   json["config"] = args.config;
+  json["frames_dropped"] = dropped;
 
   std::printf("%s", format_summary(stats).c_str());
+  if (dropped > 0) {
+    std::printf("paced: %zu of %zu frames dropped (the tracker was still busy when the next one was due)\n", dropped,
+                done);
+  }
   // Against the dataset's ground truth (body poses) when there is one.
   if (reader->has_ground_truth() && config.output.trajectory_frame == "body" && trajectory.size() >= 3) {
     try {

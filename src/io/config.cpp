@@ -67,6 +67,8 @@ void visit_config(SystemConfig& c, ConfigVisitor& v) {
   v.field("mode", c.run.mode, {"deterministic", "realtime"}, "deterministic: stages in turn, reproducible; realtime: threads");
   v.field("seed", c.run.seed, at_least(0), "seed of every random draw");
   v.field("threads", c.run.threads, closed(0, 256), "worker threads; 0 = hardware concurrency");
+  v.field("mapping_backlog", c.run.mapping_backlog, closed(0, 1000),
+          "realtime: keyframes local mapping may have pending before the tracker waits; 0 = never wait (live)");
 
   v.section("dataset", "input recording");
   v.field("format", c.dataset.format, {"euroc", "tum", "kitti"},

@@ -139,6 +139,17 @@ void LocalMapper::wait_until_idle() {
   rethrow_worker_error();
 }
 
+double LocalMapper::wait_until_pending_below(std::size_t limit) {
+  if (limit == 0) throw Error("local mapper: the pending-keyframe limit must be at least 1");
+  const auto start = std::chrono::steady_clock::now();
+  {
+    std::unique_lock<std::mutex> lock(state_mutex_);
+    idle_cv_.wait(lock, [this, limit] { return queue_.size() + (busy_ ? 1 : 0) < limit || !thread_.joinable(); });
+  }
+  rethrow_worker_error();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
 std::size_t LocalMapper::queue_size() const {
   std::lock_guard<std::mutex> lock(state_mutex_);
   return queue_.size() + (busy_ ? 1 : 0);

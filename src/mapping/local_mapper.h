@@ -159,6 +159,10 @@ class LocalMapper {
 
   // Blocks until the queue is empty and nothing is being processed (no-op when deterministic).
   void wait_until_idle();
+  // Blocks while `limit` or more keyframes are queued or being processed (limit >= 1; no-op
+  // when deterministic or after stop()): a recording can wait for its mapper, so the tracker
+  // never runs ahead on a map whose keyframes are not mapped yet. Returns the milliseconds waited.
+  double wait_until_pending_below(std::size_t limit);
   // Stops the thread after the queue is done; later keyframes are processed inline.
   void stop();
   std::size_t queue_size() const;

@@ -78,6 +78,11 @@ void MappingLink::on_initialized(const Frame& frame) {
 MappingLink::InsertReport MappingLink::insert_keyframe(const Frame& frame) {
   InsertReport report;
   if (!mapper_) return report;  // not initialised
+  const int backlog = options_.config.run.mapping_backlog;
+  if (!options_.deterministic && backlog > 0) {
+    // Outside insert_mutex_: the loop thread's run_exclusive holds it while the mapper drains.
+    backlog_wait_ms_.push_back(mapper_->wait_until_pending_below(static_cast<std::size_t>(backlog)));
+  }
   try {
     std::lock_guard<std::mutex> lock(insert_mutex_);
     report.id = mapper_->insert_keyframe(frame);

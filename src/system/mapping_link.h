@@ -80,6 +80,9 @@ class MappingLink {
   // Per processed keyframe (realtime: sampled when the system polls), milliseconds.
   const std::vector<double>& mapping_times_ms() const { return mapping_ms_; }
   const std::vector<double>& local_ba_times_ms() const { return local_ba_ms_; }
+  // Realtime: per inserted keyframe, how long the tracker waited for local mapping first
+  // (run.mapping_backlog).
+  const std::vector<double>& backlog_waits_ms() const { return backlog_wait_ms_; }
   std::size_t keyframes_processed() const;
 
  private:
@@ -98,6 +101,7 @@ class MappingLink {
   int64_t seen_processed_ = 0;
   std::vector<double> mapping_ms_;
   std::vector<double> local_ba_ms_;
+  std::vector<double> backlog_wait_ms_;
   std::size_t processed_before_ = 0;  // keyframes of earlier maps
   bool stopped_ = false;
   std::mutex insert_mutex_;  // held by insert_keyframe and run_exclusive

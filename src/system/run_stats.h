@@ -18,7 +18,7 @@ namespace geoflow {
 inline const std::vector<std::string>& stage_names() {
   static const std::vector<std::string> names = {"extraction", "flow",         "stage1",   "stage2",
                                                  "motion_ba",  "tracking",     "tracking_cpu", "local_ba",
-                                                 "local_mapping", "frame"};
+                                                 "local_mapping", "keyframe_wait", "frame"};
   return names;
 }
 
@@ -68,7 +68,9 @@ struct RunStats {
   // detection of new tracks), flow (pyramids and Lucas-Kanade), stage1, stage2, motion_ba and
   // tracking (the whole tracker call, the sum of those five); one value per keyframe for local_ba
   // and local_mapping (the whole keyframe insertion, on the mapping thread in realtime mode);
-  // frame is System::process() end to end (in deterministic mode it includes local mapping).
+  // frame is System::process() end to end (in deterministic mode it includes local mapping);
+  // keyframe_wait, realtime only, one value per keyframe: how long the tracker waited for local
+  // mapping before handing it over (run.mapping_backlog).
   std::map<std::string, Series> stage_ms;
   // Per camera: tracked features (inlier tracks with and without map points) per frame, and
   // tracked map points per frame.

@@ -394,6 +394,7 @@ void System::finish() {
   if (!s.deterministic) {
     for (double ms : s.mapping->mapping_times_ms()) s.stats.stage_ms["local_mapping"].add(ms);
     for (double ms : s.mapping->local_ba_times_ms()) s.stats.stage_ms["local_ba"].add(ms);
+    for (double ms : s.mapping->backlog_waits_ms()) s.stats.stage_ms["keyframe_wait"].add(ms);
   }
   s.stats.wall_s = s.started ? s.clock.elapsed_ms() * 1e-3 : 0.0;
 }

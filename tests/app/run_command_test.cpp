@@ -148,13 +148,22 @@ TEST_F(RunCommandTest, CameraCountAndNoImuSelectTheMode) {
 }
 
 // --pace hands frames over at the sensor's rate to the realtime threads: 20 frames of a 20 Hz
-// sequence run and are tracked; with --deterministic (no threads to pace) it is refused.
+// sequence run and are tracked, every frame either processed or counted as dropped (how many
+// drop depends on the machine); with --deterministic (no threads to pace) it is refused.
 TEST_F(RunCommandTest, PaceFeedsTheRealtimeModeAndIsRefusedWhenDeterministic) {
   const Result r = geoflow("run --dataset '" + tiny_dataset() + "' --pace --quiet --max-frames 20 --out '" +
                            path("paced.txt") + "' --stats '" + path("paced.json") + "'");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("realtime"), std::string::npos) << r.output;
   EXPECT_GT(read_file(path("paced.txt")).size(), 100u);
+  const nlohmann::json stats = nlohmann::json::parse(read_file(path("paced.json")));
+  EXPECT_EQ(stats["frames"].get<int>() + stats["frames_dropped"].get<int>(), 20);
+  EXPECT_LT(stats["frames_dropped"].get<int>(), 20);  // the first frame is never dropped
+  // Not paced: nothing is dropped.
+  const Result unpaced = geoflow("run --dataset '" + tiny_dataset() + "' --quiet --max-frames 20 --out '" +
+                                 path("unpaced.txt") + "' --stats '" + path("unpaced.json") + "'");
+  ASSERT_EQ(unpaced.exit_code, 0) << unpaced.output;
+  EXPECT_EQ(nlohmann::json::parse(read_file(path("unpaced.json")))["frames_dropped"].get<int>(), 0);
   const Result refused = geoflow("run --dataset '" + tiny_dataset() + "' --pace --deterministic --out '" +
                                  path("refused.txt") + "'");
   EXPECT_EQ(refused.exit_code, 1) << refused.output;

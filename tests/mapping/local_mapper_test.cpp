@@ -7,6 +7,7 @@
 #include <random>
 #include <set>
 
+#include "common/error.h"
 #include "mapping/sim_frames.h"
 #include "sim/rig_presets.h"
 
@@ -26,6 +27,7 @@ struct RunResult {
   int links = 0;
   double point_error_median = 0.0;
   double max_keyframe_gap_s = 0.0;  // between consecutive good keyframes
+  std::size_t max_pending_after_wait = 0;  // with a backlog: queue_size() once the wait returned
 };
 
 FeatureScenario make_scenario(Rig rig, double seconds, double outliers, uint64_t seed) {
@@ -42,8 +44,10 @@ FeatureScenario make_scenario(Rig rig, double seconds, double outliers, uint64_t
 
 // Feeds every simulated keyframe as a tracked frame with a perturbed pose (the tracker's
 // estimate) to the local mapper; the first keyframe is the true one and fixed (the map origin).
+// backlog > 0: after each keyframe, wait_until_pending_below(backlog) as the system does before
+// handing over the next one.
 RunResult run_sequence(const FeatureScenario& s, LocalMapperOptions options, double position_noise,
-                       double rotation_noise) {
+                       double rotation_noise, std::size_t backlog = 0) {
   auto rig = std::make_shared<Rig>(s.rig);
   test::SyntheticDescriptors descriptors(s.landmarks_w.size(), 11);
   Map map;
@@ -100,6 +104,10 @@ RunResult run_sequence(const FeatureScenario& s, LocalMapperOptions options, dou
       return mapper.insert_keyframe(f);
     }();
     for (std::size_t c = 0; c < flags.size(); ++c) is_outlier[{id, static_cast<int>(c)}] = flags[c];
+    if (backlog > 0) {
+      mapper.wait_until_pending_below(backlog);
+      r.max_pending_after_wait = std::max(r.max_pending_after_wait, mapper.queue_size());
+    }
   }
   mapper.wait_until_idle();
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -188,6 +196,26 @@ TEST(LocalMapperTest, RealtimeThreadGivesTheSameQuality) {
   const RunResult r = run_sequence(s, options, 0.02, 0.005);
   EXPECT_EQ(r.stats.keyframes_processed, static_cast<int64_t>(s.keyframes.size()));
   EXPECT_LT(r.max_position_error, 0.01);
+}
+
+// The wait a recording's tracker does before each keyframe (run.mapping_backlog): it returns
+// only once fewer than `backlog` keyframes are pending, and the map is as good.
+TEST(LocalMapperTest, RealtimeBacklogWaitBoundsThePendingKeyframes) {
+  const FeatureScenario s = make_scenario(make_stereo_pinhole_rig(), 3.0, 0.0, 25);
+  LocalMapperOptions options;
+  options.realtime = true;
+  for (std::size_t backlog : {1u, 2u}) {
+    const RunResult r = run_sequence(s, options, 0.02, 0.005, backlog);
+    EXPECT_LT(r.max_pending_after_wait, backlog);
+    EXPECT_EQ(r.stats.keyframes_processed, static_cast<int64_t>(s.keyframes.size()));
+    EXPECT_LT(r.max_position_error, 0.01);
+  }
+  auto rig = std::make_shared<Rig>(s.rig);
+  Map map;
+  map.set_rig(rig);
+  LocalMapper mapper(&map, rig, nullptr, options);
+  EXPECT_THROW(mapper.wait_until_pending_below(0), Error);
+  EXPECT_GE(mapper.wait_until_pending_below(1), 0.0);  // nothing pending: returns at once
 }
 
 TEST(LocalMapperTest, OutliersAreRemovedFromTheMap) {
