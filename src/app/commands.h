@@ -9,6 +9,8 @@ namespace geoflow::app {
 void add_eval_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
 void add_vocab_command(CLI::App& app);
+// `geoflow vocab recall` (vocab_recall_command.cpp), added by add_vocab_command.
+void add_vocab_recall_command(CLI::App* vocab);
 void add_run_command(CLI::App& app);
 void add_localize_command(CLI::App& app);
 

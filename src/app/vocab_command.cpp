@@ -279,7 +279,7 @@ void run_convert(const ConvertArguments& args) {
 
 void add_vocab_command(CLI::App& app) {
   CLI::App* vocab = app.add_subcommand(
-      "vocab", "Bag-of-words vocabularies: train, info, convert (text <-> binary)");
+      "vocab", "Bag-of-words vocabularies: train, info, convert (text <-> binary), recall");
   vocab->require_subcommand(1);
 
   auto train = std::make_shared<TrainArguments>();
@@ -331,6 +331,8 @@ void add_vocab_command(CLI::App& app) {
   c->add_option("out", convert->out, "output file")->required();
   c->add_option("--format", convert->format, "output format (default: the other one)");
   c->callback([convert]() { run_convert(*convert); });
+
+  add_vocab_recall_command(vocab);
 }
 
 }  // namespace geoflow::app

@@ -1,0 +1,135 @@
+// The run-adapted vocabulary: the depth rule and the doubling schedule (known answers), and a
+// retraining followed by re-indexing that leaves every keyframe its own top-1 in the database.
+#include "loop/adapted_vocabulary.h"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "common/error.h"
+#include "loop/unified_descriptor.h"
+
+namespace geoflow {
+namespace {
+
+cv::Mat random_descriptors(int rows, std::mt19937_64* rng) {
+  std::uniform_int_distribution<int> byte(0, 255);
+  cv::Mat d(rows, 32, CV_8U);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < 32; ++c) d.at<uint8_t>(r, c) = static_cast<uint8_t>(byte(*rng));
+  return d;
+}
+
+// `count` keyframes of two cameras with 150 random descriptors each.
+void fill_map(Map* map, int count, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  for (int k = 0; k < count; ++k) {
+    auto kf = std::make_unique<KeyFrame>();
+    kf->t_ns = int64_t{k} * 100'000'000;
+    kf->cameras.resize(2);
+    for (KeyFrameCamera& cam : kf->cameras) {
+      cam.features.keypoints.resize(150);
+      cam.features.descriptors = random_descriptors(150, &rng);
+      cam.resize_associations();
+    }
+    map->add_keyframe(std::move(kf));
+  }
+}
+
+TEST(AdaptedVocabulary, DepthFollowsTheDescriptorCount) {
+  VocabularyAdaptationOptions o;  // k 10, 8 descriptors a word, L in [2, 6]
+  EXPECT_EQ(adapted_vocabulary_levels(100, o), 2);        // floor
+  EXPECT_EQ(adapted_vocabulary_levels(7'999, o), 2);      // 1000 words need 8000
+  EXPECT_EQ(adapted_vocabulary_levels(8'000, o), 3);
+  EXPECT_EQ(adapted_vocabulary_levels(50'000, o), 3);     // 10^4 words would need 80k
+  EXPECT_EQ(adapted_vocabulary_levels(80'000, o), 4);
+  EXPECT_EQ(adapted_vocabulary_levels(1'000'000, o), 5);
+  EXPECT_EQ(adapted_vocabulary_levels(100'000'000, o), 6);  // ceiling
+  o.descriptors_per_word = 2.0;
+  EXPECT_EQ(adapted_vocabulary_levels(50'000, o), 4);
+  o.descriptors_per_word = 0.0;
+  EXPECT_THROW(adapted_vocabulary_levels(50'000, o), Error);
+}
+
+TEST(AdaptedVocabulary, RetrainsAtDoublingKeyframeCounts) {
+  VocabularyAdaptationOptions o;
+  o.min_keyframes = 16;
+  std::vector<std::size_t> points;
+  for (std::size_t n = 0; n <= 300; ++n)
+    if (is_adaptation_point(n, o)) points.push_back(n);
+  EXPECT_EQ(points, (std::vector<std::size_t>{16, 32, 64, 128, 256}));
+}
+
+TEST(AdaptedVocabulary, ReindexedDatabaseFindsEveryKeyframeAsItsOwnTop1) {
+  Map map;
+  fill_map(&map, 40, 3);
+  // The vocabulary before: trained on other descriptors (as the default is on photos).
+  std::mt19937_64 rng(11);
+  std::vector<cv::Mat> other;
+  for (int i = 0; i < 20; ++i) other.push_back(random_descriptors(200, &rng));
+  VocabularyTrainingOptions t;
+  t.branching = 10;
+  t.levels = 2;
+  const Vocabulary before = train_vocabulary(other, t).vocabulary;
+
+  PlaceDatabase database(before.scoring());
+  const std::vector<KeyFrameId> ids = map.keyframe_ids();
+  for (KeyFrameId id : ids) {
+    compute_keyframe_descriptors(before, map.keyframe(id), 1);
+    if (id != ids.back()) database.add(*map.keyframe(id));  // the newest one is not indexed yet
+  }
+
+  VocabularyAdaptationOptions o;
+  o.descriptors_per_word = 8.0;  // 12 000 descriptors: L 3
+  const Vocabulary adapted = train_adapted_vocabulary(keyframe_training_images(good_keyframes(map)), before, o);
+  EXPECT_EQ(adapted.levels(), 3);
+  EXPECT_EQ(adapted.scoring(), before.scoring());
+  EXPECT_EQ(before.num_words(), 100u);
+  EXPECT_EQ(adapted.num_words(), 1000u);
+  // The same keyframes train the same tree (seeded).
+  EXPECT_EQ(train_adapted_vocabulary(keyframe_training_images(good_keyframes(map)), before, o).num_nodes(),
+            adapted.num_nodes());
+
+  EXPECT_EQ(reindex_place_database(&map, adapted, 1, &database), ids.size() - 1);
+  EXPECT_FALSE(database.contains(ids.back()));
+  for (KeyFrameId id : ids) {
+    const KeyFrame& kf = *map.keyframe(id);
+    ASSERT_FALSE(kf.unified_descriptor.bow.empty());
+    for (const auto& [word, weight] : kf.unified_descriptor.bow) ASSERT_LT(word, adapted.num_words());
+    // The stored vector is the adapted vocabulary's one: a fresh transform gives the same.
+    KeyFrame copy = kf;
+    compute_keyframe_descriptors(adapted, &copy, 1);
+    EXPECT_EQ(copy.unified_descriptor.bow, kf.unified_descriptor.bow);
+    if (id == ids.back()) continue;
+    const auto ranked = database.rank(database.descriptor_of(kf));
+    ASSERT_FALSE(ranked.empty());
+    EXPECT_EQ(ranked.front().keyframe, id);
+    EXPECT_NEAR(ranked.front().score, 1.0, 1e-9);
+  }
+}
+
+TEST(AdaptedVocabulary, ReweightingKeepsTheTree) {
+  Map map;
+  fill_map(&map, 10, 5);
+  std::mt19937_64 rng(13);
+  std::vector<cv::Mat> other;
+  for (int i = 0; i < 10; ++i) other.push_back(random_descriptors(200, &rng));
+  VocabularyTrainingOptions t;
+  t.branching = 10;
+  t.levels = 2;
+  const Vocabulary base = train_vocabulary(other, t).vocabulary;
+  const auto images = keyframe_training_images(good_keyframes(map));
+  ASSERT_EQ(images.size(), 20u);
+  const Vocabulary reweighted = reweighted_vocabulary(base, images);
+  ASSERT_EQ(reweighted.num_words(), base.num_words());
+  const std::vector<double> idf = compute_idf_weights(base, images);
+  for (uint32_t w = 0; w < base.num_words(); ++w) {
+    EXPECT_EQ(reweighted.word_node(w), base.word_node(w));
+    EXPECT_DOUBLE_EQ(reweighted.word_weight(w), idf[w]);
+  }
+}
+
+}  // namespace
+}  // namespace geoflow
