@@ -205,6 +205,10 @@ void run_pipeline(const RunArguments& args) {
       failures.push_back("--save-map " + args.save_map +
                          " not written: the map has no keyframes (tracking never initialised)");
     } else if (attempt([&] {
+                 if (system.adapt_vocabulary_to_map()) {
+                   std::printf("run: vocabulary retrained on the map's %zu keyframes for %s (loop.adapt_vocabulary)\n",
+                               map.num_keyframes(), args.save_map.c_str());
+                 }
                  save_map(args.save_map, map, sensors.rig,
                           map_vocabulary_to_save(system.vocabulary(), default_vocabulary_path()));
                })) {

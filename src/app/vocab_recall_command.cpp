@@ -108,7 +108,7 @@ void run_recall(const RecallArguments& args) {
     const PlaceRecallResult r = measure_place_recall(keyframes, truth, *chosen.vocabulary, v, o);
     std::printf("%-11s %8zu %10zu %9.3f %9.3f %9.3f\n", recall_vocabulary_name(v), r.queries, r.with_true_match,
                 r.recall_at_1(), r.recall_at_n(), r.precision_at_1());
-    for (const RecallRetraining& t : r.retrainings) {
+    for (const VocabularyAdaptation& t : r.retrainings) {
       std::printf("  retrain at %zu keyframes: %zu descriptors, L %d, %zu words, %.0f ms train, %.0f ms re-index\n",
                   t.keyframes, t.descriptors, t.levels, t.words, t.train_ms, t.reindex_ms);
     }

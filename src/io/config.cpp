@@ -140,6 +140,7 @@ void visit_config(SystemConfig& c, ConfigVisitor& v) {
   v.field("consistency_queries", c.loop.consistency_queries, closed(1, 100), "consecutive keyframes finding the same place");
   v.field("min_time_gap_s", c.loop.min_time_gap_s, at_least(0.0), "candidates at least this much older");
   v.field("keyframes_after_loop", c.loop.keyframes_after_loop, at_least(0), "keyframes not queried after a loop");
+  v.field("adapt_vocabulary", c.loop.adapt_vocabulary, "retrain the vocabulary on the map's keyframes at doublings");
 
   v.section("depth", "depth images");
   v.field("use_depth", c.depth.use_depth, "use depth when the dataset has it");

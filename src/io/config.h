@@ -98,6 +98,9 @@ struct LoopConfig {
   int consistency_queries = 3;         // consecutive keyframes that must find the same place
   double min_time_gap_s = 0.0;         // candidates at least this much older than the query
   int keyframes_after_loop = 10;       // keyframes not queried after a corrected loop
+  // Retrain the vocabulary on the map's own keyframes at 16, 32, 64, ... keyframes and swap it
+  // in (docs/vocabulary.md, "A vocabulary adapted to the run"). Off: it lost on recall there.
+  bool adapt_vocabulary = false;
 };
 
 struct DepthConfig {

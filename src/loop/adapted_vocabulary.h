@@ -10,6 +10,7 @@
 #include "features/orb/vocabulary.h"
 #include "features/orb/vocabulary_training.h"
 #include "loop/place_database.h"
+#include "loop/vocabulary_adaptation.h"
 #include "map/keyframe.h"
 #include "map/map.h"
 

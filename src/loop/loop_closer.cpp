@@ -45,6 +45,49 @@ LoopCloser::LoopCloser(Map* map, std::shared_ptr<const Vocabulary> vocabulary, c
   if (options_.keyframes_after_loop < 0) throw Error("loop closer: keyframes_after_loop must be >= 0");
   // The direct index sits at level 2 or deeper (ORB-SLAM: 4 levels up in its L = 6 tree).
   levels_up_ = std::clamp(options_.direct_index_levels_up, 0, std::max(0, vocabulary_->levels() - 2));
+  if (options_.adapt_vocabulary && options_.adaptation.min_keyframes < 2)
+    throw Error("loop closer: adaptation.min_keyframes must be >= 2");
+  next_adaptation_ = options_.adaptation.min_keyframes;
+}
+
+bool LoopCloser::adapt_vocabulary_if_due(bool force) {
+  if (!options_.adapt_vocabulary) return false;
+  VocabularyAdaptation record;
+  std::vector<std::vector<BinaryDescriptor>> images;
+  {
+    std::lock_guard<std::mutex> lock(map_->update_mutex());
+    const std::vector<const KeyFrame*> keyframes = good_keyframes(*map_);
+    record.keyframes = keyframes.size();
+    const std::size_t last = stats_.adaptations.empty() ? 0 : stats_.adaptations.back().keyframes;
+    const bool due = record.keyframes >= next_adaptation_ || (force && record.keyframes > last && record.keyframes >= 2);
+    if (!due) return false;
+    images = keyframe_training_images(keyframes);
+  }
+  for (const auto& image : images) record.descriptors += image.size();
+  if (record.descriptors == 0) return false;
+  // The next retraining at the first doubling above this count.
+  while (next_adaptation_ <= record.keyframes) next_adaptation_ *= 2;
+  const auto train_start = std::chrono::steady_clock::now();
+  auto adapted = std::make_shared<const Vocabulary>(train_adapted_vocabulary(images, *vocabulary_, options_.adaptation));
+  record.train_ms = ms_since(train_start);
+  record.levels = adapted->levels();
+  record.words = adapted->num_words();
+  {
+    std::lock_guard<std::mutex> lock(map_->update_mutex());
+    const auto reindex_start = std::chrono::steady_clock::now();
+    vocabulary_ = std::move(adapted);
+    levels_up_ = std::clamp(options_.direct_index_levels_up, 0, std::max(0, vocabulary_->levels() - 2));
+    reindex_place_database(map_, *vocabulary_, levels_up_, &database_);
+    // Scores of the old vocabulary are not comparable with the new one's.
+    consistency_.reset();
+    record.reindex_ms = ms_since(reindex_start);
+  }
+  stats_.adaptations.push_back(record);
+  spdlog::info("loop: vocabulary adapted to the map's {} keyframes ({} descriptors): k {}, L {}, {} words; "
+               "training {:.0f} ms, re-indexing {:.0f} ms",
+               record.keyframes, record.descriptors, vocabulary_->branching(), record.levels, record.words,
+               record.train_ms, record.reindex_ms);
+  return true;
 }
 
 void LoopCloser::switch_map(Map* map) {

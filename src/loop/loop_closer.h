@@ -10,6 +10,7 @@
 #include "backend/ba_types.h"
 #include "camera/rig.h"
 #include "features/frontend.h"
+#include "loop/adapted_vocabulary.h"
 #include "loop/closed_loop.h"
 #include "loop/loop_fusion.h"
 #include "features/orb/vocabulary.h"
@@ -48,7 +49,13 @@ struct LoopCloserOptions {
   LoopFusionOptions fusion;
   bool global_ba = true;
   BaOptions global_ba_options;
+  // loop.adapt_vocabulary: retrain the vocabulary on the map's own keyframes at doubling
+  // keyframe counts (adaptation.min_keyframes, twice that, ...) and swap it in
+  // (docs/vocabulary.md).
+  bool adapt_vocabulary = false;
+  VocabularyAdaptationOptions adaptation;
 };
+
 
 // One query of LoopCloser::process_keyframe.
 struct LoopQueryResult {
@@ -79,6 +86,7 @@ struct LoopClosingStats {
   std::vector<KeyFrameId> loop_candidates;  // ... and the old keyframe it closed on
   // The same loops by time, with inliers, correction and relative pose.
   std::vector<ClosedLoop> closed;
+  std::vector<VocabularyAdaptation> adaptations;  // loop.adapt_vocabulary's retrainings
 };
 
 class LoopCloser {
@@ -99,6 +107,20 @@ class LoopCloser {
   // Continues in another (new) map: database and consistency state are cleared.
   void switch_map(Map* map);
 
+  // With options.adapt_vocabulary, once the map holds the next retraining count of good
+  // keyframes (or more: culling can skip the exact count): copies their descriptors under the
+  // map's mutex, trains a vocabulary on them without it (seeded: the same keyframes give the
+  // same tree), then, under the mutex again, recomputes every good keyframe's place descriptors
+  // with it, re-indexes the database and resets the consistency state. Call it on the thread
+  // that calls process_keyframe. Returns whether it swapped the vocabulary. `force`: retrain
+  // now if the map has more good keyframes than the last training saw (before --save-map).
+  bool adapt_vocabulary_if_due(bool force = false);
+
+  // The vocabulary in use (the adapted one after a swap).
+  std::shared_ptr<const Vocabulary> vocabulary() const { return vocabulary_; }
+  // The direct-index level the keyframes' descriptors are computed at (depends on the depth).
+  int direct_index_levels_up() const { return levels_up_; }
+
   const LoopClosingStats& stats() const { return stats_; }
   const LoopCloserOptions& options() const { return options_; }
   const PlaceDatabase& database() const { return database_; }
@@ -114,6 +136,7 @@ class LoopCloser {
   PlaceDatabase database_;
   LoopConsistency consistency_;
   KeyFrameId last_loop_keyframe_ = kNoKeyFrame;
+  std::size_t next_adaptation_ = 0;  // good keyframes at which the next retraining is due
   LoopClosingStats stats_;
 };
 

@@ -54,7 +54,7 @@ PlaceRecallResult measure_place_recall(std::vector<KeyFrame> keyframes, const st
       std::vector<const KeyFrame*> before;
       for (std::size_t i = 0; i < q; ++i) before.push_back(&keyframes[i]);
       const auto images = keyframe_training_images(before);
-      RecallRetraining r;
+      VocabularyAdaptation r;
       r.keyframes = q;
       for (const auto& image : images) r.descriptors += image.size();
       const auto t0 = std::chrono::steady_clock::now();

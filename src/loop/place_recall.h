@@ -37,16 +37,6 @@ struct PlaceRecallOptions {
   VocabularyAdaptationOptions adaptation;  // kAdapted / kReweighted schedule and training
 };
 
-// One retraining of kAdapted / kReweighted.
-struct RecallRetraining {
-  std::size_t keyframes = 0;  // trained on the first `keyframes` keyframes (by time)
-  std::size_t descriptors = 0;
-  int levels = 0;
-  std::size_t words = 0;
-  double train_ms = 0.0;    // training (or re-weighting) alone
-  double reindex_ms = 0.0;  // recomputing the database's descriptors and re-adding them
-};
-
 struct PlaceRecallResult {
   std::size_t keyframes = 0;
   std::size_t queries = 0;           // keyframes with a non-empty database
@@ -54,7 +44,7 @@ struct PlaceRecallResult {
   std::size_t top1_true = 0;         // top-1 answer is a true match
   std::size_t topn_true = 0;         // a true match among the top_n answers
   std::size_t answered = 0;          // queries with any answer
-  std::vector<RecallRetraining> retrainings;
+  std::vector<VocabularyAdaptation> retrainings;  // kAdapted / kReweighted: one per retraining
   double recall_at_1() const { return with_true_match ? double(top1_true) / with_true_match : 0.0; }
   double recall_at_n() const { return with_true_match ? double(topn_true) / with_true_match : 0.0; }
   // Over every answered query (those without a true match in the database count as false).

@@ -33,6 +33,9 @@ LoopCloserOptions loop_closer_options(const SystemConfig& config, const SensorSe
   o.consistency_queries = l.consistency_queries;
   o.max_verifications = l.candidates;
   o.keyframes_after_loop = l.keyframes_after_loop;
+  o.adapt_vocabulary = l.adapt_vocabulary;
+  o.adaptation.seed = static_cast<uint64_t>(config.run.seed);
+  o.adaptation.threads = 1;  // tracking and local mapping keep the other cores
   o.verifier.min_inliers = l.min_inliers;
   o.verifier.pnp.max_iterations = l.ransac_iterations;
   o.verifier.pnp.max_angle_rad = pixels_to_angle(rig, l.ransac_threshold_px);
@@ -83,7 +86,7 @@ std::unique_ptr<LoopLink> LoopLink::create(const SystemConfig& config, const Sen
 }
 
 LoopLink::LoopLink(std::unique_ptr<LoopCloser> closer, MappingLink* mapping, bool realtime)
-    : closer_(std::move(closer)), mapping_(mapping) {
+    : closer_(std::move(closer)), mapping_(mapping), vocabulary_(closer_->vocabulary()) {
   if (mapping_ == nullptr) throw Error("loop link: null mapping link");
   if (realtime) thread_ = std::thread([this] { worker(); });
 }
@@ -100,6 +103,36 @@ void LoopLink::process(KeyFrameId id) {
   stats_ = closer_->stats();
 }
 
+void LoopLink::adapt(bool force) {
+  bool swapped = false;
+  try {
+    swapped = closer_->adapt_vocabulary_if_due(force);
+  } catch (const Error& e) {
+    spdlog::warn("loop: vocabulary adaptation skipped: {}", e.what());
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (swapped) vocabulary_ = closer_->vocabulary();
+  stats_ = closer_->stats();
+}
+
+void LoopLink::adapt_now() {
+  wait_until_idle();
+  std::unique_lock<std::mutex> lock(mutex_);
+  // After stop() (System::adapt_vocabulary_to_map runs after finish()): no other thread uses
+  // the closer; busy_ keeps wait_until_idle callers waiting for the retraining.
+  busy_ = true;
+  lock.unlock();
+  adapt(true);
+  lock.lock();
+  busy_ = false;
+  idle_cv_.notify_all();
+}
+
+std::shared_ptr<const Vocabulary> LoopLink::vocabulary() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return vocabulary_;
+}
+
 void LoopLink::on_keyframe(KeyFrameId id) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -110,6 +143,7 @@ void LoopLink::on_keyframe(KeyFrameId id) {
     }
   }
   process(id);
+  adapt(false);  // inline too: deterministic runs stay reproducible
 }
 
 void LoopLink::worker() {
@@ -122,6 +156,8 @@ void LoopLink::worker() {
     busy_ = true;
     lock.unlock();
     mapping_->run_exclusive([&] { process(id); });
+    // Training does not pause local mapping; the swap takes the map's mutex.
+    adapt(false);
     lock.lock();
     busy_ = false;
     idle_cv_.notify_all();

@@ -48,10 +48,16 @@ class LoopLink {
   void stop();
 
   LoopClosingStats stats() const;
+  // The vocabulary loop closing uses now (loop.adapt_vocabulary swaps it).
+  std::shared_ptr<const Vocabulary> vocabulary() const;
+  // loop.adapt_vocabulary: retrains now on the map's keyframes when it has more than the last
+  // training saw (before --save-map). Call after stop(): the closer is then used by no thread.
+  void adapt_now();
 
  private:
   LoopLink(std::unique_ptr<LoopCloser> closer, MappingLink* mapping, bool realtime);
   void process(KeyFrameId id);
+  void adapt(bool force);
   void worker();
 
   std::unique_ptr<LoopCloser> closer_;
@@ -63,6 +69,7 @@ class LoopLink {
   bool stopping_ = false;
   std::thread thread_;
   LoopClosingStats stats_;  // a copy of the closer's, taken after each keyframe
+  std::shared_ptr<const Vocabulary> vocabulary_;  // the closer's, copied after each swap
 };
 
 }  // namespace geoflow

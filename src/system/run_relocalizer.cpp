@@ -68,6 +68,15 @@ void RunRelocalizer::forget() {
   relocalizer_.reset();
   built_for_ = nullptr;
   built_keyframes_.clear();
+  redescribed_.clear();
+}
+
+void RunRelocalizer::set_vocabulary(std::shared_ptr<const Vocabulary> vocabulary, int direct_index_levels_up) {
+  if (!vocabulary || vocabulary->empty()) throw Error("run relocalizer: empty vocabulary");
+  vocabulary_ = std::move(vocabulary);
+  options_.direct_index_levels_up = direct_index_levels_up;
+  forget();
+  swapped_ = true;
 }
 
 RelocalizationAttempt RunRelocalizer::relocalize(Map* map, std::vector<FeatureSet>* cameras) {
@@ -79,7 +88,13 @@ RelocalizationAttempt RunRelocalizer::relocalize(Map* map, std::vector<FeatureSe
     none.reason = "the map has no keyframes";
     return none;
   }
-  if (built_for_ != map || built_keyframes_ != ids || !relocalizer_) {
+  const bool stale = swapped_ && std::find(redescribed_.begin(), redescribed_.end(), map) == redescribed_.end();
+  if (stale) {
+    // Descriptors of the vocabulary before the swap do not compare with the new one's.
+    compute_place_descriptors(map, *vocabulary_, relocalizer_levels_up(options_, *vocabulary_));
+    redescribed_.push_back(map);
+  }
+  if (stale || built_for_ != map || built_keyframes_ != ids || !relocalizer_) {
     const int levels_up = relocalizer_levels_up(options_, *vocabulary_);
     for (KeyFrameId id : ids) {
       KeyFrame* kf = map->keyframe(id);

@@ -47,6 +47,10 @@ class RunRelocalizer {
 
   // Drops the database (call when a map it was built for is destroyed or merged).
   void forget();
+  // Swaps in another vocabulary (loop.adapt_vocabulary) and the direct-index level that goes
+  // with it; the database is rebuilt, and every keyframe of a map it queries next has its
+  // place descriptors recomputed once with the new vocabulary.
+  void set_vocabulary(std::shared_ptr<const Vocabulary> vocabulary, int direct_index_levels_up);
 
   const Vocabulary& vocabulary() const { return *vocabulary_; }
   const RelocalizerOptions& options() const { return options_; }
@@ -61,6 +65,9 @@ class RunRelocalizer {
   const Map* built_for_ = nullptr;
   std::vector<KeyFrameId> built_keyframes_;
   std::unique_ptr<Relocalizer> relocalizer_;
+  // After set_vocabulary: the maps whose keyframes were re-described with it since.
+  bool swapped_ = false;
+  std::vector<const Map*> redescribed_;
 };
 
 }  // namespace geoflow

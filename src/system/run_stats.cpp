@@ -86,6 +86,16 @@ nlohmann::json to_json(const RunStats& stats) {
                       {"correction_m", c.correction_m}});
   }
   j["loop"]["closed"] = closed;
+  nlohmann::json adaptations = nlohmann::json::array();
+  for (const VocabularyAdaptation& a : l.adaptations) {
+    adaptations.push_back({{"keyframes", a.keyframes},
+                           {"descriptors", a.descriptors},
+                           {"levels", a.levels},
+                           {"words", a.words},
+                           {"train_ms", a.train_ms},
+                           {"reindex_ms", a.reindex_ms}});
+  }
+  j["loop"]["vocabulary_adaptations"] = adaptations;
   const SessionRunStats& m = stats.sessions;
   j["sessions"] = {{"relocalization_active", m.relocalization_active},
                    {"loaded_map", m.loaded_map},

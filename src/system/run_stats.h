@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "loop/closed_loop.h"
+#include "loop/vocabulary_adaptation.h"
 #include "system/timing_stats.h"
 
 namespace geoflow {
@@ -33,6 +34,7 @@ struct LoopRunStats {
   Series correction_ms;       // per accepted loop: pose graph, point correction, fusion
   Series global_ba_ms;        // per accepted loop with global BA
   std::vector<ClosedLoop> closed;  // per accepted loop, in order
+  std::vector<VocabularyAdaptation> adaptations;  // loop.adapt_vocabulary's retrainings, in order
 };
 
 // Relocalization inside a run (after a tracking loss, into a loaded map) and map merges.

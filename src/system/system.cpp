@@ -390,6 +390,7 @@ void System::finish() {
   if (s.finished) return;
   s.mapping->stop();
   if (s.loop) s.loop->stop();
+  s.adopt_loop_vocabulary();
   s.finished = true;
   if (!s.deterministic) {
     for (double ms : s.mapping->mapping_times_ms()) s.stats.stage_ms["local_mapping"].add(ms);
@@ -456,6 +457,7 @@ RunStats System::stats() const {
     for (double ms : l.correction_ms) stats.loop.correction_ms.add(ms);
     for (double ms : l.global_ba_ms) stats.loop.global_ba_ms.add(ms);
     stats.loop.closed = l.closed;
+    stats.loop.adaptations = l.adaptations;
   }
   if (!s.finished && s.started) stats.wall_s = s.clock.elapsed_ms() * 1e-3;
   return stats;
@@ -484,5 +486,14 @@ std::size_t System::num_maps() const { return impl_->maps.size(); }
 const SensorSetup& System::setup() const { return impl_->setup; }
 const SystemConfig& System::config() const { return impl_->config; }
 std::shared_ptr<const Vocabulary> System::vocabulary() const { return impl_->vocabulary; }
+
+bool System::adapt_vocabulary_to_map() {
+  Impl& s = *impl_;
+  if (!s.config.loop.adapt_vocabulary || !s.loop) return false;
+  const std::shared_ptr<const Vocabulary> before = s.loop->vocabulary();
+  s.loop->adapt_now();
+  s.adopt_loop_vocabulary();
+  return s.loop->vocabulary() != before;
+}
 
 }  // namespace geoflow

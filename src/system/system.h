@@ -100,8 +100,13 @@ class System {
   ProgressSnapshot progress() const;
   const SensorSetup& setup() const;
   const SystemConfig& config() const;
-  // The place-recognition vocabulary in use (null without one): what --save-map stores.
+  // The place-recognition vocabulary in use (null without one): what --save-map stores. With
+  // loop.adapt_vocabulary, the one adapted to the run after its first retraining.
   std::shared_ptr<const Vocabulary> vocabulary() const;
+  // loop.adapt_vocabulary (after finish()): retrains on the current map's keyframes when it has
+  // more than the last retraining saw, so that --save-map stores a vocabulary of the whole
+  // map. Returns whether the vocabulary changed.
+  bool adapt_vocabulary_to_map();
 
  private:
   struct Impl;

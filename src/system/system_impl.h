@@ -104,6 +104,9 @@ struct System::Impl {
   void load_place_vocabulary();
   // The relocalizers (after the loop link: the direct-index level depends on it).
   void set_up_relocalization();
+  // loop.adapt_vocabulary: the loop link's vocabulary, once it swapped one in, becomes the
+  // relocalizers' and the one --save-map stores.
+  void adopt_loop_vocabulary();
   // The loaded map becomes map 0; the tracker waits for relocalization into it.
   void adopt_loaded_map(std::unique_ptr<Map> loaded);
   // Whether this frame's tracking state calls for a relocalization attempt.

@@ -34,6 +34,7 @@ void System::Impl::try_merge(const Frame& frame, KeyFrameId keyframe) {
   // Only gravity-aligned maps merge by yaw and translation; without an IMU both must be metric.
   if (setup.use_imu && (!mapping->imu_initialized() || !map_inertial[into_index])) return;
   if (!setup.use_imu && rig->size() == 1 && !setup.use_depth) return;  // scales differ
+  adopt_loop_vocabulary();
   std::vector<FeatureSet> cameras;
   SE3 T_new_query;
   {

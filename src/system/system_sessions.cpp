@@ -80,8 +80,19 @@ void System::Impl::remember_imu(const ImuSamples& samples, int64_t t_ns) {
   if (keep != recent_imu.begin() && keep != recent_imu.end()) recent_imu.erase(recent_imu.begin(), keep - 1);
 }
 
+void System::Impl::adopt_loop_vocabulary() {
+  if (!loop || !relocalizer) return;
+  std::shared_ptr<const Vocabulary> adapted = loop->vocabulary();
+  if (!adapted || adapted == vocabulary) return;
+  vocabulary = adapted;
+  const int levels_up = run_relocalizer_options(config, *vocabulary, deterministic, true).direct_index_levels_up;
+  relocalizer->set_vocabulary(vocabulary, levels_up);
+  merge_finder->set_vocabulary(vocabulary, levels_up);
+}
+
 bool System::Impl::try_relocalization(TrackingResult* result, KeyFrameId* keyframe) {
   *keyframe = kNoKeyFrame;
+  adopt_loop_vocabulary();
   Stopwatch attempt_clock;
   // A full extraction (more keypoints than the tracker keeps) for the query; the inliers then
   // become links of the tracker's own keypoints at the same places.
