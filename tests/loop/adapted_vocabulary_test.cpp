@@ -9,6 +9,9 @@
 #include <vector>
 
 #include "common/error.h"
+#include "features/orb/orb_frontend.h"
+#include "loop/loop_closer.h"
+#include "sim/rig_presets.h"
 #include "loop/unified_descriptor.h"
 
 namespace geoflow {
@@ -22,20 +25,23 @@ cv::Mat random_descriptors(int rows, std::mt19937_64* rng) {
   return d;
 }
 
-// `count` keyframes of two cameras with 150 random descriptors each.
+// A keyframe at t_ns of `cameras` cameras with 150 random descriptors each.
+std::unique_ptr<KeyFrame> random_keyframe(int64_t t_ns, int cameras, std::mt19937_64* rng) {
+  auto kf = std::make_unique<KeyFrame>();
+  kf->t_ns = t_ns;
+  kf->cameras.resize(static_cast<std::size_t>(cameras));
+  for (KeyFrameCamera& cam : kf->cameras) {
+    cam.features.keypoints.resize(150);
+    cam.features.descriptors = random_descriptors(150, rng);
+    cam.resize_associations();
+  }
+  return kf;
+}
+
+// `count` such keyframes of two cameras, 0.1 s apart.
 void fill_map(Map* map, int count, uint64_t seed) {
   std::mt19937_64 rng(seed);
-  for (int k = 0; k < count; ++k) {
-    auto kf = std::make_unique<KeyFrame>();
-    kf->t_ns = int64_t{k} * 100'000'000;
-    kf->cameras.resize(2);
-    for (KeyFrameCamera& cam : kf->cameras) {
-      cam.features.keypoints.resize(150);
-      cam.features.descriptors = random_descriptors(150, &rng);
-      cam.resize_associations();
-    }
-    map->add_keyframe(std::move(kf));
-  }
+  for (int k = 0; k < count; ++k) map->add_keyframe(random_keyframe(int64_t{k} * 100'000'000, 2, &rng));
 }
 
 TEST(AdaptedVocabulary, DepthFollowsTheDescriptorCount) {
@@ -108,6 +114,57 @@ TEST(AdaptedVocabulary, ReindexedDatabaseFindsEveryKeyframeAsItsOwnTop1) {
     EXPECT_EQ(ranked.front().keyframe, id);
     EXPECT_NEAR(ranked.front().score, 1.0, 1e-9);
   }
+}
+
+// The loop closer fed keyframe by keyframe with adaptation from 8 keyframes: it retrains at 8
+// and 16, swaps its vocabulary and keeps every keyframe it processed in its database, each the
+// top-1 answer to its own (re-computed) descriptor.
+TEST(AdaptedVocabulary, LoopCloserRetrainsAndKeepsItsDatabaseConsistent) {
+  Map map;
+  std::mt19937_64 rng(19);
+  std::vector<cv::Mat> other;
+  for (int i = 0; i < 20; ++i) other.push_back(random_descriptors(200, &rng));
+  VocabularyTrainingOptions t;
+  t.branching = 10;
+  t.levels = 2;
+  const auto before = std::make_shared<const Vocabulary>(train_vocabulary(other, t).vocabulary);
+  auto rig = std::make_shared<const Rig>(make_rig3_fisheye());
+  const OrbFrontend orb;
+  LoopCloserOptions o;
+  o.adapt_vocabulary = true;
+  o.adaptation.min_keyframes = 8;
+  o.adaptation.descriptors_per_word = 4.0;
+  o.global_ba = false;
+  LoopCloser closer(&map, before, orb, rig, o);
+  // As the system feeds it: a keyframe enters the map, then goes to the closer.
+  for (int k = 0; k < 20; ++k) {
+    const KeyFrameId id = map.add_keyframe(random_keyframe(int64_t{k} * 100'000'000, 3, &rng));
+    closer.process_keyframe(id, false);
+    closer.adapt_vocabulary_if_due();
+  }
+  const auto& a = closer.stats().adaptations;
+  ASSERT_EQ(a.size(), 2u);  // 20 keyframes: at 8 and 16
+  EXPECT_EQ(a[0].keyframes, 8u);
+  EXPECT_EQ(a[1].keyframes, 16u);
+  EXPECT_EQ(a[1].descriptors, 16u * 3u * 150u);
+  EXPECT_EQ(a[1].levels, 3);  // 7200 / 4 = 1800 words allowed: 10^3
+  EXPECT_NE(closer.vocabulary(), before);
+  EXPECT_EQ(closer.vocabulary()->num_words(), a[1].words);
+  EXPECT_FALSE(closer.adapt_vocabulary_if_due());  // not before 32
+  const PlaceDatabase& database = closer.database();
+  ASSERT_EQ(database.size(), 20u);
+  for (KeyFrameId id : map.keyframe_ids()) {
+    KeyFrame copy = *map.keyframe(id);
+    compute_keyframe_descriptors(*closer.vocabulary(), &copy, closer.direct_index_levels_up());
+    EXPECT_EQ(copy.unified_descriptor.bow, map.keyframe(id)->unified_descriptor.bow) << id;
+    const auto ranked = database.rank(database.descriptor_of(copy));
+    ASSERT_FALSE(ranked.empty());
+    EXPECT_EQ(ranked.front().keyframe, id);
+  }
+  // Forced (before --save-map): retrains on the 20 keyframes.
+  EXPECT_TRUE(closer.adapt_vocabulary_if_due(true));
+  EXPECT_EQ(closer.stats().adaptations.back().keyframes, 20u);
+  EXPECT_FALSE(closer.adapt_vocabulary_if_due(true));
 }
 
 TEST(AdaptedVocabulary, ReweightingKeepsTheTree) {
