@@ -14,15 +14,23 @@
 #include "sim/rig_presets.h"
 #include "loop/unified_descriptor.h"
 
+#include "loop/random_descriptors.h"
+
 namespace geoflow {
 namespace {
 
-cv::Mat random_descriptors(int rows, std::mt19937_64* rng) {
-  std::uniform_int_distribution<int> byte(0, 255);
-  cv::Mat d(rows, 32, CV_8U);
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < 32; ++c) d.at<uint8_t>(r, c) = static_cast<uint8_t>(byte(*rng));
-  return d;
+using test::random_descriptors;
+
+// A k 10, L 2 vocabulary trained on `images` images of 200 random descriptors drawn with `seed`:
+// one that has never seen the map's descriptors (as the default has not).
+Vocabulary other_vocabulary(int images, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<cv::Mat> other;
+  for (int i = 0; i < images; ++i) other.push_back(random_descriptors(200, &rng));
+  VocabularyTrainingOptions t;
+  t.branching = 10;
+  t.levels = 2;
+  return train_vocabulary(other, t).vocabulary;
 }
 
 // A keyframe at t_ns of `cameras` cameras with 150 random descriptors each.
@@ -72,13 +80,7 @@ TEST(AdaptedVocabulary, ReindexedDatabaseFindsEveryKeyframeAsItsOwnTop1) {
   Map map;
   fill_map(&map, 40, 3);
   // The vocabulary before: trained on other descriptors (as the default is on photos).
-  std::mt19937_64 rng(11);
-  std::vector<cv::Mat> other;
-  for (int i = 0; i < 20; ++i) other.push_back(random_descriptors(200, &rng));
-  VocabularyTrainingOptions t;
-  t.branching = 10;
-  t.levels = 2;
-  const Vocabulary before = train_vocabulary(other, t).vocabulary;
+  const Vocabulary before = other_vocabulary(20, 11);
 
   PlaceDatabase database(before.scoring());
   const std::vector<KeyFrameId> ids = map.keyframe_ids();
@@ -121,13 +123,8 @@ TEST(AdaptedVocabulary, ReindexedDatabaseFindsEveryKeyframeAsItsOwnTop1) {
 // top-1 answer to its own (re-computed) descriptor.
 TEST(AdaptedVocabulary, LoopCloserRetrainsAndKeepsItsDatabaseConsistent) {
   Map map;
-  std::mt19937_64 rng(19);
-  std::vector<cv::Mat> other;
-  for (int i = 0; i < 20; ++i) other.push_back(random_descriptors(200, &rng));
-  VocabularyTrainingOptions t;
-  t.branching = 10;
-  t.levels = 2;
-  const auto before = std::make_shared<const Vocabulary>(train_vocabulary(other, t).vocabulary);
+  const auto before = std::make_shared<const Vocabulary>(other_vocabulary(20, 19));
+  std::mt19937_64 rng(20);  // the keyframes' descriptors
   auto rig = std::make_shared<const Rig>(make_rig3_fisheye());
   const OrbFrontend orb;
   LoopCloserOptions o;
@@ -170,13 +167,7 @@ TEST(AdaptedVocabulary, LoopCloserRetrainsAndKeepsItsDatabaseConsistent) {
 TEST(AdaptedVocabulary, ReweightingKeepsTheTree) {
   Map map;
   fill_map(&map, 10, 5);
-  std::mt19937_64 rng(13);
-  std::vector<cv::Mat> other;
-  for (int i = 0; i < 10; ++i) other.push_back(random_descriptors(200, &rng));
-  VocabularyTrainingOptions t;
-  t.branching = 10;
-  t.levels = 2;
-  const Vocabulary base = train_vocabulary(other, t).vocabulary;
+  const Vocabulary base = other_vocabulary(10, 13);
   const auto images = keyframe_training_images(good_keyframes(map));
   ASSERT_EQ(images.size(), 20u);
   const Vocabulary reweighted = reweighted_vocabulary(base, images);

@@ -9,16 +9,12 @@
 #include <random>
 #include <vector>
 
+#include "loop/random_descriptors.h"
+
 namespace geoflow {
 namespace {
 
-cv::Mat random_descriptors(int rows, std::mt19937_64* rng) {
-  std::uniform_int_distribution<int> byte(0, 255);
-  cv::Mat d(rows, 32, CV_8U);
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < 32; ++c) d.at<uint8_t>(r, c) = static_cast<uint8_t>(byte(*rng));
-  return d;
-}
+using test::random_descriptors;
 
 struct Revisit {
   std::vector<KeyFrame> keyframes;

@@ -12,6 +12,8 @@
 #include "common/error.h"
 #include "features/orb/vocabulary_training.h"
 
+#include "loop/random_descriptors.h"
+
 namespace geoflow {
 namespace {
 
@@ -86,13 +88,7 @@ TEST(UnifiedDescriptor, DenseVectorsArePooledAndL2Normalised) {
   EXPECT_THROW(unify_global_descriptors({a, c}, BowScoring::kL1), Error);
 }
 
-cv::Mat random_descriptors(int rows, std::mt19937_64* rng) {
-  std::uniform_int_distribution<int> byte(0, 255);
-  cv::Mat m(rows, 32, CV_8U);
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < 32; ++c) m.at<uint8_t>(r, c) = static_cast<uint8_t>(byte(*rng));
-  return m;
-}
+using test::random_descriptors;
 
 FeatureSet feature_set(const cv::Mat& descriptors) {
   FeatureSet f;
