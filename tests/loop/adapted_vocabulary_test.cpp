@@ -21,17 +21,8 @@ namespace {
 
 using test::random_descriptors;
 
-// A k 10, L 2 vocabulary trained on `images` images of 200 random descriptors drawn with `seed`:
-// one that has never seen the map's descriptors (as the default has not).
-Vocabulary other_vocabulary(int images, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::vector<cv::Mat> other;
-  for (int i = 0; i < images; ++i) other.push_back(random_descriptors(200, &rng));
-  VocabularyTrainingOptions t;
-  t.branching = 10;
-  t.levels = 2;
-  return train_vocabulary(other, t).vocabulary;
-}
+// A k 10, L 2 vocabulary that has never seen the map's descriptors (as the default has not).
+Vocabulary other_vocabulary(int images, uint64_t seed) { return test::random_vocabulary(images, 200, 2, seed); }
 
 // A keyframe at t_ns of `cameras` cameras with 150 random descriptors each.
 std::unique_ptr<KeyFrame> random_keyframe(int64_t t_ns, int cameras, std::mt19937_64* rng) {

@@ -49,15 +49,7 @@ Revisit make_revisit() {
   return r;
 }
 
-Vocabulary photo_like_vocabulary() {
-  std::mt19937_64 rng(99);
-  std::vector<cv::Mat> images;
-  for (int i = 0; i < 30; ++i) images.push_back(random_descriptors(300, &rng));
-  VocabularyTrainingOptions t;
-  t.branching = 10;
-  t.levels = 3;
-  return train_vocabulary(images, t).vocabulary;
-}
+Vocabulary photo_like_vocabulary() { return test::random_vocabulary(30, 300, 3, 99); }
 
 TEST(PlaceRecall, CountsQueriesAndTrueMatchesOfARevisit) {
   const Revisit r = make_revisit();

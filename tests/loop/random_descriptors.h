@@ -5,7 +5,11 @@
 #include <cstdint>
 #include <random>
 
+#include <vector>
+
 #include <opencv2/core.hpp>
+
+#include "features/orb/vocabulary_training.h"
 
 namespace geoflow::test {
 
@@ -16,6 +20,18 @@ inline cv::Mat random_descriptors(int rows, std::mt19937_64* rng) {
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < 32; ++c) d.at<uint8_t>(r, c) = static_cast<uint8_t>(byte(*rng));
   return d;
+}
+
+// A k 10 vocabulary of `levels` trained on `images` images of `rows` random descriptors drawn
+// with `seed`: one that has never seen a test's own descriptors (as the default has not).
+inline Vocabulary random_vocabulary(int images, int rows, int levels, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<cv::Mat> training;
+  for (int i = 0; i < images; ++i) training.push_back(random_descriptors(rows, &rng));
+  VocabularyTrainingOptions t;
+  t.branching = 10;
+  t.levels = levels;
+  return train_vocabulary(training, t).vocabulary;
 }
 
 }  // namespace geoflow::test
