@@ -90,12 +90,25 @@ bool LoopCloser::adapt_vocabulary_if_due(bool force) {
   return true;
 }
 
+MapGlobalBaReport LoopCloser::run_pending_global_ba(const WriteBackGuard& guard) {
+  if (!pending_global_ba_) return MapGlobalBaReport();
+  const bool inertial = *pending_global_ba_;
+  pending_global_ba_.reset();
+  const auto ba_start = std::chrono::steady_clock::now();
+  const MapGlobalBaReport report = global_bundle_adjust_map(map_, *rig_, inertial, options_.global_ba_options, guard);
+  stats_.global_ba_ms.push_back(ms_since(ba_start));
+  spdlog::info("loop: global BA beside local mapping: {:.0f} ms, {} keyframes and {} points made meanwhile moved with it",
+               stats_.global_ba_ms.back(), report.propagated_keyframes, report.propagated_points);
+  return report;
+}
+
 void LoopCloser::switch_map(Map* map) {
   if (map == nullptr) throw Error("loop closer: null map");
   map_ = map;
   database_.clear();
   consistency_.reset();
   last_loop_keyframe_ = kNoKeyFrame;
+  pending_global_ba_.reset();  // the old map's
 }
 
 LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
@@ -171,7 +184,10 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
                                              result.correction.directly_corrected);
   }
   result.correction_ms = ms_since(corr_start);
-  if (options_.global_ba) {
+  if (options_.global_ba && options_.defer_global_ba) {
+    pending_global_ba_ = inertial;
+    result.global_ba_pending = true;
+  } else if (options_.global_ba) {
     const auto ba_start = std::chrono::steady_clock::now();
     result.global_ba = global_bundle_adjust_map(map_, *rig_, inertial, options_.global_ba_options);
     result.global_ba_ms = ms_since(ba_start);

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,10 @@ struct LoopCloserOptions {
   LoopFusionOptions fusion;
   bool global_ba = true;
   BaOptions global_ba_options;
+  // process_keyframe leaves the global BA to run_pending_global_ba(), for a caller that runs
+  // it beside local mapping (realtime: the mapper must not stand still for seconds, nor the
+  // tracker waiting to hand it keyframes; ORB-SLAM3 runs its global BA on its own thread too).
+  bool defer_global_ba = false;
   // loop.adapt_vocabulary: retrain the vocabulary on the map's own keyframes at doubling
   // keyframe counts (adaptation.min_keyframes, twice that, ...) and swap it in
   // (docs/vocabulary.md).
@@ -69,6 +74,7 @@ struct LoopQueryResult {
   LoopCorrectionReport correction;
   LoopFusionReport fusion;     // the neighbourhoods' points fused after the correction
   MapGlobalBaReport global_ba;
+  bool global_ba_pending = false;  // defer_global_ba: run_pending_global_ba() does it
   double query_ms = 0.0;       // descriptors, database, consistency and verification
   double correction_ms = 0.0;  // correct_loop
   double global_ba_ms = 0.0;
@@ -104,6 +110,12 @@ class LoopCloser {
   // step that reads or writes it. Unknown or bad ids: not queried.
   LoopQueryResult process_keyframe(KeyFrameId id, bool inertial);
 
+  // With options.defer_global_ba, after process_keyframe accepted a loop: the global BA of the
+  // map (with the IMU when the loop was `inertial`), its write-back run through `guard`
+  // (global_bundle_adjust_map). No-op when none is pending. Returns the report.
+  MapGlobalBaReport run_pending_global_ba(const WriteBackGuard& guard = WriteBackGuard());
+  bool global_ba_pending() const { return pending_global_ba_.has_value(); }
+
   // Continues in another (new) map: database and consistency state are cleared.
   void switch_map(Map* map);
 
@@ -136,6 +148,7 @@ class LoopCloser {
   PlaceDatabase database_;
   LoopConsistency consistency_;
   KeyFrameId last_loop_keyframe_ = kNoKeyFrame;
+  std::optional<bool> pending_global_ba_;  // deferred global BA: with the IMU or not
   std::size_t next_adaptation_ = 0;  // good keyframes at which the next retraining is due
   LoopClosingStats stats_;
 };

@@ -10,7 +10,8 @@
 
 namespace geoflow {
 
-MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_imu, const BaOptions& options) {
+MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_imu, const BaOptions& options,
+                                           const WriteBackGuard& guard) {
   if (map == nullptr) throw Error("global_bundle_adjust_map: null map");
   const auto start = std::chrono::steady_clock::now();
   MapGlobalBaReport out;
@@ -74,42 +75,79 @@ MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_i
   }
   if (problem.observations.empty()) return out;
 
+  std::vector<SE3> solved_from;  // the poses the problem started from
+  for (const BaKeyframe& b : problem.keyframes) solved_from.push_back(b.T_w_b);
   out.ba = global_bundle_adjustment(&problem, options);
 
-  std::lock_guard<std::mutex> lock(map->update_mutex());
-  for (std::size_t i = 0; i < kf_of.size(); ++i) {
-    KeyFrame* kf = map->keyframe(kf_of[i]);
-    if (kf == nullptr || kf->bad || kf->fixed) continue;
-    kf->T_w_b = problem.keyframes[i].T_w_b;
-    if (with_imu) {
-      kf->v_w = problem.keyframes[i].v_w;
-      kf->bias = problem.keyframes[i].bias;
+  const auto write_back = [&] {
+    std::lock_guard<std::mutex> lock(map->update_mutex());
+    // Corrections of the optimised keyframes, then of those made meanwhile (predecessor chain).
+    std::map<KeyFrameId, SE3> correction;
+    for (std::size_t i = 0; i < kf_of.size(); ++i) {
+      correction[kf_of[i]] = problem.keyframes[i].T_w_b * solved_from[i].inverse();
     }
-  }
-  for (const BaImuEdge& e : problem.imu_edges) {
-    KeyFrame* to = map->keyframe(kf_of[static_cast<std::size_t>(e.to)]);
-    if (to != nullptr && !to->bad && to->previous == kf_of[static_cast<std::size_t>(e.from)]) {
-      to->imu_from_previous = e.preintegration;  // re-integrated at the new bias
+    for (KeyFrameId k : map->keyframe_ids()) {  // ascending ids: a predecessor comes first
+      if (kf_index.count(k) > 0) continue;
+      KeyFrame* kf = map->keyframe(k);
+      if (kf == nullptr || kf->bad || kf->fixed) continue;
+      const KeyFrame* p = kf->previous != kNoKeyFrame ? map->keyframe(kf->previous) : nullptr;
+      while (p != nullptr && correction.count(p->id) == 0 && p->previous != kNoKeyFrame) p = map->keyframe(p->previous);
+      if (p == nullptr || correction.count(p->id) == 0) continue;
+      const SE3 c = correction.at(p->id);
+      kf->T_w_b = c * kf->T_w_b;
+      kf->v_w = c.rotation() * kf->v_w;
+      correction[k] = c;
+      ++out.propagated_keyframes;
     }
-  }
-  for (std::size_t i = 0; i < point_of.size(); ++i) {
-    MapPoint* p = map->point(point_of[i]);
-    if (p != nullptr && !p->bad) p->P_w = problem.points[i].P_w;
-  }
-  for (std::size_t o = 0; o < links.size() && o < out.ba.outlier.size(); ++o) {
-    if (!out.ba.outlier[o]) continue;
-    const Link& l = links[o];
-    const KeyFrame* kf = map->keyframe(l.kf);
-    if (kf == nullptr || kf->bad) continue;
-    if (kf->cameras[static_cast<std::size_t>(l.camera)].point_ids[static_cast<std::size_t>(l.keypoint)] != l.point) {
-      continue;
+    for (MapPointId pid : map->point_ids()) {
+      if (point_index.count(pid) > 0) continue;
+      MapPoint* p = map->point(pid);
+      if (p == nullptr || p->bad) continue;
+      // Triangulated from its first keyframe's pose of then (an optimised one's pre-solve pose too).
+      const auto c = correction.find(p->first_keyframe);
+      if (c == correction.end()) continue;
+      p->P_w = c->second * p->P_w;
+      ++out.propagated_points;
     }
-    map->erase_observation(l.point, l.kf, l.camera, l.keypoint);
-    ++out.removed_observations;
-  }
-  for (MapPointId pid : point_of) {
-    const MapPoint* p = map->point(pid);
-    if (p != nullptr && !p->bad) map->update_point_statistics(pid);
+    for (std::size_t i = 0; i < kf_of.size(); ++i) {
+      KeyFrame* kf = map->keyframe(kf_of[i]);
+      if (kf == nullptr || kf->bad || kf->fixed) continue;
+      kf->T_w_b = problem.keyframes[i].T_w_b;
+      if (with_imu) {
+        kf->v_w = problem.keyframes[i].v_w;
+        kf->bias = problem.keyframes[i].bias;
+      }
+    }
+    for (const BaImuEdge& e : problem.imu_edges) {
+      KeyFrame* to = map->keyframe(kf_of[static_cast<std::size_t>(e.to)]);
+      if (to != nullptr && !to->bad && to->previous == kf_of[static_cast<std::size_t>(e.from)]) {
+        to->imu_from_previous = e.preintegration;  // re-integrated at the new bias
+      }
+    }
+    for (std::size_t i = 0; i < point_of.size(); ++i) {
+      MapPoint* p = map->point(point_of[i]);
+      if (p != nullptr && !p->bad) p->P_w = problem.points[i].P_w;
+    }
+    for (std::size_t o = 0; o < links.size() && o < out.ba.outlier.size(); ++o) {
+      if (!out.ba.outlier[o]) continue;
+      const Link& l = links[o];
+      const KeyFrame* kf = map->keyframe(l.kf);
+      if (kf == nullptr || kf->bad) continue;
+      if (kf->cameras[static_cast<std::size_t>(l.camera)].point_ids[static_cast<std::size_t>(l.keypoint)] != l.point) {
+        continue;
+      }
+      map->erase_observation(l.point, l.kf, l.camera, l.keypoint);
+      ++out.removed_observations;
+    }
+    for (MapPointId pid : point_of) {
+      const MapPoint* p = map->point(pid);
+      if (p != nullptr && !p->bad) map->update_point_statistics(pid);
+    }
+  };
+  if (guard) {
+    guard(write_back);
+  } else {
+    write_back();
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;

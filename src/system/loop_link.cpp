@@ -55,6 +55,8 @@ LoopCloserOptions loop_closer_options(const SystemConfig& config, const SensorSe
   ba.max_depth = config.depth.max_depth_m;
   ba.gravity_w = Eigen::Vector3d(0.0, 0.0, -config.imu.gravity_magnitude);
   ba.max_solver_time_s = 10.0;
+  // Realtime: the global BA after a loop does not pause local mapping (LoopLink::worker).
+  o.defer_global_ba = !deterministic;
   if (deterministic) {
     // A wall-clock cap would make the result depend on the machine's load.
     constexpr double kNoCap = std::numeric_limits<double>::max();
@@ -98,6 +100,17 @@ void LoopLink::process(KeyFrameId id) {
     closer_->process_keyframe(id, mapping_->imu_initialized());
   } catch (const Error& e) {
     spdlog::warn("loop: keyframe {} skipped: {}", id, e.what());
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  stats_ = closer_->stats();
+}
+
+void LoopLink::run_pending_global_ba() {
+  if (!closer_->global_ba_pending()) return;
+  try {
+    closer_->run_pending_global_ba([this](const std::function<void()>& write_back) { mapping_->run_exclusive(write_back); });
+  } catch (const Error& e) {
+    spdlog::warn("loop: global BA skipped: {}", e.what());
   }
   std::lock_guard<std::mutex> lock(mutex_);
   stats_ = closer_->stats();
@@ -156,6 +169,8 @@ void LoopLink::worker() {
     busy_ = true;
     lock.unlock();
     mapping_->run_exclusive([&] { process(id); });
+    // The global BA after a loop runs beside local mapping; only its write-back pauses it.
+    run_pending_global_ba();
     // Training does not pause local mapping; the swap takes the map's mutex.
     adapt(false);
     lock.lock();

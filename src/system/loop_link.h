@@ -57,6 +57,7 @@ class LoopLink {
  private:
   LoopLink(std::unique_ptr<LoopCloser> closer, MappingLink* mapping, bool realtime);
   void process(KeyFrameId id);
+  void run_pending_global_ba();  // realtime: the deferred global BA of an accepted loop
   void adapt(bool force);
   void worker();
 

@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "common/error.h"
@@ -202,46 +204,108 @@ TEST(LoopCorrection, UnknownKeyframesLeaveTheMapAlone) {
   EXPECT_THROW(correct_loop(nullptr, loop), Error);
 }
 
-TEST(LoopGlobalBa, PullsNoisyPointsOntoTheirObservations) {
-  // Two keyframes of the rig at known poses, points seen by both with exact pixels; the points
-  // start 5 cm off and BA brings them back (keyframes held: the first fixed, the second too).
-  Rig rig = make_rig3_fisheye();
+// Two keyframes of the rig at poses a and b (the first fixed; the second too unless b_free),
+// and 30 points seen by both with exact pixels, placed `point_offset` off their truth.
+struct TwoKeyframeMap {
   Map map;
-  const SE3 a = yaw_pose(0.0, Eigen::Vector3d(0, 0, 1.5)), b = yaw_pose(0.1, Eigen::Vector3d(0.5, 0.1, 1.5));
-  std::vector<Eigen::Vector3d> truth;
-  for (int i = 0; i < 30; ++i) truth.emplace_back(3.0 + 0.1 * (i % 5), -1.0 + 0.07 * i, 1.0 + 0.05 * (i % 9));
   std::vector<KeyFrameId> ids;
+  std::vector<MapPointId> pids;
+  std::vector<Eigen::Vector3d> truth;
+};
+
+void make_two_keyframe_map(const Rig& rig, const SE3& a, const SE3& b, bool b_free, const Eigen::Vector3d& point_offset,
+                           TwoKeyframeMap* out) {
+  for (int i = 0; i < 30; ++i) out->truth.emplace_back(3.0 + 0.1 * (i % 5), -1.0 + 0.07 * i, 1.0 + 0.05 * (i % 9));
   for (const SE3& T : {a, b}) {
     auto kf = std::make_unique<KeyFrame>();
     kf->T_w_b = T;
-    kf->fixed = true;
+    kf->fixed = !(b_free && out->ids.size() == 1);
     kf->cameras.resize(rig.size());
-    for (const Eigen::Vector3d& P : truth) {
+    for (const Eigen::Vector3d& P : out->truth) {
       Eigen::Vector2d uv;
       ASSERT_TRUE(rig.project(0, T, P, &uv));
       Keypoint kp;
       kp.uv = uv.cast<float>();
       kf->cameras[0].features.keypoints.push_back(kp);
     }
-    kf->cameras[0].features.descriptors = cv::Mat::zeros(static_cast<int>(truth.size()), 32, CV_8U);
+    kf->cameras[0].features.descriptors = cv::Mat::zeros(static_cast<int>(out->truth.size()), 32, CV_8U);
     for (KeyFrameCamera& c : kf->cameras) c.resize_associations();
-    ids.push_back(map.add_keyframe(std::move(kf)));
+    if (!out->ids.empty()) kf->previous = out->ids.back();
+    out->ids.push_back(out->map.add_keyframe(std::move(kf)));
   }
-  std::vector<MapPointId> pids;
-  for (std::size_t i = 0; i < truth.size(); ++i) {
+  for (std::size_t i = 0; i < out->truth.size(); ++i) {
     auto p = std::make_unique<MapPoint>();
-    p->P_w = truth[i] + Eigen::Vector3d(0.05, -0.03, 0.04);
-    const MapPointId pid = map.add_point(std::move(p));
-    map.add_observation(pid, ids[0], 0, static_cast<int>(i));
-    map.add_observation(pid, ids[1], 0, static_cast<int>(i));
-    pids.push_back(pid);
+    p->P_w = out->truth[i] + point_offset;
+    p->first_keyframe = out->ids[0];
+    const MapPointId pid = out->map.add_point(std::move(p));
+    out->map.add_observation(pid, out->ids[0], 0, static_cast<int>(i));
+    out->map.add_observation(pid, out->ids[1], 0, static_cast<int>(i));
+    out->pids.push_back(pid);
   }
+}
+
+TEST(LoopGlobalBa, PullsNoisyPointsOntoTheirObservations) {
+  // The points start 5 cm off and BA brings them back (keyframes held).
+  Rig rig = make_rig3_fisheye();
+  TwoKeyframeMap m;
+  make_two_keyframe_map(rig, yaw_pose(0.0, Eigen::Vector3d(0, 0, 1.5)), yaw_pose(0.1, Eigen::Vector3d(0.5, 0.1, 1.5)),
+                        false, Eigen::Vector3d(0.05, -0.03, 0.04), &m);
   BaOptions options;
   options.max_iterations = 20;
-  const MapGlobalBaReport report = global_bundle_adjust_map(&map, rig, false, options);
+  const MapGlobalBaReport report = global_bundle_adjust_map(&m.map, rig, false, options);
   EXPECT_GT(report.ba.num_used, 50);
-  for (std::size_t i = 0; i < truth.size(); ++i) EXPECT_LT((map.point(pids[i])->P_w - truth[i]).norm(), 1e-3);
+  for (std::size_t i = 0; i < m.truth.size(); ++i) EXPECT_LT((m.map.point(m.pids[i])->P_w - m.truth[i]).norm(), 1e-3);
   EXPECT_EQ(report.removed_observations, 0);
+}
+
+// Beside local mapping (realtime), a keyframe and points are made while the global BA solves:
+// the write-back (run through the guard, which adds them first as the mapper would) moves them
+// with the correction of their predecessor / first keyframe, so they stay where the optimised
+// map has their neighbours.
+TEST(LoopGlobalBa, KeyframesAndPointsMadeWhileItSolvesMoveWithTheMap) {
+  Rig rig = make_rig3_fisheye();
+  TwoKeyframeMap m;
+  const SE3 b = yaw_pose(0.1, Eigen::Vector3d(0.5, 0.1, 1.5));
+  const SE3 b_start = SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.03, -0.02, 0.01)) * b;
+  make_two_keyframe_map(rig, yaw_pose(0.0, Eigen::Vector3d(0, 0, 1.5)), b, true, Eigen::Vector3d::Zero(), &m);
+  m.map.keyframe(m.ids[1])->T_w_b = b_start;  // observed from b, starting 3.7 cm off
+  const SE3 T_c_start = yaw_pose(0.2, Eigen::Vector3d(0.9, 0.2, 1.5));
+  const Eigen::Vector3d P_new(4.0, 0.5, 1.2), P_of_b(4.2, -0.4, 1.1);
+  KeyFrameId c = kNoKeyFrame;
+  MapPointId new_point = kNoMapPoint, point_of_b = kNoMapPoint;
+  BaOptions options;
+  options.max_iterations = 30;
+  const MapGlobalBaReport report =
+      global_bundle_adjust_map(&m.map, rig, false, options, [&](const std::function<void()>& write_back) {
+        {
+          std::lock_guard<std::mutex> lock(m.map.update_mutex());
+          auto kf = std::make_unique<KeyFrame>();
+          kf->T_w_b = T_c_start;
+          kf->previous = m.ids[1];
+          kf->cameras.resize(rig.size());
+          c = m.map.add_keyframe(std::move(kf));
+          auto p = std::make_unique<MapPoint>();
+          p->P_w = P_new;
+          p->first_keyframe = c;
+          new_point = m.map.add_point(std::move(p));
+          auto q = std::make_unique<MapPoint>();
+          q->P_w = P_of_b;
+          q->first_keyframe = m.ids[1];
+          point_of_b = m.map.add_point(std::move(q));
+        }
+        write_back();
+      });
+  // The second keyframe went back to its true pose: that is the correction to carry.
+  const SE3& b_now = m.map.keyframe(m.ids[1])->T_w_b;
+  EXPECT_LT((b_now.translation() - b.translation()).norm(), 1e-3);
+  const SE3 correction = b_now * b_start.inverse();
+  EXPECT_EQ(report.propagated_keyframes, 1);
+  EXPECT_EQ(report.propagated_points, 2);
+  const SE3 expected_c = correction * T_c_start;
+  EXPECT_LT((m.map.keyframe(c)->T_w_b.translation() - expected_c.translation()).norm(), 1e-9);
+  EXPECT_LT((m.map.point(new_point)->P_w - correction * P_new).norm(), 1e-9);
+  EXPECT_LT((m.map.point(point_of_b)->P_w - correction * P_of_b).norm(), 1e-9);
+  EXPECT_GT((correction * P_new - P_new).norm(), 0.01);  // the correction is not trivial
 }
 
 TEST(LoopCloser, RejectsBadInput) {
