@@ -52,10 +52,12 @@ asan: asan-build
 	  ASAN_OPTIONS=$(ASAN_OPTIONS_RUN) UBSAN_OPTIONS=$(UBSAN_OPTIONS_RUN) $$bin --gtest_brief=1; \
 	done
 
-# Test discovery at ctest time (PRE_TEST): the binaries are only run by the loop below.
+# Test discovery at ctest time (PRE_TEST): the binaries are only run by the loop below. No
+# default vocabulary: test_system would wait for geoflow to train it under TSan (whose GDAL
+# reports the run's suppressions hide), and no test of TSAN_FILTER uses it.
 tsan-build: deps
 	@cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" \
-	  -DGEOFLOW_SANITIZE=thread -DGEOFLOW_BUILD_BENCH=OFF \
+	  -DGEOFLOW_SANITIZE=thread -DGEOFLOW_BUILD_BENCH=OFF -DGEOFLOW_DEFAULT_VOCABULARY=OFF \
 	  -DCMAKE_GTEST_DISCOVER_TESTS_DISCOVERY_MODE=PRE_TEST > $(TSAN_DIR).configure.log 2>&1 \
 	  || (cat $(TSAN_DIR).configure.log; exit 1)
 	@cmake --build $(TSAN_DIR) -j $(JOBS) --target $(TSAN_TESTS)
