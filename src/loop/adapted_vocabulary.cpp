@@ -42,6 +42,12 @@ std::vector<std::vector<BinaryDescriptor>> keyframe_training_images(const std::v
   return images;
 }
 
+std::size_t descriptor_count(const std::vector<std::vector<BinaryDescriptor>>& images) {
+  std::size_t descriptors = 0;
+  for (const auto& image : images) descriptors += image.size();
+  return descriptors;
+}
+
 std::vector<const KeyFrame*> good_keyframes(const Map& map) {
   std::vector<const KeyFrame*> out;
   for (KeyFrameId id : map.keyframe_ids()) {
@@ -53,8 +59,7 @@ std::vector<const KeyFrame*> good_keyframes(const Map& map) {
 
 Vocabulary train_adapted_vocabulary(const std::vector<std::vector<BinaryDescriptor>>& images,
                                     const Vocabulary& reference, const VocabularyAdaptationOptions& o) {
-  std::size_t descriptors = 0;
-  for (const auto& image : images) descriptors += image.size();
+  const std::size_t descriptors = descriptor_count(images);
   if (descriptors == 0) throw Error("vocabulary adaptation: the keyframes have no descriptors");
   VocabularyTrainingOptions t;
   t.branching = o.branching;

@@ -40,6 +40,8 @@ bool is_adaptation_point(std::size_t keyframes, const VocabularyAdaptationOption
 // The training images of keyframes: every camera's binary descriptors (cameras without
 // features are left out).
 std::vector<std::vector<BinaryDescriptor>> keyframe_training_images(const std::vector<const KeyFrame*>& keyframes);
+// Descriptors over all the training images.
+std::size_t descriptor_count(const std::vector<std::vector<BinaryDescriptor>>& images);
 
 // Good keyframes of a map, by id.
 std::vector<const KeyFrame*> good_keyframes(const Map& map);

@@ -3,18 +3,14 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 #include <mutex>
 
 #include "common/error.h"
+#include "common/stopwatch.h"
 #include "loop/unified_descriptor.h"
 
 namespace geoflow {
 namespace {
-
-double ms_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
 
 const Rig& checked_rig(const std::shared_ptr<const Rig>& rig) {
   if (!rig || rig->size() == 0) throw Error("loop closer: no rig");
@@ -43,8 +39,7 @@ LoopCloser::LoopCloser(Map* map, std::shared_ptr<const Vocabulary> vocabulary, c
   if (options_.min_keyframe_gap < 0) throw Error("loop closer: min_keyframe_gap must be >= 0");
   if (options_.max_verifications < 1) throw Error("loop closer: max_verifications must be >= 1");
   if (options_.keyframes_after_loop < 0) throw Error("loop closer: keyframes_after_loop must be >= 0");
-  // The direct index sits at level 2 or deeper (ORB-SLAM: 4 levels up in its L = 6 tree).
-  levels_up_ = std::clamp(options_.direct_index_levels_up, 0, std::max(0, vocabulary_->levels() - 2));
+  levels_up_ = direct_index_levels_up_for(*vocabulary_);
   if (options_.adapt_vocabulary && options_.adaptation.min_keyframes < 2)
     throw Error("loop closer: adaptation.min_keyframes must be >= 2");
   next_adaptation_ = options_.adaptation.min_keyframes;
@@ -63,24 +58,24 @@ bool LoopCloser::adapt_vocabulary_if_due(bool force) {
     if (!due) return false;
     images = keyframe_training_images(keyframes);
   }
-  for (const auto& image : images) record.descriptors += image.size();
+  record.descriptors = descriptor_count(images);
   if (record.descriptors == 0) return false;
   // The next retraining at the first doubling above this count.
   while (next_adaptation_ <= record.keyframes) next_adaptation_ *= 2;
-  const auto train_start = std::chrono::steady_clock::now();
+  const Stopwatch training;
   auto adapted = std::make_shared<const Vocabulary>(train_adapted_vocabulary(images, *vocabulary_, options_.adaptation));
-  record.train_ms = ms_since(train_start);
+  record.train_ms = training.elapsed_ms();
   record.levels = adapted->levels();
   record.words = adapted->num_words();
   {
     std::lock_guard<std::mutex> lock(map_->update_mutex());
-    const auto reindex_start = std::chrono::steady_clock::now();
+    const Stopwatch reindexing;
     vocabulary_ = std::move(adapted);
-    levels_up_ = std::clamp(options_.direct_index_levels_up, 0, std::max(0, vocabulary_->levels() - 2));
+    levels_up_ = direct_index_levels_up_for(*vocabulary_);
     reindex_place_database(map_, *vocabulary_, levels_up_, &database_);
     // Scores of the old vocabulary are not comparable with the new one's.
     consistency_.reset();
-    record.reindex_ms = ms_since(reindex_start);
+    record.reindex_ms = reindexing.elapsed_ms();
   }
   stats_.adaptations.push_back(record);
   spdlog::info("loop: vocabulary adapted to the map's {} keyframes ({} descriptors): k {}, L {}, {} words; "
@@ -90,13 +85,23 @@ bool LoopCloser::adapt_vocabulary_if_due(bool force) {
   return true;
 }
 
+int LoopCloser::direct_index_levels_up_for(const Vocabulary& vocabulary) const {
+  // The direct index sits at level 2 or deeper (ORB-SLAM: 4 levels up in its L = 6 tree).
+  return std::clamp(options_.direct_index_levels_up, 0, std::max(0, vocabulary.levels() - 2));
+}
+
+MapGlobalBaReport LoopCloser::global_ba(bool inertial, const WriteBackGuard& guard) {
+  const Stopwatch solving;
+  MapGlobalBaReport report = global_bundle_adjust_map(map_, *rig_, inertial, options_.global_ba_options, guard);
+  stats_.global_ba_ms.push_back(solving.elapsed_ms());
+  return report;
+}
+
 MapGlobalBaReport LoopCloser::run_pending_global_ba(const WriteBackGuard& guard) {
   if (!pending_global_ba_) return MapGlobalBaReport();
   const bool inertial = *pending_global_ba_;
   pending_global_ba_.reset();
-  const auto ba_start = std::chrono::steady_clock::now();
-  const MapGlobalBaReport report = global_bundle_adjust_map(map_, *rig_, inertial, options_.global_ba_options, guard);
-  stats_.global_ba_ms.push_back(ms_since(ba_start));
+  const MapGlobalBaReport report = global_ba(inertial, guard);
   spdlog::info("loop: global BA beside local mapping: {:.0f} ms, {} keyframes and {} points made meanwhile moved with it",
                stats_.global_ba_ms.back(), report.propagated_keyframes, report.propagated_points);
   return report;
@@ -114,7 +119,7 @@ void LoopCloser::switch_map(Map* map) {
 LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
   LoopQueryResult result;
   result.query = id;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch query;
   std::vector<PlaceCandidate> consistent;
   {
     std::lock_guard<std::mutex> lock(map_->update_mutex());
@@ -152,7 +157,7 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
     ++result.verified;
     if (result.verification.accepted) break;
   }
-  result.query_ms = ms_since(start);
+  result.query_ms = query.elapsed_ms();
   stats_.query_ms.push_back(result.query_ms);
   if (consistent.empty()) return result;
   if (!result.verification.accepted) {
@@ -172,9 +177,9 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
   LoopCorrectionOptions correction = options_.correction;
   correction.four_dof = inertial;
   correction.seven_dof = sim3;
-  const auto corr_start = std::chrono::steady_clock::now();
+  const Stopwatch correcting;
   result.correction = correct_loop(map_, loop, correction);
-  result.correction_ms = ms_since(corr_start);
+  result.correction_ms = correcting.elapsed_ms();
   if (!result.correction.applied) {
     ++stats_.rejected;
     return result;
@@ -183,15 +188,13 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
     result.fusion = fuse_loop_neighbourhoods(map_, *rig_, frontend_, id, loop.candidate, options_.fusion,
                                              result.correction.directly_corrected);
   }
-  result.correction_ms = ms_since(corr_start);
+  result.correction_ms = correcting.elapsed_ms();
   if (options_.global_ba && options_.defer_global_ba) {
     pending_global_ba_ = inertial;
     result.global_ba_pending = true;
   } else if (options_.global_ba) {
-    const auto ba_start = std::chrono::steady_clock::now();
-    result.global_ba = global_bundle_adjust_map(map_, *rig_, inertial, options_.global_ba_options);
-    result.global_ba_ms = ms_since(ba_start);
-    stats_.global_ba_ms.push_back(result.global_ba_ms);
+    result.global_ba = global_ba(inertial);
+    result.global_ba_ms = stats_.global_ba_ms.back();
   }
   result.accepted = true;
   ++stats_.accepted;

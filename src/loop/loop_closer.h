@@ -138,6 +138,11 @@ class LoopCloser {
   const PlaceDatabase& database() const { return database_; }
 
  private:
+  // The direct-index level for a vocabulary of its depth (options.direct_index_levels_up, clamped).
+  int direct_index_levels_up_for(const Vocabulary& vocabulary) const;
+  // The map's global BA (write-back through guard when given), its time added to the stats.
+  MapGlobalBaReport global_ba(bool inertial, const WriteBackGuard& guard = WriteBackGuard());
+
   Map* map_;
   std::shared_ptr<const Vocabulary> vocabulary_;
   std::shared_ptr<const Rig> rig_;

@@ -2,18 +2,14 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include "common/error.h"
+#include "common/stopwatch.h"
 #include "loop/unified_descriptor.h"
 
 namespace geoflow {
 namespace {
-
-double ms_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
 
 bool same_place(const SE3& a, const SE3& b, const PlaceRecallOptions& o) {
   if ((a.translation() - b.translation()).norm() > o.max_distance_m) return false;
@@ -56,21 +52,21 @@ PlaceRecallResult measure_place_recall(std::vector<KeyFrame> keyframes, const st
       const auto images = keyframe_training_images(before);
       VocabularyAdaptation r;
       r.keyframes = q;
-      for (const auto& image : images) r.descriptors += image.size();
-      const auto t0 = std::chrono::steady_clock::now();
+      r.descriptors = descriptor_count(images);
+      const Stopwatch training;
       current = std::make_shared<Vocabulary>(variant == RecallVocabulary::kAdapted
                                                  ? train_adapted_vocabulary(images, vocabulary, o.adaptation)
                                                  : reweighted_vocabulary(vocabulary, images));
-      r.train_ms = ms_since(t0);
+      r.train_ms = training.elapsed_ms();
       r.levels = current->levels();
       r.words = current->num_words();
-      const auto t1 = std::chrono::steady_clock::now();
+      const Stopwatch reindexing;
       database.clear();
       for (std::size_t i = 0; i < added; ++i) {
         compute_keyframe_descriptors(*current, &keyframes[i], 0);
         database.add(keyframes[i]);
       }
-      r.reindex_ms = ms_since(t1);
+      r.reindex_ms = reindexing.elapsed_ms();
       result.retrainings.push_back(r);
     }
     const int64_t t_query = keyframes[q].t_ns;

@@ -1,10 +1,11 @@
 // Per-frame series of a run (stage times in milliseconds, tracked-feature counts) and their
-// robust summaries (median, 95th percentile), plus a steady-clock stopwatch.
+// robust summaries (median, 95th percentile); Stopwatch (common/stopwatch.h) comes with them.
 #pragma once
 
-#include <chrono>
 #include <cstddef>
 #include <vector>
+
+#include "common/stopwatch.h"
 
 namespace geoflow {
 
@@ -34,18 +35,5 @@ class Series {
 // The q-quantile (0 <= q <= 1) of `values` with linear interpolation between order statistics
 // (q = 0.5 is the median: the mean of the two middle values for an even count); 0 when empty.
 double quantile(std::vector<double> values, double q);
-
-// Wall-clock stopwatch on the steady clock.
-class Stopwatch {
- public:
-  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
-  double elapsed_ms() const {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
-  }
-  void restart() { start_ = std::chrono::steady_clock::now(); }
-
- private:
-  std::chrono::steady_clock::time_point start_;
-};
 
 }  // namespace geoflow
