@@ -95,37 +95,30 @@ LoopLink::LoopLink(std::unique_ptr<LoopCloser> closer, MappingLink* mapping, boo
 
 LoopLink::~LoopLink() { stop(); }
 
-void LoopLink::process(KeyFrameId id) {
+void LoopLink::step(const std::string& what, const std::function<void()>& fn) {
   try {
-    closer_->process_keyframe(id, mapping_->imu_initialized());
+    fn();
   } catch (const Error& e) {
-    spdlog::warn("loop: keyframe {} skipped: {}", id, e.what());
+    spdlog::warn("loop: {} skipped: {}", what, e.what());
   }
   std::lock_guard<std::mutex> lock(mutex_);
   stats_ = closer_->stats();
+  vocabulary_ = closer_->vocabulary();  // another one only after an adaptation swapped it
+}
+
+void LoopLink::process(KeyFrameId id) {
+  step("keyframe " + std::to_string(id), [&] { closer_->process_keyframe(id, mapping_->imu_initialized()); });
 }
 
 void LoopLink::run_pending_global_ba() {
   if (!closer_->global_ba_pending()) return;
-  try {
+  step("global BA", [&] {
     closer_->run_pending_global_ba([this](const std::function<void()>& write_back) { mapping_->run_exclusive(write_back); });
-  } catch (const Error& e) {
-    spdlog::warn("loop: global BA skipped: {}", e.what());
-  }
-  std::lock_guard<std::mutex> lock(mutex_);
-  stats_ = closer_->stats();
+  });
 }
 
 void LoopLink::adapt(bool force) {
-  bool swapped = false;
-  try {
-    swapped = closer_->adapt_vocabulary_if_due(force);
-  } catch (const Error& e) {
-    spdlog::warn("loop: vocabulary adaptation skipped: {}", e.what());
-  }
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (swapped) vocabulary_ = closer_->vocabulary();
-  stats_ = closer_->stats();
+  step("vocabulary adaptation", [&] { closer_->adapt_vocabulary_if_due(force); });
 }
 
 void LoopLink::adapt_now() {

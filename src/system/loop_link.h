@@ -4,8 +4,10 @@
 
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
 
 #include "camera/rig.h"
@@ -56,6 +58,9 @@ class LoopLink {
 
  private:
   LoopLink(std::unique_ptr<LoopCloser> closer, MappingLink* mapping, bool realtime);
+  // Runs a loop-closer step on the closer's thread; an Error skips it with a warning naming
+  // `what`. Either way the stats and vocabulary copies are refreshed from the closer.
+  void step(const std::string& what, const std::function<void()>& fn);
   void process(KeyFrameId id);
   void run_pending_global_ba();  // realtime: the deferred global BA of an accepted loop
   void adapt(bool force);
