@@ -69,17 +69,11 @@ void run_recall(const RecallArguments& args) {
     for (const KeyFrame& kf : keyframes) truth.push_back(kf.T_w_b);
   } else {
     const Trajectory gt = read_trajectory(args.ground_truth);
-    std::vector<int64_t> t;
-    std::vector<SE3> poses;
-    for (const StampedPose& p : gt) {
-      t.push_back(p.t_ns);
-      poses.push_back(p.T_w_b);
-    }
     std::vector<KeyFrame> kept;
     for (KeyFrame& kf : keyframes) {
       SE3 pose;
       // 20 ms: TUM's motion capture runs at 100 Hz, the simulator's truth at the frame times.
-      if (!interpolate_pose(t, poses, kf.t_ns, 20'000'000, &pose)) {
+      if (!interpolate_pose(gt, kf.t_ns, 20'000'000, &pose)) {
         ++dropped;
         continue;
       }

@@ -1,5 +1,6 @@
 #include "io/trajectory.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -193,6 +194,32 @@ void write_euroc_groundtruth(const std::string& path, const std::vector<GroundTr
     out << '\n';
   }
   write_file_atomically(path, out.str());  // the old file stays whole if this fails
+}
+
+bool interpolate_pose(const Trajectory& trajectory, int64_t t, int64_t max_gap_ns, SE3* pose) {
+  if (trajectory.empty() || pose == nullptr) return false;
+  const auto it = std::lower_bound(trajectory.begin(), trajectory.end(), t,
+                                   [](const StampedPose& p, int64_t time) { return p.t_ns < time; });
+  const std::size_t hi = static_cast<std::size_t>(it - trajectory.begin());
+  if (hi < trajectory.size() && trajectory[hi].t_ns == t) {
+    *pose = trajectory[hi].T_w_b;
+    return true;
+  }
+  const bool has_lo = hi > 0 && t - trajectory[hi - 1].t_ns <= max_gap_ns;
+  const bool has_hi = hi < trajectory.size() && trajectory[hi].t_ns - t <= max_gap_ns;
+  if (has_lo && has_hi) {
+    const double a = double(t - trajectory[hi - 1].t_ns) / double(trajectory[hi].t_ns - trajectory[hi - 1].t_ns);
+    const SE3& p0 = trajectory[hi - 1].T_w_b;
+    const SE3& p1 = trajectory[hi].T_w_b;
+    *pose = SE3(p0.quaternion().slerp(a, p1.quaternion()),
+                (1.0 - a) * p0.translation() + a * p1.translation());
+    return true;
+  }
+  if (has_lo || has_hi) {
+    *pose = has_lo ? trajectory[hi - 1].T_w_b : trajectory[hi].T_w_b;
+    return true;
+  }
+  return false;
 }
 
 }  // namespace geoflow

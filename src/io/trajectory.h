@@ -52,4 +52,9 @@ Trajectory read_trajectory(const std::string& path);
 // Poses only, dropping velocity and biases.
 Trajectory to_trajectory(const std::vector<GroundTruthState>& states);
 
+// The pose at t from a time-ordered trajectory (translation interpolated linearly, rotation by
+// slerp) when samples lie within max_gap_ns on both sides, or the one sample within max_gap_ns
+// of t; false otherwise.
+bool interpolate_pose(const Trajectory& trajectory, int64_t t, int64_t max_gap_ns, SE3* pose);
+
 }  // namespace geoflow

@@ -101,30 +101,4 @@ PlaceRecallResult measure_place_recall(std::vector<KeyFrame> keyframes, const st
   return result;
 }
 
-bool interpolate_pose(const std::vector<int64_t>& t_ns, const std::vector<SE3>& poses, int64_t t,
-                      int64_t max_gap_ns, SE3* pose) {
-  if (t_ns.empty() || t_ns.size() != poses.size() || pose == nullptr) return false;
-  const auto it = std::lower_bound(t_ns.begin(), t_ns.end(), t);
-  const std::size_t hi = static_cast<std::size_t>(it - t_ns.begin());
-  if (hi < t_ns.size() && t_ns[hi] == t) {
-    *pose = poses[hi];
-    return true;
-  }
-  const bool has_lo = hi > 0 && t - t_ns[hi - 1] <= max_gap_ns;
-  const bool has_hi = hi < t_ns.size() && t_ns[hi] - t <= max_gap_ns;
-  if (has_lo && has_hi) {
-    const double a = double(t - t_ns[hi - 1]) / double(t_ns[hi] - t_ns[hi - 1]);
-    const SE3& p0 = poses[hi - 1];
-    const SE3& p1 = poses[hi];
-    *pose = SE3(p0.quaternion().slerp(a, p1.quaternion()),
-                (1.0 - a) * p0.translation() + a * p1.translation());
-    return true;
-  }
-  if (has_lo || has_hi) {
-    *pose = has_lo ? poses[hi - 1] : poses[hi];
-    return true;
-  }
-  return false;
-}
-
 }  // namespace geoflow

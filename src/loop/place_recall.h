@@ -58,10 +58,4 @@ PlaceRecallResult measure_place_recall(std::vector<KeyFrame> keyframes, const st
                                        const Vocabulary& vocabulary, RecallVocabulary variant,
                                        const PlaceRecallOptions& options = PlaceRecallOptions());
 
-// Ground-truth pose at t_ns from a time-ordered trajectory (translation interpolated linearly,
-// rotation by slerp) when samples lie within max_gap_ns on both sides, or one within max_gap_ns
-// of t_ns; false otherwise.
-bool interpolate_pose(const std::vector<int64_t>& t_ns, const std::vector<SE3>& poses, int64_t t,
-                      int64_t max_gap_ns, SE3* pose);
-
 }  // namespace geoflow

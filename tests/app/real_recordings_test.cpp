@@ -3,10 +3,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cstdint>
 #include <filesystem>
-#include <iterator>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -57,15 +55,6 @@ void write_covered_copy(const fs::path& source, double from_s, double to_s, cons
   }
 }
 
-// The ground-truth pose nearest in time (TUM's motion capture runs at 100 Hz).
-geoflow::SE3 nearest_pose(const geoflow::Trajectory& truth, int64_t t_ns) {
-  const auto later = std::lower_bound(truth.begin(), truth.end(), t_ns,
-                                      [](const geoflow::StampedPose& p, int64_t t) { return p.t_ns < t; });
-  if (later == truth.begin()) return later->T_w_b;
-  if (later == truth.end()) return truth.back().T_w_b;
-  const auto earlier = std::prev(later);
-  return (t_ns - earlier->t_ns <= later->t_ns - t_ns) ? earlier->T_w_b : later->T_w_b;
-}
 
 class RealRecordingsTest : public ::testing::Test {
  protected:
@@ -127,7 +116,10 @@ TEST_F(RealRecordingsTest, TumFr1RpyKeepsOneMapAndAPoseForEveryFrame) {
   for (const nlohmann::json& loop : j["loop"]["closed"]) {
     const int64_t query = loop["query_t_ns"].get<int64_t>();
     const int64_t candidate = loop["candidate_t_ns"].get<int64_t>();
-    const double apart_m = (nearest_pose(truth, query).translation() - nearest_pose(truth, candidate).translation()).norm();
+    geoflow::SE3 at_query, at_candidate;  // TUM's motion capture runs at 100 Hz
+    ASSERT_TRUE(geoflow::interpolate_pose(truth, query, 20'000'000, &at_query));
+    ASSERT_TRUE(geoflow::interpolate_pose(truth, candidate, 20'000'000, &at_candidate));
+    const double apart_m = (at_query.translation() - at_candidate.translation()).norm();
     EXPECT_LT(apart_m, 0.25) << "loop " << query << " -> " << candidate << " is not a revisit";
   }
   EXPECT_LT(ate_se3(dataset + "/groundtruth.txt"), 0.035);  // 2.7 cm

@@ -238,5 +238,22 @@ TEST_F(TrajectoryFileTest, NegativeAndSmallTimestampsRoundTrip) {
   expect_same_poses(read_tum_trajectory(file), t);
 }
 
+TEST(Trajectory, InterpolatesAPoseBetweenSamples) {
+  const Trajectory poses = {{0, SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0))},
+                            {10, SE3(Eigen::Quaterniond(Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ())),
+                                     Eigen::Vector3d(1, 0, 0))},
+                            {20, SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1, 2, 0))}};
+  SE3 p;
+  ASSERT_TRUE(interpolate_pose(poses, 5, 10, &p));
+  EXPECT_NEAR(p.translation().x(), 0.5, 1e-12);
+  EXPECT_NEAR(Eigen::AngleAxisd(p.quaternion()).angle(), 0.5, 1e-9);
+  ASSERT_TRUE(interpolate_pose(poses, 20, 0, &p));
+  EXPECT_NEAR(p.translation().y(), 2.0, 1e-12);
+  ASSERT_TRUE(interpolate_pose(poses, 24, 5, &p));  // one sample near enough
+  EXPECT_NEAR(p.translation().y(), 2.0, 1e-12);
+  EXPECT_FALSE(interpolate_pose(poses, 40, 5, &p));
+  EXPECT_FALSE(interpolate_pose(poses, 5, 4, &p));
+}
+
 }  // namespace
 }  // namespace geoflow

@@ -1,6 +1,6 @@
 // Place-recognition recall on a synthetic revisit: 20 places 2 m apart seen once, then again
 // with noisy copies of their descriptors; known counts of queries and true matches, the
-// doubling retraining schedule, and pose interpolation.
+// doubling retraining schedule.
 #include "loop/place_recall.h"
 
 #include <gtest/gtest.h>
@@ -93,24 +93,6 @@ TEST(PlaceRecall, AngleBoundsTrueMatches) {
       measure_place_recall(r.keyframes, r.truth, photo_like_vocabulary(), RecallVocabulary::kFixed, o);
   EXPECT_EQ(res.with_true_match, 0u);
   EXPECT_EQ(res.top1_true, 0u);
-}
-
-TEST(PlaceRecall, InterpolatesGroundTruth) {
-  const std::vector<int64_t> t = {0, 10, 20};
-  const std::vector<SE3> poses = {SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0)),
-                                  SE3(Eigen::Quaterniond(Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ())),
-                                      Eigen::Vector3d(1, 0, 0)),
-                                  SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1, 2, 0))};
-  SE3 p;
-  ASSERT_TRUE(interpolate_pose(t, poses, 5, 10, &p));
-  EXPECT_NEAR(p.translation().x(), 0.5, 1e-12);
-  EXPECT_NEAR(Eigen::AngleAxisd(p.quaternion()).angle(), 0.5, 1e-9);
-  ASSERT_TRUE(interpolate_pose(t, poses, 20, 0, &p));
-  EXPECT_NEAR(p.translation().y(), 2.0, 1e-12);
-  ASSERT_TRUE(interpolate_pose(t, poses, 24, 5, &p));  // one sample near enough
-  EXPECT_NEAR(p.translation().y(), 2.0, 1e-12);
-  EXPECT_FALSE(interpolate_pose(t, poses, 40, 5, &p));
-  EXPECT_FALSE(interpolate_pose(t, poses, 5, 4, &p));
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include "features/orb/vocabulary_io.h"
 #include "io/config.h"
 #include "io/dataset_reader.h"
+#include "io/trajectory.h"
 #include "loop/adapted_vocabulary.h"
 #include "loop/place_recall.h"
 #include "system/corridor_vocabulary.h"
@@ -73,17 +74,11 @@ RoomRun run_room(bool adapt, bool blackout, std::unique_ptr<System>* finished = 
 // within 10 cm and 2 deg of the ground truth's (the room's fisheyes see the same walls from
 // 1-2 m apart, so a true loop need not be at the same spot).
 void expect_true_loops(const RoomRun& run) {
-  std::vector<int64_t> truth_t;
-  std::vector<SE3> truth_poses;
-  for (const StampedPose& p : run.truth) {
-    truth_t.push_back(p.t_ns);
-    truth_poses.push_back(p.T_w_b);
-  }
   ASSERT_EQ(run.stats.loop.closed.size(), run.stats.loop.accepted);
   for (const ClosedLoop& c : run.stats.loop.closed) {
     SE3 q, k;
-    ASSERT_TRUE(interpolate_pose(truth_t, truth_poses, c.query_t_ns, 20'000'000, &q));
-    ASSERT_TRUE(interpolate_pose(truth_t, truth_poses, c.candidate_t_ns, 20'000'000, &k));
+    ASSERT_TRUE(interpolate_pose(run.truth, c.query_t_ns, 20'000'000, &q));
+    ASSERT_TRUE(interpolate_pose(run.truth, c.candidate_t_ns, 20'000'000, &k));
     const SE3 error = (k.inverse() * q).inverse() * c.T_candidate_query;
     const double error_deg = Eigen::AngleAxisd(error.quaternion()).angle() * 180.0 / M_PI;
     std::printf("  loop %.2f m apart: relative pose error %.3f m %.2f deg\n", (q.translation() - k.translation()).norm(),
