@@ -26,15 +26,20 @@ using cli_test::shell_quoted;
 // `from_s` to `to_s` after the first RGB frame are black and zero: a lens covered for a while, so
 // the run must lose track, then find its own map again when the images come back.
 void write_covered_copy(const fs::path& source, double from_s, double to_s, const fs::path& copy) {
-  for (const char* list : {"rgb.txt", "depth.txt"}) {
-    fs::create_directories(copy / (std::string(list) == "rgb.txt" ? "rgb" : "depth"));
-    std::ifstream in(source / list);
-    std::ofstream(copy / list) << in.rdbuf();
-  }
+  struct Stream {
+    const char* list;
+    const char* folder;
+    cv::Mat covered;  // what a covered frame holds
+  };
+  const Stream streams[] = {{"rgb.txt", "rgb", cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(0))},
+                            {"depth.txt", "depth", cv::Mat(480, 640, CV_16UC1, cv::Scalar::all(0))}};
+  fs::create_directories(copy);
   fs::create_symlink(source / "groundtruth.txt", copy / "groundtruth.txt");
   double first = -1.0;
-  for (const char* list : {"rgb.txt", "depth.txt"}) {
-    std::ifstream in(source / list);
+  for (const Stream& stream : streams) {  // rgb.txt first: its first stamp is the origin
+    fs::create_directories(copy / stream.folder);
+    fs::copy_file(source / stream.list, copy / stream.list);
+    std::ifstream in(source / stream.list);
     std::string line;
     while (std::getline(in, line)) {
       if (line.empty() || line[0] == '#') continue;
@@ -42,19 +47,15 @@ void write_covered_copy(const fs::path& source, double from_s, double to_s, cons
       double t = 0.0;
       std::string file;
       fields >> t >> file;
-      if (first < 0.0) first = t;  // rgb.txt comes first
-      const bool covered = t - first >= from_s && t - first <= to_s;
-      if (!covered) {
-        fs::create_symlink(source / file, copy / file);
-      } else if (std::string(list) == "rgb.txt") {
-        cv::imwrite((copy / file).string(), cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(0)));
+      if (first < 0.0) first = t;
+      if (t - first >= from_s && t - first <= to_s) {
+        cv::imwrite((copy / file).string(), stream.covered);
       } else {
-        cv::imwrite((copy / file).string(), cv::Mat(480, 640, CV_16UC1, cv::Scalar::all(0)));
+        fs::create_symlink(source / file, copy / file);
       }
     }
   }
 }
-
 
 class RealRecordingsTest : public ::testing::Test {
  protected:
