@@ -141,7 +141,7 @@ MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_i
     }
     for (MapPointId pid : point_of) {
       const MapPoint* p = map->point(pid);
-      if (p != nullptr && !p->bad) map->update_point_statistics(pid);
+      if (p != nullptr && !p->bad) map->update_point_geometry(pid);
     }
   };
   if (guard) {

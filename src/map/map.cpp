@@ -99,6 +99,10 @@ const MapPoint* Map::point(MapPointId id) const {
 }
 
 void Map::add_observation(MapPointId pid, KeyFrameId kf_id, int camera, int keypoint) {
+  if (link_observation(pid, kf_id, camera, keypoint)) update_point_statistics(pid);
+}
+
+bool Map::link_observation(MapPointId pid, KeyFrameId kf_id, int camera, int keypoint) {
   MapPoint* p = point(pid);
   KeyFrame* kf = keyframe(kf_id);
   if (p == nullptr || p->bad) throw Error("Map::add_observation: unknown or bad " + point_name(pid));
@@ -114,7 +118,7 @@ void Map::add_observation(MapPointId pid, KeyFrameId kf_id, int camera, int keyp
                 kf_name(kf_id) + " has no keypoint " + std::to_string(keypoint));
   }
   const MapPointId old = cam.point_ids[static_cast<std::size_t>(keypoint)];
-  if (old == pid) return;
+  if (old == pid) return false;
   if (old != kNoMapPoint) erase_observation(old, kf_id, camera, keypoint);
   // One observation per keyframe camera: an older keypoint of this camera lets go of the point.
   for (std::size_t i = 0; i < p->observations.size(); ++i) {
@@ -128,7 +132,7 @@ void Map::add_observation(MapPointId pid, KeyFrameId kf_id, int camera, int keyp
   cam.point_ids[static_cast<std::size_t>(keypoint)] = pid;
   p->observations.push_back({kf_id, camera, keypoint});
   if (p->first_keyframe == kNoKeyFrame) p->first_keyframe = kf_id;
-  update_point_statistics(pid);
+  return true;
 }
 
 void Map::erase_observation(MapPointId pid, KeyFrameId kf_id, int camera, int keypoint) {
@@ -239,7 +243,8 @@ void Map::replace_point(MapPointId from, MapPointId into) {
       if (d.keyframe == o.keyframe && d.camera == o.camera) seen = true;
     }
     // A keyframe camera that already sees `into` keeps that keypoint; the other one is freed.
-    if (!seen) add_observation(into, o.keyframe, o.camera, o.keypoint);
+    // One statistics update below for all of them.
+    if (!seen) link_observation(into, o.keyframe, o.camera, o.keypoint);
   }
   dst->visible += visible;
   dst->found += found;
@@ -271,26 +276,33 @@ void Map::update_point_statistics(MapPointId pid) {
   }
   if (!rows.empty()) {
     const std::size_t n = rows.size();
-    std::vector<std::vector<double>> dist(n, std::vector<double>(n, 0.0));
+    std::vector<double> dist(n * n, 0.0);
     for (std::size_t i = 0; i < n; ++i) {
       for (std::size_t j = i + 1; j < n; ++j) {
-        dist[i][j] = dist[j][i] = descriptor_distance(kind, rows[i], rows[j]);
+        dist[i * n + j] = dist[j * n + i] = descriptor_distance(kind, rows[i], rows[j]);
       }
     }
     double best = std::numeric_limits<double>::infinity();
     std::size_t best_i = 0;
+    std::vector<double> d(n);
+    const std::size_t mid = (n - 1) / 2;
     for (std::size_t i = 0; i < n; ++i) {
-      std::vector<double> d = dist[i];
-      std::sort(d.begin(), d.end());
-      const double median = d[(n - 1) / 2];
-      if (median < best) {
-        best = median;
+      std::copy(dist.begin() + static_cast<std::ptrdiff_t>(i * n),
+                dist.begin() + static_cast<std::ptrdiff_t>((i + 1) * n), d.begin());
+      std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(mid), d.end());
+      if (d[mid] < best) {
+        best = d[mid];
         best_i = i;
       }
     }
     p->descriptor = rows[best_i].clone();
   }
+  update_point_geometry(pid);
+}
 
+void Map::update_point_geometry(MapPointId pid) {
+  MapPoint* p = point(pid);
+  if (p == nullptr || p->bad || p->observations.empty()) return;
   // Mean viewing direction and ORB-SLAM's scale-invariance distances from the reference view
   // (the creating keyframe when it still observes the point, else the first observation).
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();
@@ -330,7 +342,7 @@ void Map::apply_similarity(double s, const Eigen::Matrix3d& R, const Eigen::Vect
   }
   for (auto& [id, p] : points_) p->P_w = s * (R * p->P_w) + t;
   for (auto& [id, p] : points_) {
-    if (!p->bad) update_point_statistics(id);
+    if (!p->bad) update_point_geometry(id);
   }
 }
 

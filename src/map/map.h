@@ -69,6 +69,11 @@ class Map {
   // Recomputes a point's representative descriptor (the observation descriptor with the least
   // median distance to the others, ties to the earliest observation), normal and distance range.
   void update_point_statistics(MapPointId pid);
+  // Only the normal and distance range: for callers that moved points or keyframes but left
+  // every observation as it was (bundle adjustment, a similarity), whose descriptor therefore
+  // stands. The descriptor's median is quadratic in the observations and cost 11 % of a
+  // deterministic three-fisheye run when every BA recomputed it.
+  void update_point_geometry(MapPointId pid);
 
   // Applies p -> s R p + t to every keyframe and point (good or bad): poses become
   // (R R_w_b, s R p_w_b + t), velocities s R v_w. Used to make the map metric and
@@ -109,6 +114,9 @@ class Map {
   const std::map<MapPointId, std::unique_ptr<MapPoint>>& all_points() const { return points_; }
 
  private:
+  // add_observation without the statistics update (the caller makes it); false when the
+  // keypoint already observed the point.
+  bool link_observation(MapPointId pid, KeyFrameId kf, int camera, int keypoint);
   std::map<KeyFrameId, std::unique_ptr<KeyFrame>> keyframes_;
   std::map<MapPointId, std::unique_ptr<MapPoint>> points_;
   KeyFrameId next_keyframe_id_ = 0;

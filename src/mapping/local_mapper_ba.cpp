@@ -186,7 +186,7 @@ BaReport LocalMapper::run_ba(const std::vector<KeyFrameId>& window_ids, bool glo
   }
   for (const auto& [pid, index] : point_index) {
     const MapPoint* p = map_->point(pid);
-    if (p != nullptr && !p->bad) map_->update_point_statistics(pid);
+    if (p != nullptr && !p->bad) map_->update_point_geometry(pid);
   }
   if (removed_observations != nullptr) *removed_observations = removed;
   return report;

@@ -120,7 +120,7 @@ void LocalMapper::try_imu_initialization() {
       kf->T_parent_b = scale_relative_body_pose(kf->T_parent_b, event.scale, T_b_c0);
   }
   for (const auto& [pid, p] : map_->all_points()) p->P_w = event.scale * (event.R * p->P_w);
-  for (MapPointId pid : map_->point_ids()) map_->update_point_statistics(pid);
+  for (MapPointId pid : map_->point_ids()) map_->update_point_geometry(pid);
   {
     std::lock_guard<std::mutex> state(state_mutex_);
     imu_initialized_ = true;

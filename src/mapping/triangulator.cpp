@@ -239,7 +239,7 @@ bool Triangulator::refine_point(Map* map, MapPointId pid) const {
     if (!reprojects(*map->keyframe(o.keyframe), o.camera, o.keypoint, r.point_w)) return false;
   }
   p->P_w = r.point_w;
-  map->update_point_statistics(pid);
+  map->update_point_geometry(pid);
   return true;
 }
 

@@ -399,6 +399,39 @@ TEST(MapTest, NormalAndDistanceRangeFollowTheViews) {
   EXPECT_NEAR(q.min_distance, d * 1.2 * 1.2 / std::pow(1.2, 7), 1e-5);
 }
 
+// After bundle adjustment moves a point, the geometry-only update follows it (normal, distance
+// range) and leaves the descriptor, which only the observations decide.
+TEST(MapTest, GeometryUpdateFollowsAMovedPointAndKeepsTheDescriptor) {
+  Map map;
+  auto rig = std::make_shared<Rig>();
+  rig->add_camera({"cam0", make_camera_model("pinhole-radtan", 640, 480, {400, 400, 320, 240}, {}),
+                   SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 1))});
+  map.set_rig(rig);
+  auto kf0 = make_keyframe(0, 1, 3, 1);
+  kf0->T_w_b = SE3();
+  auto kf1 = make_keyframe(100, 1, 3, 2);
+  kf1->T_w_b = SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(2, 0, 0));
+  const KeyFrameId a = map.add_keyframe(std::move(kf0));
+  const KeyFrameId b = map.add_keyframe(std::move(kf1));
+  const MapPointId p = add_point_at(&map, Eigen::Vector3d(1, 0, 5));
+  map.add_observation(p, a, 0, 0);
+  map.add_observation(p, b, 0, 0);
+  const cv::Mat descriptor = map.point(p)->descriptor.clone();
+  // Moved right above camera a's centre (0, 0, 1), 6 m away from it.
+  map.point(p)->P_w = Eigen::Vector3d(0, 0, 7);
+  map.update_point_geometry(p);
+  const MapPoint& q = *map.point(p);
+  const Eigen::Vector3d from_b = (Eigen::Vector3d(0, 0, 7) - Eigen::Vector3d(2, 0, 1)).normalized();
+  EXPECT_LT((q.normal_w - (Eigen::Vector3d::UnitZ() + from_b).normalized()).norm(), 1e-12);
+  EXPECT_NEAR(q.max_distance, 6.0, 1e-6);  // octave 0 of the creating keyframe a
+  EXPECT_EQ(cv::norm(q.descriptor, descriptor, cv::NORM_HAMMING), 0.0);
+  // The full update gives the same geometry.
+  const Eigen::Vector3d normal = q.normal_w;
+  map.update_point_statistics(p);
+  EXPECT_LT((map.point(p)->normal_w - normal).norm(), 1e-15);
+  EXPECT_NEAR(map.point(p)->max_distance, 6.0, 1e-6);
+}
+
 TEST(MapTest, SimilarityMovesPosesPointsAndVelocities) {
   Map map;
   auto kf = make_keyframe(0, 1, 2, 1);
