@@ -376,18 +376,29 @@ TEST(MapTest, RepresentativeDescriptorHasLeastMedianHammingDistance) {
   EXPECT_EQ(cv::norm(map.point(p)->descriptor, descs[static_cast<std::size_t>(best)], cv::NORM_HAMMING), 0.0);
 }
 
-TEST(MapTest, NormalAndDistanceRangeFollowTheViews) {
+// Two keyframes of a one-pinhole rig whose camera sits 1 m above the body: camera centres
+// (0, 0, 1) at keyframe a and (2, 0, 1) at keyframe b.
+struct TwoViewMap {
   Map map;
-  auto rig = std::make_shared<Rig>();
-  rig->add_camera({"cam0", make_camera_model("pinhole-radtan", 640, 480, {400, 400, 320, 240}, {}),
-                   SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 1))});
-  map.set_rig(rig);
-  auto kf0 = make_keyframe(0, 1, 3, 1);
-  kf0->T_w_b = SE3();
-  auto kf1 = make_keyframe(100, 1, 3, 2);
-  kf1->T_w_b = SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(2, 0, 0));
-  const KeyFrameId a = map.add_keyframe(std::move(kf0));
-  const KeyFrameId b = map.add_keyframe(std::move(kf1));
+  KeyFrameId a = kNoKeyFrame, b = kNoKeyFrame;
+  TwoViewMap() {
+    auto rig = std::make_shared<Rig>();
+    rig->add_camera({"cam0", make_camera_model("pinhole-radtan", 640, 480, {400, 400, 320, 240}, {}),
+                     SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 1))});
+    map.set_rig(rig);
+    auto kf0 = make_keyframe(0, 1, 3, 1);
+    kf0->T_w_b = SE3();
+    auto kf1 = make_keyframe(100, 1, 3, 2);
+    kf1->T_w_b = SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(2, 0, 0));
+    a = map.add_keyframe(std::move(kf0));
+    b = map.add_keyframe(std::move(kf1));
+  }
+};
+
+TEST(MapTest, NormalAndDistanceRangeFollowTheViews) {
+  TwoViewMap views;
+  Map& map = views.map;
+  const KeyFrameId a = views.a, b = views.b;
   const MapPointId p = add_point_at(&map, Eigen::Vector3d(1, 0, 5));
   map.add_observation(p, a, 0, 2);  // octave 2
   map.add_observation(p, b, 0, 0);
@@ -402,17 +413,9 @@ TEST(MapTest, NormalAndDistanceRangeFollowTheViews) {
 // After bundle adjustment moves a point, the geometry-only update follows it (normal, distance
 // range) and leaves the descriptor, which only the observations decide.
 TEST(MapTest, GeometryUpdateFollowsAMovedPointAndKeepsTheDescriptor) {
-  Map map;
-  auto rig = std::make_shared<Rig>();
-  rig->add_camera({"cam0", make_camera_model("pinhole-radtan", 640, 480, {400, 400, 320, 240}, {}),
-                   SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 1))});
-  map.set_rig(rig);
-  auto kf0 = make_keyframe(0, 1, 3, 1);
-  kf0->T_w_b = SE3();
-  auto kf1 = make_keyframe(100, 1, 3, 2);
-  kf1->T_w_b = SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(2, 0, 0));
-  const KeyFrameId a = map.add_keyframe(std::move(kf0));
-  const KeyFrameId b = map.add_keyframe(std::move(kf1));
+  TwoViewMap views;
+  Map& map = views.map;
+  const KeyFrameId a = views.a, b = views.b;
   const MapPointId p = add_point_at(&map, Eigen::Vector3d(1, 0, 5));
   map.add_observation(p, a, 0, 0);
   map.add_observation(p, b, 0, 0);
