@@ -118,6 +118,8 @@ void visit_config(SystemConfig& c, ConfigVisitor& v) {
   v.field("min_tracked_per_camera", c.tracking.min_tracked_per_camera, at_least(0), "below this a camera is lost");
   v.field("min_tracked_total", c.tracking.min_tracked_total, at_least(1), "below this tracking is lost");
   v.field("max_tracks_per_camera", c.tracking.max_tracks_per_camera, closed(10, 5000), "flow tracks kept per camera");
+  v.field("reattach_below_ratio", c.tracking.reattach_below_ratio, closed(0.0, 1.0),
+          "re-attach the local map when fewer tracks than this share of max_tracks_per_camera have a map point");
 
   v.section("mapping", "keyframes and local bundle adjustment");
   v.field("keyframe_parallax_px", c.mapping.keyframe_parallax_px, above(0.0), "mean parallax that makes a new keyframe");

@@ -76,6 +76,9 @@ struct TrackingConfig {
   int min_tracked_per_camera = 15;     // below this a camera is considered lost
   int min_tracked_total = 30;          // below this (all cameras) tracking is lost
   int max_tracks_per_camera = 180;     // flow tracks kept per camera (new ones detected below 70 %)
+  // Detection and re-attachment of the local map also when fewer than this share of
+  // max_tracks_per_camera of a camera's tracks carry a map point (0: the track count alone).
+  double reattach_below_ratio = 0.25;
 };
 
 struct MappingConfig {

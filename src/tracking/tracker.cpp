@@ -204,9 +204,14 @@ TrackingResult Tracker::process(const MultiFrame& input) {
   t0 = StageTimer();
   const int detect_below =
       static_cast<int>(std::ceil(options_.detect_below_ratio * options_.max_tracks_per_camera));
+  const int reattach_below =
+      static_cast<int>(std::ceil(options_.reattach_below_ratio * options_.max_tracks_per_camera));
   std::vector<uint8_t> detect(nc, 0);
   for (std::size_t k = 0; k < nc; ++k) {
-    detect[k] = first || lost || static_cast<int>(work[k].size()) < detect_below ? 1 : 0;
+    const int linked = static_cast<int>(
+        std::count_if(work[k].point_ids.begin(), work[k].point_ids.end(), [](MapPointId p) { return p != kNoMapPoint; }));
+    const bool starved = mapped && linked < reattach_below;
+    detect[k] = first || lost || starved || static_cast<int>(work[k].size()) < detect_below ? 1 : 0;
     result.cameras[k].ran_detection = detect[k] != 0;
   }
   for_each_camera([&](std::size_t k) {

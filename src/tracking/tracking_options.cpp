@@ -38,6 +38,8 @@ void validate_tracking_options(const TrackingOptions& o) {
   require(o.max_tracks_per_camera >= 1, "max_tracks_per_camera", "must be >= 1");
   require(o.detect_below_ratio > 0.0 && o.detect_below_ratio <= 1.0, "detect_below_ratio",
           "must be in (0, 1]");
+  require(o.reattach_below_ratio >= 0.0 && o.reattach_below_ratio <= 1.0, "reattach_below_ratio",
+          "must be in [0, 1]");
   require(std::isfinite(o.min_track_distance_px) && o.min_track_distance_px >= 0.0,
           "min_track_distance_px", "must be >= 0");
   require(o.border_px >= 0, "border_px", "must be >= 0");

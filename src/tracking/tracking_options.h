@@ -52,6 +52,9 @@ struct TrackingOptions {
   // detect_below_ratio * max_tracks_per_camera tracks survive, up to max_tracks_per_camera.
   int max_tracks_per_camera = 180;
   double detect_below_ratio = 0.7;
+  // ... and, so that the local map's points are re-attached, when fewer than this share of
+  // max_tracks_per_camera of a camera's tracks carry a map point (0: tracks alone decide).
+  double reattach_below_ratio = 0.25;
   double min_track_distance_px = 15.0;  // mask radius around tracks, and spacing of new ones
   int border_px = 8;                    // keep-out margin from the image edge / fisheye circle
 

@@ -94,10 +94,12 @@ TEST_F(RealRecordingsTest, KittiPieceIsTrackedWithoutLossAtItsStereoScale) {
   EXPECT_EQ(j["tracking_losses"], 0);
   EXPECT_EQ(j["maps"], 1);
   EXPECT_EQ(j["frames_with_pose"], 51);
-  // 1.12 m over 52 m with the sub-pixel stereo matches, 1.42 m before them; most of it is scale
-  // (7-DoF 0.31 m, scale 0.93): this piece's stereo calibration and ground truth disagree by 4-6 %
-  // (docs/results.md), so a perfect stereo system would score ~0.6 m 6-DoF here.
-  EXPECT_LT(j["ate_se3_rmse_m"].get<double>(), 1.25);
+  // 1.39 m over 52 m (1.12 m before tracks short of map points re-attached the local map, whose
+  // far points pull the scale to 0.91 from 0.93 while the shape improved: 7-DoF 0.28 from
+  // 0.31 m; realtime runs score 1.28-1.49 m either way); most of it is scale: this piece's stereo
+  // calibration and ground truth disagree by 4-6 % (docs/results.md), so a perfect stereo system
+  // would score ~0.6 m 6-DoF here.
+  EXPECT_LT(j["ate_se3_rmse_m"].get<double>(), 1.5);
   EXPECT_LT(j["ate_sim3_rmse_m"].get<double>(), 0.35);
 }
 

@@ -46,6 +46,7 @@ struct RunSetup {
   // Called with each frame's result before after_frame.
   std::function<void(std::size_t, const TrackingResult&, const Map&)> on_result;
   bool anchor_alignment = true;
+  double reattach_below_ratio = TrackingOptions().reattach_below_ratio;
   SE3 world_correction;  // truth poses are compared as world_correction * T_w_b from correct_from
                          // on
   std::size_t correct_from = 1u << 30;
@@ -61,6 +62,7 @@ TrackerRun run_tracker(const RunSetup& s) {
   options.use_imu = s.use_imu;
   options.threads = s.threads;
   options.anchor_alignment = s.anchor_alignment;
+  options.reattach_below_ratio = s.reattach_below_ratio;
   GroundTruthInitializer init(scene, s.init_at, s.imu_initialized, s.velocity_error);
   init.link_every = s.link_every;
   init.corrupt_every = s.corrupt_every;
@@ -450,6 +452,29 @@ TEST(Tracker, TracksAdoptPointsTheMapperTriangulatesLater) {
     EXPECT_GT(after, 0.9 * run.results[2].cameras[k].tracks) << k;
   }
   EXPECT_LT(run.position_error.back(), 0.01);
+}
+
+// Tracks that carry few map points (the initializer links one keypoint in eight: about 20 of
+// 180 tracks per camera, below 25 % of them) make the tracker detect, and re-attach the local map
+// to the detections, although the flow keeps enough tracks; with the rule off it does not detect.
+// (Detections come only from the gaps between tracks, so points under 2D tracks stay unlinked.)
+TEST(Tracker, TracksShortOfMapPointsReattachTheLocalMap) {
+  RunSetup s;
+  s.start = s.init_at = moving();
+  s.frames = 3;
+  s.link_every = 8;
+  const TrackerRun on = run_tracker(s);
+  s.reattach_below_ratio = 0.0;
+  const TrackerRun off = run_tracker(s);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const CameraTrackingStats& a = on.results[1].cameras[k];
+    const CameraTrackingStats& b = off.results[1].cameras[k];
+    EXPECT_GT(b.flowed, 0.7 * 180) << k;  // the flow alone would not detect
+    EXPECT_LT(b.map_points, 0.25 * 180) << k;
+    EXPECT_FALSE(b.ran_detection) << k;
+    EXPECT_TRUE(a.ran_detection) << k;
+  }
+  EXPECT_LT(on.position_error.back(), 0.01);
 }
 
 TEST(Tracker, SwitchesToTheImuWhenTheMapperInitialisesIt) {
