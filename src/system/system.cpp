@@ -83,8 +83,6 @@ System::System(const SystemSensors& sensors, const SystemConfig& config, const S
 
   TrackingOptions tracking = tracking_options_from_config(config);
   tracking.use_imu = s.setup.use_imu;
-  tracking.max_tracks_per_camera = config.tracking.max_tracks_per_camera;
-  tracking.reattach_below_ratio = config.tracking.reattach_below_ratio;
   if (s.deterministic) tracking.threads = 1;  // one thread: nothing depends on scheduling
   s.tracker = std::make_unique<Tracker>(*s.rig, *s.frontend, tracking, s.noise, s.map(), s.mapping->initializer());
   s.load_place_vocabulary();

@@ -103,6 +103,7 @@ TrackingOptions tracking_options_from_config(const SystemConfig& config) {
   o.min_tracked_per_camera = t.min_tracked_per_camera;
   o.min_tracked_total = t.min_tracked_total;
   o.max_tracks_per_camera = t.max_tracks_per_camera;
+  o.reattach_below_ratio = t.reattach_below_ratio;
   o.local_map_keyframes = config.mapping.local_window_size;
   o.keyframe.parallax_px = config.mapping.keyframe_parallax_px;
   o.keyframe.max_interval_s = config.mapping.keyframe_max_interval_s;

@@ -48,6 +48,7 @@ TEST(TrackingOptions, TakenFromTheSystemConfiguration) {
   c.tracking.search_radius_px = 9.0;
   c.tracking.min_tracked_total = 42;
   c.tracking.max_tracks_per_camera = 250;
+  c.tracking.reattach_below_ratio = 0.4;
   c.mapping.keyframe_parallax_px = 17.0;
   c.mapping.keyframe_max_interval_s = 0.25;
   c.mapping.local_window_size = 7;
@@ -63,6 +64,7 @@ TEST(TrackingOptions, TakenFromTheSystemConfiguration) {
   EXPECT_EQ(o.search_radius_px, 9.0);
   EXPECT_EQ(o.min_tracked_total, 42);
   EXPECT_EQ(o.max_tracks_per_camera, 250);
+  EXPECT_EQ(o.reattach_below_ratio, 0.4);
   EXPECT_EQ(o.keyframe.parallax_px, 17.0);
   EXPECT_EQ(o.keyframe.max_interval_s, 0.25);
   EXPECT_EQ(o.local_map_keyframes, 7);
