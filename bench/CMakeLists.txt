@@ -13,6 +13,7 @@ foreach(_src IN LISTS _benches)
 endforeach()
 if(TARGET orb_bench)
   target_link_libraries(orb_bench PRIVATE geoflow_features)
+  target_compile_definitions(orb_bench PRIVATE GEOFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 if(TARGET backend_bench)
   # The scenario helper lives with the back-end tests (tests/backend/ba_scenario.h).

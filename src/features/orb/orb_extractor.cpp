@@ -7,6 +7,7 @@
 #include <string>
 
 #include "common/error.h"
+#include "features/orb/fast_corners.h"
 #include "features/orb/quadtree_distribution.h"
 
 namespace geoflow {
@@ -15,7 +16,6 @@ namespace {
 // Reflected border around every level (ORB-SLAM's EDGE_THRESHOLD), so the rotated BRIEF pairs of
 // keypoints near the detection border read image-like pixels rather than a hard edge.
 constexpr int kPad = 19;
-constexpr int kFastBorder = 3;  // FAST's circle radius: it never reports corners closer
 
 struct PyramidLevel {
   cv::Mat padded;                           // level image with kPad reflected pixels on every side
@@ -72,20 +72,16 @@ std::vector<DistributionCandidate> detect_corners(const cv::Mat& image, const Or
   std::vector<bool> cell_has_corner(static_cast<std::size_t>(cols * rows), false);
   // FAST on `region` (level pixels, grown by FAST's border) at `threshold`; keeps the corners
   // inside `region` and the mask, and marks their cells.
+  std::vector<FastCorner> fast;
+  FastWorkspace workspace;
   auto detect = [&](const cv::Rect& region, int threshold) {
-    std::vector<cv::KeyPoint> fast;
-    const cv::Rect roi(region.x - kFastBorder, region.y - kFastBorder,
-                       region.width + 2 * kFastBorder, region.height + 2 * kFastBorder);
-    cv::FAST(image(roi), fast, threshold, true);
-    for (const cv::KeyPoint& kp : fast) {
-      const int xi = static_cast<int>(kp.pt.x) + roi.x, yi = static_cast<int>(kp.pt.y) + roi.y;
-      if (!region.contains(cv::Point(xi, yi))) continue;
-      const float x = static_cast<float>(xi), y = static_cast<float>(yi);
+    detect_fast_corners(image, region, threshold, &fast, &workspace);
+    for (const FastCorner& corner : fast) {
+      const float x = static_cast<float>(corner.x), y = static_cast<float>(corner.y);
       if (!inside_mask(x, y)) continue;
-      cell_has_corner[static_cast<std::size_t>(row_of[static_cast<std::size_t>(yi - kEdge)] * cols +
-                                               col_of[static_cast<std::size_t>(xi - kEdge)])] =
-          true;
-      chosen.push_back({x, y, kp.response});
+      cell_has_corner[static_cast<std::size_t>(row_of[static_cast<std::size_t>(corner.y - kEdge)] * cols +
+                                               col_of[static_cast<std::size_t>(corner.x - kEdge)])] = true;
+      chosen.push_back({x, y, corner.response});
     }
   };
   detect(cv::Rect(kEdge, kEdge, rw, rh), options.fast_threshold);
@@ -176,16 +172,18 @@ void OrbExtractor::extract(const cv::Mat& gray, const cv::Mat& mask,
                         static_cast<int>(std::lround(full_h / s)));
     if (size.width <= 2 * kEdge || size.height <= 2 * kEdge) break;
     PyramidLevel level;
-    cv::Mat resized;
-    if (l == 0) {
-      resized = gray;
-    } else {
-      cv::resize(pyramid.back().image, resized, size, 0.0, 0.0, cv::INTER_LINEAR);
-    }
-    // ISOLATED: a caller's ROI must not leak the pixels around it into the border.
-    cv::copyMakeBorder(resized, level.padded, kPad, kPad, kPad, kPad,
-                       cv::BORDER_REFLECT_101 | cv::BORDER_ISOLATED);
+    // The level is written into the middle of its padded image and the border filled around it
+    // in place (copyMakeBorder skips the copy of rows that already are where they belong).
+    level.padded.create(size.height + 2 * kPad, size.width + 2 * kPad, CV_8UC1);
     level.image = level.padded(cv::Rect(kPad, kPad, size.width, size.height));
+    if (l == 0) {
+      gray.copyTo(level.image);
+    } else {
+      cv::resize(pyramid.back().image, level.image, size, 0.0, 0.0, cv::INTER_LINEAR);
+    }
+    // ISOLATED: the level is a view of padded; its surroundings there are not image pixels.
+    cv::copyMakeBorder(level.image, level.padded, kPad, kPad, kPad, kPad,
+                       cv::BORDER_REFLECT_101 | cv::BORDER_ISOLATED);
     // cv::resize maps pixel centres: full = (level + 0.5) * full_size / level_size - 0.5,
     // and chaining such maps multiplies the ratios.
     level.to_full_x = static_cast<double>(full_w) / size.width;
