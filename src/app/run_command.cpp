@@ -20,6 +20,7 @@
 #include "eval/evaluation.h"
 #include "io/config.h"
 #include "io/dataset_reader.h"
+#include "io/prefetching_reader.h"
 #include "io/trajectory.h"
 #include "map/map_io.h"
 #include "system/progress_reporter.h"
@@ -28,6 +29,10 @@
 
 namespace geoflow::app {
 namespace {
+
+// Frames decoded ahead of the tracker: enough to cover a keyframe's wait for local BA, few
+// enough for memory (a three-camera full-resolution frame is ~4 MB).
+constexpr std::size_t kPrefetchFrames = 4;
 
 struct RunArguments {
   std::string dataset;
@@ -42,6 +47,7 @@ struct RunArguments {
   int relocalization_patience = SessionOptions().relocalization_patience_frames;
   bool deterministic = false;
   bool pace = false;
+  int pace_queue = 3;  // frames a live driver holds for a busy consumer
   bool no_imu = false;
   long long max_frames = 0;
   bool quiet = false;
@@ -76,6 +82,8 @@ void run_pipeline(const RunArguments& args) {
         }
       });
   const SystemConfig& config = setup.config;
+  // Images are decoded a few frames ahead on a thread of their own (same frames, same order).
+  setup.reader = std::make_unique<PrefetchingReader>(std::move(setup.reader), kPrefetchFrames);
   DatasetReader* reader = setup.reader.get();
   const SystemSensors& sensors = setup.sensors;
   const std::vector<std::string>& notes = setup.notes;
@@ -123,9 +131,10 @@ void run_pipeline(const RunArguments& args) {
   MultiFrame frame;
   std::size_t done = 0;
   // --pace: each frame is handed over no earlier than its timestamp after the first frame, as a
-  // live rig would deliver it. A live rig does not wait for the tracker either: a frame whose
-  // successor is already due (one frame period late) is dropped, its IMU samples carried on to
-  // the next frame, and the stats count it (frames_dropped).
+  // live rig would deliver it. A live rig does not wait for the tracker either: its driver
+  // holds --pace-queue frames, so a frame is dropped when the one that many frames after it is
+  // already due; its IMU samples are carried on to the next frame, and the stats count it
+  // (frames_dropped).
   const auto wall_start = std::chrono::steady_clock::now();
   std::optional<int64_t> first_t_ns, last_t_ns;
   std::size_t dropped = 0;
@@ -140,7 +149,8 @@ void run_pipeline(const RunArguments& args) {
         frame.imu.insert(frame.imu.begin(), carried_imu.begin(), carried_imu.end());
         carried_imu.clear();
       }
-      if (period_ns > 0 && done + 1 < total && std::chrono::steady_clock::now() >= due + std::chrono::nanoseconds(period_ns)) {
+      if (period_ns > 0 && done + 1 < total &&
+          std::chrono::steady_clock::now() >= due + std::chrono::nanoseconds(period_ns * args.pace_queue)) {
         carried_imu = std::move(frame.imu);
         frame.imu.clear();
         ++dropped;
@@ -190,8 +200,8 @@ void run_pipeline(const RunArguments& args) {
 
   std::printf("%s", format_summary(stats).c_str());
   if (dropped > 0) {
-    std::printf("paced: %zu of %zu frames dropped (the tracker was still busy when the next one was due)\n", dropped,
-                done);
+    std::printf("paced: %zu of %zu frames dropped (the tracker was still busy when %d more were due)\n", dropped,
+                done, args.pace_queue);
   }
   // Against the dataset's ground truth (body poses) when there is one.
   if (reader->has_ground_truth() && config.output.trajectory_frame == "body" && trajectory.size() >= 3) {
@@ -279,6 +289,11 @@ void add_run_command(CLI::App& app) {
                 "run every stage in turn on this thread: bit-identical results run after run");
   cmd->add_flag("--pace", args->pace,
                 "realtime mode: hand frames over at the sensor's rate (their timestamps), as a live rig would");
+  cmd->add_option("--pace-queue", args->pace_queue,
+                  "--pace: frames the live source holds while the tracker is busy; a frame is dropped when this "
+                  "many after it are due")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
   cmd->add_flag("--no-imu", args->no_imu, "visual-only even when the dataset has an IMU");
   cmd->add_option("--max-frames", args->max_frames, "stop after this many multi-frames (0 = all)")
       ->capture_default_str()

@@ -69,6 +69,8 @@ void visit_config(SystemConfig& c, ConfigVisitor& v) {
   v.field("threads", c.run.threads, closed(0, 256), "worker threads; 0 = hardware concurrency");
   v.field("mapping_backlog", c.run.mapping_backlog, closed(0, 1000),
           "realtime: keyframes local mapping may have pending before the tracker waits; 0 = never wait (live)");
+  v.field("wait_for_local_ba", c.run.wait_for_local_ba,
+          "realtime: the tracker waits until local mapping is done with each keyframe it makes (the map deterministic mode tracks on)");
 
   v.section("dataset", "input recording");
   v.field("format", c.dataset.format, {"euroc", "tum", "kitti"},

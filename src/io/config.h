@@ -23,6 +23,13 @@ struct RunConfig {
   // waiting (1) bought no accuracy on room-rig3-fisheye, 20 s and 60 s, at load 1-4, and cost
   // 11-25 % of wall time (docs/run.md).
   int mapping_backlog = 0;
+  // Realtime: after handing local mapping a keyframe the tracker waits until local mapping is
+  // done with it (triangulation, IMU initialisation, local BA, culling), so the frames after a
+  // keyframe are tracked on the map deterministic mode would give them. Without the wait the tracker runs a
+  // keyframe ahead on a map that is still being adjusted: room-rig3-fisheye, 20 s, no loops,
+  // ATE 2.6-4.4 cm (the IMU refinement's scale off by 1-3 %) against 0.55 cm with it and 0.29 cm
+  // deterministic (docs/results.md).
+  bool wait_for_local_ba = true;
 };
 
 struct DatasetConfig {

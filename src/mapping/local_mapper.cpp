@@ -98,6 +98,7 @@ void LocalMapper::process_keyframe(KeyFrameId id) {
     std::lock_guard<std::mutex> lock(state_mutex_);
     if (thread_.joinable() && !stopping_) {
       queue_.push_back(id);
+      if (queued_up_to_ == kNoKeyFrame || id > queued_up_to_) queued_up_to_ = id;
       queued = true;
     }
   }
@@ -124,6 +125,7 @@ void LocalMapper::worker() {
       worker_error_ = std::current_exception();
       lock.unlock();
     }
+    mark_mapped(id);  // also when process() returned early or failed: nobody waits forever
     lock.lock();
     busy_ = false;
     idle_cv_.notify_all();
@@ -145,6 +147,26 @@ double LocalMapper::wait_until_pending_below(std::size_t limit) {
   {
     std::unique_lock<std::mutex> lock(state_mutex_);
     idle_cv_.wait(lock, [this, limit] { return queue_.size() + (busy_ ? 1 : 0) < limit || !thread_.joinable(); });
+  }
+  rethrow_worker_error();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+void LocalMapper::mark_mapped(KeyFrameId id) {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  if (mapped_up_to_ == kNoKeyFrame || id > mapped_up_to_) mapped_up_to_ = id;
+  idle_cv_.notify_all();
+}
+
+double LocalMapper::wait_until_mapped(KeyFrameId id) {
+  const auto start = std::chrono::steady_clock::now();
+  {
+    std::unique_lock<std::mutex> lock(state_mutex_);
+    idle_cv_.wait(lock, [this, id] {
+      const bool never_queued = queued_up_to_ == kNoKeyFrame || id > queued_up_to_;
+      return never_queued || (mapped_up_to_ != kNoKeyFrame && mapped_up_to_ >= id) || worker_error_ ||
+             !thread_.joinable();
+    });
   }
   rethrow_worker_error();
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

@@ -163,6 +163,11 @@ class LocalMapper {
   // when deterministic or after stop()): a recording can wait for its mapper, so the tracker
   // never runs ahead on a map whose keyframes are not mapped yet. Returns the milliseconds waited.
   double wait_until_pending_below(std::size_t limit);
+  // Blocks until keyframe `id` has been through local BA (or was dropped from the queue, or
+  // its processing failed; no-op when deterministic, after stop() and for an id never queued),
+  // so the tracker goes on
+  // from the state deterministic mode would give it. Returns the milliseconds waited.
+  double wait_until_mapped(KeyFrameId id);
   // Stops the thread after the queue is done; later keyframes are processed inline.
   void stop();
   std::size_t queue_size() const;
@@ -194,6 +199,7 @@ class LocalMapper {
   BaReport run_ba(const std::vector<KeyFrameId>& window, bool global, int iterations,
                   int* removed_observations, double* solve_ms);
   void rethrow_worker_error();
+  void mark_mapped(KeyFrameId id);
 
   Map* map_;
   std::shared_ptr<const Rig> rig_;
@@ -216,6 +222,9 @@ class LocalMapper {
   std::unordered_map<KeyFrameId, std::vector<cv::Mat>> pending_images_;
   bool busy_ = false;
   bool stopping_ = false;
+  // The newest keyframe whose processing is over (processing is in id order).
+  KeyFrameId mapped_up_to_ = kNoKeyFrame;
+  KeyFrameId queued_up_to_ = kNoKeyFrame;  // the newest keyframe queued for the thread
   std::thread thread_;
   LocalMappingStats stats_;
   bool imu_initialized_ = false;

@@ -80,8 +80,8 @@ class MappingLink {
   // Per processed keyframe (realtime: sampled when the system polls), milliseconds.
   const std::vector<double>& mapping_times_ms() const { return mapping_ms_; }
   const std::vector<double>& local_ba_times_ms() const { return local_ba_ms_; }
-  // Realtime: per inserted keyframe, how long the tracker waited for local mapping first
-  // (run.mapping_backlog).
+  // Realtime: per inserted keyframe, how long the tracker waited for local mapping, before
+  // (run.mapping_backlog) and after (run.wait_for_local_ba) handing it over.
   const std::vector<double>& backlog_waits_ms() const { return backlog_wait_ms_; }
   std::size_t keyframes_processed() const;
 

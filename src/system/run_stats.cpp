@@ -41,6 +41,9 @@ nlohmann::json to_json(const RunStats& stats) {
   for (const std::string& name : stage_names()) stages[name] = timing_json(stage_summary(stats, name));
   j["stages"] = stages;
   j["ms_per_frame"] = timing_json(stage_summary(stats, "frame"));
+  nlohmann::json per_minute = nlohmann::json::array();
+  for (const Series& minute : stats.tracking_cpu_per_minute) per_minute.push_back(timing_json(minute.summary()));
+  j["tracking_cpu_per_minute"] = per_minute;
   nlohmann::json features = nlohmann::json::array();
   nlohmann::json points = nlohmann::json::array();
   for (std::size_t k = 0; k < stats.camera_names.size(); ++k) {

@@ -74,6 +74,9 @@ struct RunStats {
   // keyframe_wait, realtime only, one value per keyframe: how long the tracker waited for local
   // mapping before handing it over (run.mapping_backlog).
   std::map<std::string, Series> stage_ms;
+  // tracking_cpu again, split by minute of sensor time since the first frame: whether tracking
+  // gets slower as the map grows.
+  std::vector<Series> tracking_cpu_per_minute;
   // Per camera: tracked features (inlier tracks with and without map points) per frame, and
   // tracked map points per frame.
   std::vector<Series> tracked_features;

@@ -358,6 +358,9 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   stats.stage_ms["tracking"].add(result.timings.total_ms);
   // CPU time of the tracker call on this thread: what it costs on one core, whatever the load.
   stats.stage_ms["tracking_cpu"].add(result.timings.cpu.total_ms);
+  const auto minute = static_cast<std::size_t>(std::max<int64_t>(0, input.t_ns - first_t_ns) / 60'000'000'000);
+  if (stats.tracking_cpu_per_minute.size() <= minute) stats.tracking_cpu_per_minute.resize(minute + 1);
+  stats.tracking_cpu_per_minute[minute].add(result.timings.cpu.total_ms);
   if (made_keyframe && deterministic) {
     stats.stage_ms["local_mapping"].add(mapping_ms);
     stats.stage_ms["local_ba"].add(local_ba_ms);

@@ -46,8 +46,10 @@ FeatureScenario make_scenario(Rig rig, double seconds, double outliers, uint64_t
 // estimate) to the local mapper; the first keyframe is the true one and fixed (the map origin).
 // backlog > 0: after each keyframe, wait_until_pending_below(backlog) as the system does before
 // handing over the next one.
+// backlog: wait before each insertion (run.mapping_backlog); wait_for_local_ba: after each
+// insertion, wait until local BA has run on the keyframe (run.wait_for_local_ba).
 RunResult run_sequence(const FeatureScenario& s, LocalMapperOptions options, double position_noise,
-                       double rotation_noise, std::size_t backlog = 0) {
+                       double rotation_noise, std::size_t backlog = 0, bool wait_for_local_ba = false) {
   auto rig = std::make_shared<Rig>(s.rig);
   test::SyntheticDescriptors descriptors(s.landmarks_w.size(), 11);
   Map map;
@@ -104,6 +106,9 @@ RunResult run_sequence(const FeatureScenario& s, LocalMapperOptions options, dou
       return mapper.insert_keyframe(f);
     }();
     for (std::size_t c = 0; c < flags.size(); ++c) is_outlier[{id, static_cast<int>(c)}] = flags[c];
+    if (wait_for_local_ba) {
+      EXPECT_GE(mapper.wait_until_mapped(id), 0.0);
+    }
     if (backlog > 0) {
       mapper.wait_until_pending_below(backlog);
       r.max_pending_after_wait = std::max(r.max_pending_after_wait, mapper.queue_size());
@@ -189,13 +194,27 @@ TEST(LocalMapperTest, InertialCullingKeepsTheImuChainWithinHalfASecond) {
   EXPECT_LE(r.max_keyframe_gap_s, options.max_imu_keyframe_gap_s + 1e-9);
 }
 
-TEST(LocalMapperTest, RealtimeThreadGivesTheSameQuality) {
+// The mapping thread as the system runs it: the tracker waits for local BA on each keyframe it
+// hands over (run.wait_for_local_ba), so the thread's map is the deterministic one. (Without the
+// wait, keyframes inserted as fast as they come on a loaded machine get the velocity and bias
+// guesses of keyframes not mapped yet: 0.41 m once in 45 runs beside two other copies of the test.)
+TEST(LocalMapperTest, RealtimeThreadWaitedForGivesTheDeterministicMap) {
   const FeatureScenario s = make_scenario(make_stereo_pinhole_rig(), 3.0, 0.0, 25);
   LocalMapperOptions options;
+  const RunResult deterministic = run_sequence(s, options, 0.02, 0.005);
   options.realtime = true;
-  const RunResult r = run_sequence(s, options, 0.02, 0.005);
+  const RunResult r = run_sequence(s, options, 0.02, 0.005, 0, true);
   EXPECT_EQ(r.stats.keyframes_processed, static_cast<int64_t>(s.keyframes.size()));
   EXPECT_LT(r.max_position_error, 0.01);
+  EXPECT_EQ(r.keyframes, deterministic.keyframes);
+  EXPECT_NEAR(r.mean_position_error, deterministic.mean_position_error, 1e-6);
+  EXPECT_NEAR(r.max_position_error, deterministic.max_position_error, 1e-6);
+
+  auto rig = std::make_shared<Rig>(s.rig);
+  Map map;
+  map.set_rig(rig);
+  LocalMapper idle(&map, rig, nullptr, options);
+  EXPECT_GE(idle.wait_until_mapped(0), 0.0);  // never queued: returns, nothing to wait for
 }
 
 // The wait a recording's tracker does before each keyframe (run.mapping_backlog): it returns
