@@ -17,11 +17,9 @@ struct RunConfig {
   std::string mode = "deterministic";  // deterministic (all stages in turn, reproducible) | realtime (threads)
   int64_t seed = 0;                    // seed of every random draw (RANSAC, ...)
   int threads = 0;                     // worker threads for per-camera work; 0 = hardware concurrency
-  // Realtime on a recording: the tracker waits before it hands local mapping a keyframe while
-  // this many are queued or being mapped, so it never runs ahead of its map (a recording can
-  // wait; a live source cannot, and drops frames: geoflow run --pace). 0 = never wait: the default, as
-  // waiting (1) bought no accuracy on room-rig3-fisheye, 20 s and 60 s, at load 1-4, and cost
-  // 11-25 % of wall time (docs/run.md).
+  // Realtime: the tracker waits before it hands local mapping a keyframe while this many are
+  // queued or being mapped. 0 = never: with wait_for_local_ba (below) none ever is; without it,
+  // waiting (1, 2) bought no accuracy on room-rig3-fisheye (docs/run.md).
   int mapping_backlog = 0;
   // Realtime: after handing local mapping a keyframe the tracker waits until local mapping is
   // done with it (triangulation, IMU initialisation, local BA, culling), so the frames after a

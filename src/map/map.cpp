@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <set>
 #include <string>
 
 #include "common/error.h"
@@ -348,30 +347,41 @@ void Map::apply_similarity(double s, const Eigen::Matrix3d& R, const Eigen::Vect
 
 std::vector<std::pair<KeyFrameId, int>> Map::covisible_keyframes(KeyFrameId kf_id,
                                                                  int min_shared) const {
+  // Sorted vectors rather than std::set / std::map: the tracker asks every frame, and node
+  // allocation was most of its local-map snapshot. Same result: counts per keyframe in id order,
+  // then most shared first (ties in id order).
   std::vector<std::pair<KeyFrameId, int>> result;
   const KeyFrame* kf = keyframe(kf_id);
   if (kf == nullptr || kf->bad) return result;
-  std::set<MapPointId> own;
+  std::vector<MapPointId> own;
   for (const KeyFrameCamera& cam : kf->cameras) {
     for (MapPointId pid : cam.point_ids) {
-      if (pid != kNoMapPoint) own.insert(pid);
+      if (pid != kNoMapPoint) own.push_back(pid);
     }
   }
-  std::map<KeyFrameId, int> shared;
+  std::sort(own.begin(), own.end());
+  own.erase(std::unique(own.begin(), own.end()), own.end());
+  std::vector<KeyFrameId> seen_by;  // one entry per (point, other keyframe seeing it)
+  std::vector<KeyFrameId> seen;
   for (MapPointId pid : own) {
     const MapPoint* p = point(pid);
     if (p == nullptr || p->bad) continue;
-    std::set<KeyFrameId> seen;
+    seen.clear();
     for (const PointObservation& o : p->observations) {
-      if (o.keyframe != kf_id) seen.insert(o.keyframe);
+      if (o.keyframe != kf_id) seen.push_back(o.keyframe);
     }
-    for (KeyFrameId other : seen) {
-      const KeyFrame* k = keyframe(other);
-      if (k != nullptr && !k->bad) ++shared[other];
-    }
+    std::sort(seen.begin(), seen.end());
+    seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
+    seen_by.insert(seen_by.end(), seen.begin(), seen.end());
   }
-  for (const auto& [id, n] : shared) {
-    if (n >= min_shared) result.emplace_back(id, n);
+  std::sort(seen_by.begin(), seen_by.end());
+  for (std::size_t i = 0; i < seen_by.size();) {
+    std::size_t j = i;
+    while (j < seen_by.size() && seen_by[j] == seen_by[i]) ++j;
+    const KeyFrame* k = keyframe(seen_by[i]);
+    const int n = static_cast<int>(j - i);
+    if (k != nullptr && !k->bad && n >= min_shared) result.emplace_back(seen_by[i], n);
+    i = j;
   }
   std::stable_sort(result.begin(), result.end(),
                    [](const auto& a, const auto& b) { return a.second > b.second; });
@@ -391,19 +401,26 @@ std::vector<KeyFrameId> Map::local_keyframes(KeyFrameId kf, int n) const {
 }
 
 std::vector<MapPointId> Map::points_seen_by(const std::vector<KeyFrameId>& ids) const {
-  std::set<MapPointId> seen;
+  std::vector<MapPointId> seen;
   for (KeyFrameId id : ids) {
     const KeyFrame* kf = keyframe(id);
     if (kf == nullptr || kf->bad) continue;
     for (const KeyFrameCamera& cam : kf->cameras) {
       for (MapPointId pid : cam.point_ids) {
-        if (pid == kNoMapPoint) continue;
-        const MapPoint* p = point(pid);
-        if (p != nullptr && !p->bad) seen.insert(pid);
+        if (pid != kNoMapPoint) seen.push_back(pid);
       }
     }
   }
-  return std::vector<MapPointId>(seen.begin(), seen.end());
+  std::sort(seen.begin(), seen.end());
+  seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
+  // Good points only (looked up once each after the duplicates are gone).
+  seen.erase(std::remove_if(seen.begin(), seen.end(),
+                            [this](MapPointId pid) {
+                              const MapPoint* p = point(pid);
+                              return p == nullptr || p->bad;
+                            }),
+             seen.end());
+  return seen;
 }
 
 std::vector<KeyFrameId> Map::keyframe_ids() const {
