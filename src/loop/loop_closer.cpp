@@ -116,7 +116,7 @@ void LoopCloser::switch_map(Map* map) {
   pending_global_ba_.reset();  // the old map's
 }
 
-LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
+LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial, const WriteBackGuard& correction_guard) {
   LoopQueryResult result;
   result.query = id;
   const Stopwatch query;
@@ -177,24 +177,32 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial) {
   LoopCorrectionOptions correction = options_.correction;
   correction.four_dof = inertial;
   correction.seven_dof = sim3;
-  const Stopwatch correcting;
-  result.correction = correct_loop(map_, loop, correction);
-  result.correction_ms = correcting.elapsed_ms();
+  auto correct = [&] {
+    const Stopwatch correcting;
+    result.correction = correct_loop(map_, loop, correction);
+    result.correction_ms = correcting.elapsed_ms();
+    if (!result.correction.applied) return;
+    if (options_.fuse_neighbourhoods) {
+      result.fusion = fuse_loop_neighbourhoods(map_, *rig_, frontend_, id, loop.candidate, options_.fusion,
+                                               result.correction.directly_corrected);
+    }
+    result.correction_ms = correcting.elapsed_ms();
+    if (options_.global_ba && options_.defer_global_ba) {
+      pending_global_ba_ = inertial;
+      result.global_ba_pending = true;
+    } else if (options_.global_ba) {
+      result.global_ba = global_ba(inertial);
+      result.global_ba_ms = stats_.global_ba_ms.back();
+    }
+  };
+  if (correction_guard) {
+    correction_guard(correct);
+  } else {
+    correct();
+  }
   if (!result.correction.applied) {
     ++stats_.rejected;
     return result;
-  }
-  if (options_.fuse_neighbourhoods) {
-    result.fusion = fuse_loop_neighbourhoods(map_, *rig_, frontend_, id, loop.candidate, options_.fusion,
-                                             result.correction.directly_corrected);
-  }
-  result.correction_ms = correcting.elapsed_ms();
-  if (options_.global_ba && options_.defer_global_ba) {
-    pending_global_ba_ = inertial;
-    result.global_ba_pending = true;
-  } else if (options_.global_ba) {
-    result.global_ba = global_ba(inertial);
-    result.global_ba_ms = stats_.global_ba_ms.back();
   }
   result.accepted = true;
   ++stats_.accepted;

@@ -107,8 +107,12 @@ class LoopCloser {
   // on acceptance, corrects the loop (4-DoF pose graph when `inertial`, else 6-DoF, or Sim(3)
   // verification and 7-DoF when !metric_scale) and runs global BA (with the IMU when
   // `inertial`); then adds the keyframe to the database. Locks the map's update mutex for each
-  // step that reads or writes it. Unknown or bad ids: not queried.
-  LoopQueryResult process_keyframe(KeyFrameId id, bool inertial);
+  // step that reads or writes it. Unknown or bad ids: not queried. `correction_guard`, when
+  // given, runs the correction (pose graph, fusion, a global BA that is not deferred): a caller
+  // whose local mapping runs beside pauses it there only, not for the query and verification,
+  // which read the map under its lock.
+  LoopQueryResult process_keyframe(KeyFrameId id, bool inertial,
+                                   const WriteBackGuard& correction_guard = WriteBackGuard());
 
   // With options.defer_global_ba, after process_keyframe accepted a loop: the global BA of the
   // map (with the IMU when the loop was `inertial`), its write-back run through `guard`

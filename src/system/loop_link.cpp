@@ -106,8 +106,12 @@ void LoopLink::step(const std::string& what, const std::function<void()>& fn) {
   vocabulary_ = closer_->vocabulary();  // another one only after an adaptation swapped it
 }
 
-void LoopLink::process(KeyFrameId id) {
-  step("keyframe " + std::to_string(id), [&] { closer_->process_keyframe(id, mapping_->imu_initialized()); });
+void LoopLink::process(KeyFrameId id, bool beside_mapping) {
+  // Beside a mapping thread, only the correction pauses local mapping (it must not race a local
+  // BA's write-back); the place query and verification read the map under its lock.
+  WriteBackGuard guard;
+  if (beside_mapping) guard = [this](const std::function<void()>& fn) { mapping_->run_exclusive(fn); };
+  step("keyframe " + std::to_string(id), [&] { closer_->process_keyframe(id, mapping_->imu_initialized(), guard); });
 }
 
 void LoopLink::run_pending_global_ba() {
@@ -148,7 +152,7 @@ void LoopLink::on_keyframe(KeyFrameId id) {
       return;
     }
   }
-  process(id);
+  process(id, false);
   adapt(false);  // inline too: deterministic runs stay reproducible
 }
 
@@ -161,7 +165,8 @@ void LoopLink::worker() {
     queue_.pop_front();
     busy_ = true;
     lock.unlock();
-    mapping_->run_exclusive([&] { process(id); });
+    mapping_->wait_until_mapped(id);
+    process(id, true);
     // The global BA after a loop runs beside local mapping; only its write-back pauses it.
     run_pending_global_ba();
     // Training does not pause local mapping; the swap takes the map's mutex.

@@ -61,7 +61,7 @@ class LoopLink {
   // Runs a loop-closer step on the closer's thread; an Error skips it with a warning naming
   // `what`. Either way the stats and vocabulary copies are refreshed from the closer.
   void step(const std::string& what, const std::function<void()>& fn);
-  void process(KeyFrameId id);
+  void process(KeyFrameId id, bool beside_mapping);
   void run_pending_global_ba();  // realtime: the deferred global BA of an accepted loop
   void adapt(bool force);
   void worker();

@@ -142,6 +142,11 @@ void MappingLink::run_exclusive(const std::function<void()>& fn) {
   fn();
 }
 
+void MappingLink::wait_until_mapped(KeyFrameId id) {
+  std::lock_guard<std::mutex> lock(insert_mutex_);  // mapper_ is not replaced meanwhile
+  if (mapper_) mapper_->wait_until_mapped(id);
+}
+
 const std::vector<ImuInitializationEvent>& MappingLink::imu_events() {
   poll();
   return events_.back();

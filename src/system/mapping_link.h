@@ -61,6 +61,9 @@ class MappingLink {
   // has processed its queue (loop correction must not race a local BA's write-back). Call it
   // from another thread than insert_keyframe's, or between insertions.
   void run_exclusive(const std::function<void()>& fn);
+  // Blocks until local mapping is done with keyframe `id` (LocalMapper::wait_until_mapped): loop
+  // closing queries a keyframe once its points are triangulated and adjusted.
+  void wait_until_mapped(KeyFrameId id);
   // Every IMU initialisation / refinement of the current map so far, oldest first (polled).
   const std::vector<ImuInitializationEvent>& imu_events();
 
