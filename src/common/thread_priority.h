@@ -1,5 +1,5 @@
 // Scheduling priority of background threads: work that nothing waits for (decoding frames
-// ahead, loop closing) yields the cores to tracking and local mapping when they are busy.
+// ahead) yields the cores to tracking and local mapping when they are busy.
 #pragma once
 
 namespace geoflow {

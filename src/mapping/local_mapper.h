@@ -163,10 +163,10 @@ class LocalMapper {
   // when deterministic or after stop()): a recording can wait for its mapper, so the tracker
   // never runs ahead on a map whose keyframes are not mapped yet. Returns the milliseconds waited.
   double wait_until_pending_below(std::size_t limit);
-  // Blocks until keyframe `id` has been through local BA (or was dropped from the queue, or
-  // its processing failed; no-op when deterministic, after stop() and for an id never queued),
-  // so the tracker goes on
-  // from the state deterministic mode would give it. Returns the milliseconds waited.
+  // Blocks until local mapping is done with keyframe `id`: triangulation, IMU initialisation,
+  // local BA and culling (or it was dropped from the queue, or its processing failed; no-op
+  // when deterministic, after stop() and for an id never queued), so the tracker goes on from
+  // the map deterministic mode would give it. Returns the milliseconds waited.
   double wait_until_mapped(KeyFrameId id);
   // Stops the thread after the queue is done; later keyframes are processed inline.
   void stop();

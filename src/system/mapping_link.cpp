@@ -79,9 +79,10 @@ MappingLink::InsertReport MappingLink::insert_keyframe(const Frame& frame) {
   InsertReport report;
   if (!mapper_) return report;  // not initialised
   const int backlog = options_.config.run.mapping_backlog;
-  const bool waits = !options_.deterministic && (backlog > 0 || options_.config.run.wait_for_local_ba);
+  const bool wait_before = !options_.deterministic && backlog > 0;
+  const bool wait_after = !options_.deterministic && options_.config.run.wait_for_local_ba;
   double waited_ms = 0.0;
-  if (!options_.deterministic && backlog > 0) {
+  if (wait_before) {
     // Outside insert_mutex_: the loop thread's run_exclusive holds it while the mapper drains.
     waited_ms += mapper_->wait_until_pending_below(static_cast<std::size_t>(backlog));
   }
@@ -93,10 +94,8 @@ MappingLink::InsertReport MappingLink::insert_keyframe(const Frame& frame) {
     spdlog::warn("system: keyframe at frame {} not inserted: {}", frame.index, e.what());
     return report;
   }
-  if (!options_.deterministic && options_.config.run.wait_for_local_ba) {
-    waited_ms += mapper_->wait_until_mapped(report.id);
-  }
-  if (waits) backlog_wait_ms_.push_back(waited_ms);
+  if (wait_after) waited_ms += mapper_->wait_until_mapped(report.id);
+  if (wait_before || wait_after) backlog_wait_ms_.push_back(waited_ms);
   if (options_.deterministic) {
     const LocalMappingStats s = mapper_->stats();
     report.mapping_ms = s.last_process_ms;

@@ -72,7 +72,8 @@ struct RunStats {
   // and local_mapping (the whole keyframe insertion, on the mapping thread in realtime mode);
   // frame is System::process() end to end (in deterministic mode it includes local mapping);
   // keyframe_wait, realtime only, one value per keyframe: how long the tracker waited for local
-  // mapping before handing it over (run.mapping_backlog).
+  // mapping, before handing it over (run.mapping_backlog) and until it was mapped
+  // (run.wait_for_local_ba).
   std::map<std::string, Series> stage_ms;
   // tracking_cpu again, split by minute of sensor time since the first frame: whether tracking
   // gets slower as the map grows.

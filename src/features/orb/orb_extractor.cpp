@@ -70,8 +70,8 @@ std::vector<DistributionCandidate> detect_corners(const cv::Mat& image, const Or
 
   std::vector<DistributionCandidate> chosen;
   std::vector<bool> cell_has_corner(static_cast<std::size_t>(cols * rows), false);
-  // FAST on `region` (level pixels, grown by FAST's border) at `threshold`; keeps the corners
-  // inside `region` and the mask, and marks their cells.
+  // FAST on `region` (level pixels) at `threshold`; keeps the corners inside the mask and
+  // marks their cells.
   std::vector<FastCorner> fast;
   FastWorkspace workspace;
   auto detect = [&](const cv::Rect& region, int threshold) {
