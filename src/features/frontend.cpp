@@ -11,6 +11,12 @@ void FeatureFrontend::describe(const cv::Mat&, std::vector<Keypoint>*, cv::Mat*)
   throw Error("feature front-end '" + name() + "' cannot describe given keypoints");
 }
 
+void FeatureFrontend::extract_and_describe(const cv::Mat& gray, const cv::Mat& mask, FeatureSet* out,
+                                           std::vector<Keypoint>* keypoints, cv::Mat* descriptors) const {
+  describe(gray, keypoints, descriptors);
+  extract(gray, mask, out);
+}
+
 double FeatureFrontend::descriptor_distance(const cv::Mat& a_row, const cv::Mat& b_row) const {
   return geoflow::descriptor_distance(descriptor_kind(), a_row, b_row);
 }

@@ -43,6 +43,12 @@ class FeatureFrontend {
   virtual void describe(const cv::Mat& gray, std::vector<Keypoint>* keypoints,
                         cv::Mat* descriptors) const;
 
+  // extract(gray, mask, out) and describe(gray, keypoints, descriptors) at once: a front-end that
+  // shares its pyramid between the two does both for little more than one. The default calls
+  // the two in turn.
+  virtual void extract_and_describe(const cv::Mat& gray, const cv::Mat& mask, FeatureSet* out,
+                                    std::vector<Keypoint>* keypoints, cv::Mat* descriptors) const;
+
   // Distance between two rows of this front-end's descriptors.
   virtual double descriptor_distance(const cv::Mat& a_row, const cv::Mat& b_row) const;
 

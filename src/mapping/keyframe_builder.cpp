@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
 
@@ -35,8 +37,21 @@ std::unique_ptr<KeyFrame> KeyFrameBuilder::build(const Frame& frame) const {
   kf->v_w = frame.v_w;
   kf->bias = frame.bias;
   kf->imu_from_previous = frame.imu_from_keyframe;
-  for (std::size_t c = 0; c < frame.cameras.size(); ++c) {
-    kf->cameras.push_back(build_camera(frame.cameras[c], c));
+  // Cameras in parallel where a core is free (the same result: each camera is independent).
+  kf->cameras.resize(frame.cameras.size());
+  std::vector<std::exception_ptr> errors(frame.cameras.size());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(frame.cameras.size())), [&](const cv::Range& range) {
+    for (int c = range.start; c < range.end; ++c) {
+      const std::size_t k = static_cast<std::size_t>(c);
+      try {
+        kf->cameras[k] = build_camera(frame.cameras[k], k);
+      } catch (...) {
+        errors[k] = std::current_exception();
+      }
+    }
+  });
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
   }
   return kf;
 }
@@ -78,14 +93,12 @@ KeyFrameCamera KeyFrameBuilder::build_camera(const FrameCamera& in, std::size_t 
   out.depth = in.depth.empty() ? std::vector<float>(n, 0.0f) : in.depth;
 
   const bool has_image = !in.image.empty() && in.image.type() == CV_8UC1;
-  if (in.descriptors.rows == static_cast<int>(n) && n > 0) {
-    fs.descriptors = in.descriptors.clone();
-  } else if (has_image && frontend_ != nullptr) {
-    frontend_->describe(in.image, &fs.keypoints, &fs.descriptors);
-  }
+  const bool has_descriptors = in.descriptors.rows == static_cast<int>(n) && n > 0;
+  if (has_descriptors) fs.descriptors = in.descriptors.clone();
+  const bool to_describe = !has_descriptors && has_image && frontend_ != nullptr;
+  const bool can_detect = options_.detect_new_features && has_image && frontend_ != nullptr;
+  if (to_describe && !can_detect) frontend_->describe(in.image, &fs.keypoints, &fs.descriptors);
 
-  const bool can_detect = options_.detect_new_features && has_image && frontend_ != nullptr &&
-                          (fs.descriptors.rows == static_cast<int>(n));
   if (can_detect) {
     cv::Mat mask;
     if (in.image.cols == model.width() && in.image.rows == model.height()) {
@@ -98,7 +111,12 @@ KeyFrameCamera KeyFrameBuilder::build_camera(const FrameCamera& in, std::size_t 
                  options_.new_feature_min_distance_px, cv::Scalar(0), cv::FILLED);
     }
     FeatureSet fresh;
-    frontend_->extract(in.image, mask, &fresh);
+    if (to_describe) {
+      // The tracked keypoints described on the pyramid the new ones are detected on.
+      frontend_->extract_and_describe(in.image, mask, &fresh, &fs.keypoints, &fs.descriptors);
+    } else {
+      frontend_->extract(in.image, mask, &fresh);
+    }
     fs.levels = fresh.levels;
     fs.scale_factor = fresh.scale_factor;
     if (!fresh.empty()) {

@@ -83,6 +83,53 @@ TEST(OrbDescribe, TrackedKeypointsMatchAfterAShiftAndBordersAreKept) {
   ASSERT_GT(inside, 200);
 }
 
+// One pass on one pyramid gives what extract() and describe() give one after the other, bit for
+// bit: the keyframe builder describes its tracks and detects new corners that way.
+TEST(OrbDescribe, ExtractAndDescribeEqualsTheTwoCalls) {
+  const cv::Mat image = test::make_textured_image(640, 480, 13);
+  cv::Mat mask(image.size(), CV_8UC1, cv::Scalar(255));
+  cv::circle(mask, cv::Point(300, 200), 90, cv::Scalar(0), cv::FILLED);
+  OrbFrontend frontend;
+  FeatureSet reference;
+  frontend.extract(image, cv::Mat(), &reference);
+  std::vector<Keypoint> given(reference.keypoints.begin(), reference.keypoints.begin() + 150);
+  for (Keypoint& kp : given) kp.uv += Eigen::Vector2f(0.3f, -0.6f);  // off the detector's grid
+  Keypoint corner;
+  corner.uv = Eigen::Vector2f(639.0f, 0.0f);
+  given.push_back(corner);
+  Keypoint coarse;
+  coarse.uv = Eigen::Vector2f(100.0f, 400.0f);
+  coarse.octave = 30;
+  given.push_back(coarse);
+
+  FeatureSet alone;
+  frontend.extract(image, mask, &alone);
+  std::vector<Keypoint> described = given;
+  cv::Mat described_descriptors;
+  frontend.describe(image, &described, &described_descriptors);
+
+  FeatureSet together;
+  std::vector<Keypoint> both = given;
+  cv::Mat both_descriptors;
+  frontend.extract_and_describe(image, mask, &together, &both, &both_descriptors);
+
+  ASSERT_EQ(together.size(), alone.size());
+  ASSERT_GT(together.size(), 300u);
+  for (std::size_t i = 0; i < alone.size(); ++i) {
+    EXPECT_EQ(together.keypoints[i].uv, alone.keypoints[i].uv);
+    EXPECT_EQ(together.keypoints[i].octave, alone.keypoints[i].octave);
+    EXPECT_EQ(together.keypoints[i].angle, alone.keypoints[i].angle);
+  }
+  EXPECT_EQ(cv::norm(together.descriptors, alone.descriptors, cv::NORM_HAMMING), 0.0);
+  ASSERT_EQ(both.size(), described.size());
+  for (std::size_t i = 0; i < both.size(); ++i) {
+    EXPECT_EQ(both[i].octave, described[i].octave);
+    EXPECT_EQ(both[i].angle, described[i].angle);
+  }
+  EXPECT_EQ(both.back().octave, together.levels - 1);
+  EXPECT_EQ(cv::norm(both_descriptors, described_descriptors, cv::NORM_HAMMING), 0.0);
+}
+
 TEST(OrbDescribe, EmptyInputAndBadImage) {
   OrbFrontend frontend;
   std::vector<Keypoint> none;

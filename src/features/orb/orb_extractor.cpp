@@ -13,9 +13,12 @@
 namespace geoflow {
 namespace {
 
-// Reflected border around every level (ORB-SLAM's EDGE_THRESHOLD), so the rotated BRIEF pairs of
-// keypoints near the detection border read image-like pixels rather than a hard edge.
-constexpr int kPad = 19;
+// Reflected border around every level, so the rotated BRIEF pairs of keypoints near the detection
+// border read image-like pixels rather than a hard edge (ORB-SLAM's EDGE_THRESHOLD, 19), and
+// wider than OpenCV's ORB edge filter (31 px) so that a described keypoint anywhere in the level
+// keeps its descriptor. The blur and the BRIEF pairs of a detected keypoint read no pixel more
+// than 19 px out, so its descriptor does not depend on the width beyond that.
+constexpr int kPad = 40;
 
 struct PyramidLevel {
   cv::Mat padded;                           // level image with kPad reflected pixels on every side
@@ -157,16 +160,43 @@ OrbExtractor::OrbExtractor(const OrbOptions& options) : options_(options) {
 void OrbExtractor::extract(const cv::Mat& gray, const cv::Mat& mask,
                            std::vector<Keypoint>* keypoints, cv::Mat* descriptors) const {
   if (keypoints == nullptr || descriptors == nullptr) throw Error("ORB: null output");
+  run(gray, mask, keypoints, descriptors, nullptr, nullptr);
+}
+
+void OrbExtractor::describe(const cv::Mat& gray, std::vector<Keypoint>* keypoints, cv::Mat* descriptors) const {
+  if (keypoints == nullptr || descriptors == nullptr) throw Error("ORB describe: null output");
+  run(gray, cv::Mat(), nullptr, nullptr, keypoints, descriptors);
+}
+
+void OrbExtractor::extract_and_describe(const cv::Mat& gray, const cv::Mat& mask, std::vector<Keypoint>* keypoints,
+                                        cv::Mat* descriptors, std::vector<Keypoint>* given,
+                                        cv::Mat* given_descriptors) const {
+  if (keypoints == nullptr || descriptors == nullptr || given == nullptr || given_descriptors == nullptr) {
+    throw Error("ORB: null output");
+  }
+  run(gray, mask, keypoints, descriptors, given, given_descriptors);
+}
+
+void OrbExtractor::run(const cv::Mat& gray, const cv::Mat& mask, std::vector<Keypoint>* keypoints,
+                       cv::Mat* descriptors, std::vector<Keypoint>* given, cv::Mat* given_descriptors) const {
   if (gray.empty() || gray.type() != CV_8UC1) throw Error("ORB: expected a CV_8UC1 image");
   if (!mask.empty() && (mask.type() != CV_8UC1 || mask.size() != gray.size())) {
     throw Error("ORB: the mask must be CV_8UC1 and of the image's size");
   }
-  keypoints->clear();
+  const bool detect = keypoints != nullptr;
+  if (detect) keypoints->clear();
+  if (given != nullptr) given_descriptors->create(static_cast<int>(given->size()), 32, CV_8U);
   const int full_w = gray.cols, full_h = gray.rows;
+
+  // Levels to build: all of them for detection, else up to the highest given octave.
+  int top_level = detect ? options_.levels - 1 : -1;
+  if (given != nullptr) {
+    for (const Keypoint& kp : *given) top_level = std::max(top_level, std::min(kp.octave, options_.levels - 1));
+  }
 
   // Pyramid, each level resized from the previous one (as ORB-SLAM), with a reflected border.
   std::vector<PyramidLevel> pyramid;
-  for (int l = 0; l < options_.levels; ++l) {
+  for (int l = 0; l <= top_level; ++l) {
     const float s = level_scales_[static_cast<std::size_t>(l)];
     const cv::Size size(static_cast<int>(std::lround(full_w / s)),
                         static_cast<int>(std::lround(full_h / s)));
@@ -191,10 +221,41 @@ void OrbExtractor::extract(const cv::Mat& gray, const cv::Mat& mask,
     pyramid.push_back(std::move(level));
   }
 
+  // Given keypoints by level (octave clamped to the pyramid), each with its orientation there.
+  std::vector<std::vector<int>> given_by_level(pyramid.size());
+  if (given != nullptr && !pyramid.empty()) {
+    for (std::size_t i = 0; i < given->size(); ++i) {
+      Keypoint& kp = (*given)[i];
+      const int level = std::clamp(kp.octave, 0, static_cast<int>(pyramid.size()) - 1);
+      kp.octave = level;
+      kp.scale = level_scales_[static_cast<std::size_t>(level)];
+      given_by_level[static_cast<std::size_t>(level)].push_back(static_cast<int>(i));
+    }
+  }
+
   std::vector<cv::Mat> level_descriptors;
   int carry = 0;
   for (std::size_t l = 0; l < pyramid.size(); ++l) {
     const PyramidLevel& level = pyramid[l];
+    // Given keypoints: the inverse of the level -> full map (pixel centres), rounded to the
+    // pixel grid detected corners lie on; class_id -1 - index tells them from detected ones.
+    std::vector<cv::KeyPoint> given_keypoints;
+    for (int index : given_by_level[l]) {
+      Keypoint& kp = (*given)[static_cast<std::size_t>(index)];
+      const double to_level_x = static_cast<double>(level.image.cols) / full_w;
+      const double to_level_y = static_cast<double>(level.image.rows) / full_h;
+      const int x = std::clamp(static_cast<int>(std::lround((kp.uv.x() + 0.5) * to_level_x - 0.5)), 0,
+                               level.image.cols - 1);
+      const int y = std::clamp(static_cast<int>(std::lround((kp.uv.y() + 0.5) * to_level_y - 0.5)), 0,
+                               level.image.rows - 1);
+      kp.angle = intensity_centroid_angle(level.padded, x + kPad, y + kPad);
+      given_keypoints.emplace_back(cv::Point2f(static_cast<float>(x + kPad), static_cast<float>(y + kPad)), 31.0f,
+                                   kp.angle, kp.response, 0, -1 - index);
+    }
+    if (!detect) {
+      if (!given_keypoints.empty()) describe_level(level.padded, given_keypoints, {}, nullptr, given_descriptors);
+      continue;
+    }
     const int target = level_budgets_[l] + (options_.carry_unused_budget ? carry : 0);
     const int w = level.image.cols, h = level.image.rows;
     const int rw = w - 2 * kEdge, rh = h - 2 * kEdge;
@@ -218,12 +279,12 @@ void OrbExtractor::extract(const cv::Mat& gray, const cv::Mat& mask,
                                        static_cast<float>(rw), static_cast<float>(rh)),
                             target);
     carry = std::max(0, target - static_cast<int>(kept.size()));
-    if (kept.empty()) continue;
+    if (kept.empty()) {
+      if (!given_keypoints.empty()) describe_level(level.padded, given_keypoints, {}, nullptr, given_descriptors);
+      continue;
+    }
 
-    // Rotated BRIEF via OpenCV on this level alone (one-level ORB, keypoints in the padded
-    // image, so they are far inside its edge filter and none is dropped): the same blur,
-    // pattern and rotation as OpenCV's and ORB-SLAM's ORB, so vocabularies trained on either
-    // stay usable. class_id carries our index through in case OpenCV reorders or drops any.
+    // Orientation here, rotated BRIEF in describe_level (with the given keypoints).
     std::vector<cv::KeyPoint> cv_keypoints;
     cv_keypoints.reserve(kept.size());
     for (int i : kept) {
@@ -235,16 +296,11 @@ void OrbExtractor::extract(const cv::Mat& gray, const cv::Mat& mask,
     }
     const std::vector<cv::KeyPoint> requested = cv_keypoints;
     cv::Mat desc;
-    cv::Ptr<cv::ORB> orb = cv::ORB::create(static_cast<int>(kept.size()), 1.2f, 1, 31, 0, 2,
-                                           cv::ORB::HARRIS_SCORE, 31, options_.fast_threshold);
-    orb->compute(level.padded, cv_keypoints, desc);
-    if (desc.rows != static_cast<int>(cv_keypoints.size()) || (desc.cols != 32 && desc.rows > 0)) {
-      throw Error("ORB: OpenCV returned descriptors of an unexpected shape");
-    }
+    std::vector<int> order;  // detected keypoints (class ids) in the order of desc's rows
+    describe_level(level.padded, given_keypoints, cv_keypoints, &order, given_descriptors, &desc);
     const float s = level_scales_[l];
     for (int k = 0; k < desc.rows; ++k) {
-      const cv::KeyPoint& got = cv_keypoints[static_cast<std::size_t>(k)];
-      const cv::KeyPoint& asked = requested.at(static_cast<std::size_t>(got.class_id));
+      const cv::KeyPoint& asked = requested.at(static_cast<std::size_t>(order[static_cast<std::size_t>(k)]));
       Keypoint kp;
       kp.uv = to_full(asked.pt.x - kPad, asked.pt.y - kPad);
       kp.octave = static_cast<int>(l);
@@ -258,10 +314,47 @@ void OrbExtractor::extract(const cv::Mat& gray, const cv::Mat& mask,
       carry += static_cast<int>(kept.size()) - desc.rows;  // a dropped keypoint frees its slot
     }
   }
+  if (!detect) return;
   if (level_descriptors.empty()) {
     descriptors->create(0, 32, CV_8U);
   } else {
     cv::vconcat(level_descriptors, *descriptors);
+  }
+}
+
+void OrbExtractor::describe_level(const cv::Mat& padded, const std::vector<cv::KeyPoint>& given,
+                                  const std::vector<cv::KeyPoint>& detected, std::vector<int>* detected_order,
+                                  cv::Mat* given_descriptors, cv::Mat* detected_descriptors) const {
+  // Rotated BRIEF via OpenCV on this level alone (one-level ORB, keypoints in the padded image,
+  // so they are far inside its edge filter and none is dropped): the same blur, pattern and
+  // rotation as OpenCV's and ORB-SLAM's ORB, so vocabularies trained on either stay usable. One
+  // call for the detected and the given keypoints: the level is blurred once. class_id carries
+  // our indices through in case OpenCV reorders or drops any.
+  std::vector<cv::KeyPoint> all = detected;
+  all.insert(all.end(), given.begin(), given.end());
+  if (all.empty()) return;
+  cv::Mat desc;
+  cv::Ptr<cv::ORB> orb = cv::ORB::create(static_cast<int>(all.size()), 1.2f, 1, 31, 0, 2, cv::ORB::HARRIS_SCORE,
+                                         31, options_.fast_threshold);
+  orb->compute(padded, all, desc);
+  if (desc.rows != static_cast<int>(all.size()) || desc.cols != 32) {
+    throw Error("ORB: OpenCV dropped keypoints or returned descriptors of an unexpected shape");
+  }
+  std::vector<int> detected_rows;
+  for (int k = 0; k < desc.rows; ++k) {
+    const int id = all[static_cast<std::size_t>(k)].class_id;
+    if (id < 0) {
+      desc.row(k).copyTo(given_descriptors->row(-1 - id));
+    } else {
+      detected_rows.push_back(k);
+      if (detected_order != nullptr) detected_order->push_back(id);
+    }
+  }
+  if (detected_descriptors != nullptr) {
+    detected_descriptors->create(static_cast<int>(detected_rows.size()), 32, CV_8U);
+    for (std::size_t r = 0; r < detected_rows.size(); ++r) {
+      desc.row(detected_rows[r]).copyTo(detected_descriptors->row(static_cast<int>(r)));
+    }
   }
 }
 

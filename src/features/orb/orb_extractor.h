@@ -4,6 +4,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
 #include <vector>
 
 #include "features/feature_types.h"
@@ -38,6 +39,14 @@ class OrbExtractor {
   // per keypoint. Deterministic and thread-safe (no state changes).
   void extract(const cv::Mat& gray, const cv::Mat& mask, std::vector<Keypoint>* keypoints,
                cv::Mat* descriptors) const;
+  // Orientation and rotated BRIEF of keypoints not detected here (optical-flow tracks), on the
+  // same pyramid: octaves clamped to it, scale and angle set, one descriptor row per keypoint in
+  // order, none dropped.
+  void describe(const cv::Mat& gray, std::vector<Keypoint>* keypoints, cv::Mat* descriptors) const;
+  // Both on one pyramid, each level blurred once: the same keypoints and descriptors as
+  // extract() and describe() called one after the other.
+  void extract_and_describe(const cv::Mat& gray, const cv::Mat& mask, std::vector<Keypoint>* keypoints,
+                            cv::Mat* descriptors, std::vector<Keypoint>* given, cv::Mat* given_descriptors) const;
 
   // Distance from the edge of every pyramid level within which no keypoint is detected: the
   // orientation patch (radius 15) must lie inside the real image.
@@ -46,6 +55,16 @@ class OrbExtractor {
   static constexpr int kHalfPatch = 15;
 
  private:
+  // Detection when keypoints is given, description of `given` when it is.
+  void run(const cv::Mat& gray, const cv::Mat& mask, std::vector<Keypoint>* keypoints, cv::Mat* descriptors,
+           std::vector<Keypoint>* given, cv::Mat* given_descriptors) const;
+  // One OpenCV ORB compute on a padded level for detected (class_id = index) and given
+  // (class_id = -1 - index) keypoints: given rows into given_descriptors, detected rows in order
+  // of detected_order (class ids) into detected_descriptors.
+  void describe_level(const cv::Mat& padded, const std::vector<cv::KeyPoint>& given,
+                      const std::vector<cv::KeyPoint>& detected, std::vector<int>* detected_order,
+                      cv::Mat* given_descriptors, cv::Mat* detected_descriptors = nullptr) const;
+
   OrbOptions options_;
   std::vector<int> level_budgets_;
   std::vector<float> level_scales_;

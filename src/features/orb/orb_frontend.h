@@ -19,9 +19,12 @@ class OrbFrontend : public FeatureFrontend {
   int max_keypoints() const override { return extractor_.options().max_keypoints; }
 
   void extract(const cv::Mat& gray, const cv::Mat& mask, FeatureSet* out) const override;
-  // Rotated BRIEF of the keypoints on the extractor's pyramid (orb_describe.cpp).
+  // Rotated BRIEF of the keypoints on the extractor's pyramid.
   void describe(const cv::Mat& gray, std::vector<Keypoint>* keypoints,
                 cv::Mat* descriptors) const override;
+  // Both on one pyramid (OrbExtractor::extract_and_describe).
+  void extract_and_describe(const cv::Mat& gray, const cv::Mat& mask, FeatureSet* out,
+                            std::vector<Keypoint>* keypoints, cv::Mat* descriptors) const override;
 
   const OrbExtractor& extractor() const { return extractor_; }
 
