@@ -173,7 +173,7 @@ LoopCorrectionReport correct_loop(Map* map, const LoopConstraint& loop, const Lo
   }
   // Fusion: the query's keypoints that the verifier matched with old points take the old point.
   KeyFrame* query = map->keyframe(loop.query);
-  for (const LoopMatch& m : loop.matches) {
+  for (const PointMatch& m : loop.matches) {
     if (m.camera < 0 || static_cast<std::size_t>(m.camera) >= query->cameras.size() || m.keypoint < 0 ||
         static_cast<std::size_t>(m.keypoint) >= query->cameras[static_cast<std::size_t>(m.camera)].size()) {
       throw Error("correct_loop: match names keypoint " + std::to_string(m.keypoint) + " of camera " +

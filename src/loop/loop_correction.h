@@ -42,7 +42,7 @@ struct LoopConstraint {
   // Sim(3) loops (verify_keyframe_sim3): distances around the query grow by this factor (its
   // map scale relative to the candidate's); used by seven_dof only.
   double scale = 1.0;
-  std::vector<LoopMatch> matches;  // query keypoint (camera, keypoint) <-> old map point
+  std::vector<PointMatch> matches;  // query keypoint (camera, keypoint) <-> old map point
 };
 
 struct LoopCorrectionReport {

@@ -71,11 +71,11 @@ LoopFusionReport fuse_loop_neighbourhoods(Map* map, const Rig& rig, const Featur
     ++report.current_keyframes;
     std::vector<const FeatureSet*> cameras;
     for (const KeyFrameCamera& cam : kf->cameras) cameras.push_back(&cam.features);
-    std::vector<LoopMatch> matches;
+    std::vector<PointMatch> matches;
     const auto pose = projection_poses.find(id);
     const SE3& T_w_b = pose != projection_poses.end() ? pose->second : kf->T_w_b;
     search_by_projection(*map, rig, frontend, cameras, projected, T_w_b, search, &matches);
-    for (const LoopMatch& m : matches) {
+    for (const PointMatch& m : matches) {
       KeyFrameCamera& cam = kf->cameras[static_cast<std::size_t>(m.camera)];
       cam.resize_associations();
       // No merging of two old points.

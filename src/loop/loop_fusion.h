@@ -6,7 +6,7 @@
 
 #include "camera/rig.h"
 #include "features/frontend.h"
-#include "loop/projection_search.h"
+#include "map/projection_search.h"
 #include "map/map.h"
 
 namespace geoflow {

@@ -195,7 +195,7 @@ LoopVerification LoopVerifier::verify(const Map& map, const std::vector<const Fe
 
   // 2. Multi-camera PnP RANSAC on the pooled matches.
   std::vector<PnpCorrespondence> correspondences;
-  std::vector<LoopMatch> pnp_matches;
+  std::vector<PointMatch> pnp_matches;
   for (const RawMatch& m : matches) {
     const Keypoint& kp = keypoint_of(query, m.camera, m.keypoint);
     PnpCorrespondence c;
@@ -210,7 +210,7 @@ LoopVerification LoopVerifier::verify(const Map& map, const std::vector<const Fe
   const MultiCameraPnpResult pnp = solve_multi_camera_pnp(rig_, correspondences, options_.pnp);
   if (!pnp.success) return finish(out, "PnP: " + pnp.message, t0);
   out.num_pnp_inliers = pnp.num_inliers;
-  std::vector<LoopMatch> current;
+  std::vector<PointMatch> current;
   for (std::size_t k = 0; k < pnp_matches.size(); ++k) {
     if (pnp.inlier[k]) current.push_back(pnp_matches[k]);
   }
@@ -241,7 +241,7 @@ LoopVerification LoopVerifier::verify_keyframe_sim3(const Map& map, KeyFrameId q
   out.num_descriptor_matches = static_cast<int>(matches.size());
   const SE3 T_bq_w = qkf->T_w_b.inverse(), T_bc_w = ckf->T_w_b.inverse();
   std::vector<Sim3Correspondence> correspondences;
-  std::vector<LoopMatch> sim3_matches;
+  std::vector<PointMatch> sim3_matches;
   for (const RawMatch& m : matches) {
     const MapPointId own =
         qkf->cameras[static_cast<std::size_t>(m.camera)].point_ids[static_cast<std::size_t>(m.keypoint)];
@@ -276,7 +276,7 @@ LoopVerification LoopVerifier::verify_keyframe_sim3(const Map& map, KeyFrameId q
   if (!solved.success) return finish(out, "Sim(3): " + solved.message, t0);
   out.num_pnp_inliers = solved.num_inliers;
   out.scale = solved.S_2_1.scale;
-  std::vector<LoopMatch> current;
+  std::vector<PointMatch> current;
   for (std::size_t k = 0; k < sim3_matches.size(); ++k) {
     if (solved.inlier[k]) current.push_back(sim3_matches[k]);
   }
@@ -293,17 +293,17 @@ LoopVerification LoopVerifier::verify_keyframe_sim3(const Map& map, KeyFrameId q
 
 std::string LoopVerifier::refine_and_extend(const Map& map, const std::vector<const FeatureSet*>& query,
                                             const std::vector<KeyFrameId>& local, const SE3& T_w_b_start,
-                                            std::vector<LoopMatch> current, LoopVerification* out) const {
+                                            std::vector<PointMatch> current, LoopVerification* out) const {
   SE3 T_w_b = T_w_b_start;
   // Motion-only BA on the current matches; keeps its inliers.
   BaOptions ba = options_.ba;
   ba.scale_factor = scale_factor_of(query, ba.scale_factor);
-  auto refine = [&](std::vector<LoopMatch>* ms) {
+  auto refine = [&](std::vector<PointMatch>* ms) {
     if (ms->empty()) return;
     MotionOnlyBaProblem problem;
     problem.rig = &rig_;
     problem.frame.T_w_b = T_w_b;
-    for (const LoopMatch& m : *ms) {
+    for (const PointMatch& m : *ms) {
       const Keypoint& kp = keypoint_of(query, m.camera, m.keypoint);
       MotionOnlyObservation ob;
       ob.camera = m.camera;
@@ -314,7 +314,7 @@ std::string LoopVerifier::refine_and_extend(const Map& map, const std::vector<co
     }
     const MotionOnlyBaReport report = motion_only_bundle_adjustment(&problem, ba);
     T_w_b = problem.frame.T_w_b;
-    std::vector<LoopMatch> kept;
+    std::vector<PointMatch> kept;
     for (std::size_t k = 0; k < ms->size(); ++k) {
       if (!report.outlier[k]) kept.push_back((*ms)[k]);
     }
@@ -332,10 +332,10 @@ std::string LoopVerifier::refine_and_extend(const Map& map, const std::vector<co
       search_by_projection(map, rig_, frontend_, query, map.points_seen_by(local), T_w_b, search, &current);
   refine(&current);
 
-  std::sort(current.begin(), current.end(), [](const LoopMatch& a, const LoopMatch& b) {
+  std::sort(current.begin(), current.end(), [](const PointMatch& a, const PointMatch& b) {
     return a.camera != b.camera ? a.camera < b.camera : a.keypoint < b.keypoint;
   });
-  for (const LoopMatch& m : current) ++out->inliers_per_camera[static_cast<std::size_t>(m.camera)];
+  for (const PointMatch& m : current) ++out->inliers_per_camera[static_cast<std::size_t>(m.camera)];
   out->num_inliers = static_cast<int>(current.size());
   out->matches = std::move(current);
   out->T_w_b = T_w_b;

@@ -11,7 +11,7 @@
 #include "features/frontend.h"
 #include "geometry/se3.h"
 #include "backend/multi_camera_pnp.h"
-#include "loop/projection_search.h"
+#include "map/projection_search.h"
 #include "loop/sim3_solver.h"
 #include "map/map.h"
 
@@ -51,7 +51,7 @@ struct LoopVerification {
   double scale = 1.0;
   int num_inliers = 0;                  // after the final BA
   std::vector<int> inliers_per_camera;  // one per query camera
-  std::vector<LoopMatch> matches;       // the final inliers, by camera then keypoint
+  std::vector<PointMatch> matches;       // the final inliers, by camera then keypoint
   int num_descriptor_matches = 0;       // BoW-guided matches before PnP
   int num_pnp_inliers = 0;              // PnP, or Sim(3) solver inliers (verify_keyframe_sim3)
   int num_projection_matches = 0;  // added by guided matching
@@ -94,7 +94,7 @@ class LoopVerifier {
   // (empty when gamma is reached).
   std::string refine_and_extend(const Map& map, const std::vector<const FeatureSet*>& query,
                                 const std::vector<KeyFrameId>& local, const SE3& T_w_b,
-                                std::vector<LoopMatch> current, LoopVerification* out) const;
+                                std::vector<PointMatch> current, LoopVerification* out) const;
 
   const FeatureFrontend& frontend_;
   const Rig& rig_;

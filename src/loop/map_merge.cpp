@@ -28,7 +28,7 @@ bool merge_transform(const SE3& T_old_query, const SE3& T_new_query, const MapMe
 }
 
 MapMergeReport merge_maps(Map* into, Map* from, KeyFrameId query, KeyFrameId candidate, const SE3& T_into_query,
-                          const std::vector<LoopMatch>& matches, const Rig& rig, const MapMergeOptions& options) {
+                          const std::vector<PointMatch>& matches, const Rig& rig, const MapMergeOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   MapMergeReport report;
   if (into == nullptr || from == nullptr || into == from) throw Error("merge_maps: two distinct maps needed");

@@ -10,7 +10,7 @@
 #include "geometry/se3.h"
 #include "loop/loop_correction.h"
 #include "loop/loop_global_ba.h"
-#include "loop/projection_search.h"
+#include "map/projection_search.h"
 #include "map/map.h"
 #include "map/map_transfer.h"
 
@@ -53,6 +53,6 @@ struct MapMergeReport {
 // spreads the remaining correction, and a global BA runs (options). Takes the maps' update
 // mutexes itself; nothing else may change either map meanwhile (stop their mappers first).
 MapMergeReport merge_maps(Map* into, Map* from, KeyFrameId query, KeyFrameId candidate, const SE3& T_into_query,
-                          const std::vector<LoopMatch>& matches, const Rig& rig, const MapMergeOptions& options);
+                          const std::vector<PointMatch>& matches, const Rig& rig, const MapMergeOptions& options);
 
 }  // namespace geoflow

@@ -23,7 +23,7 @@ nlohmann::json series_json(const Series& s) {
 }
 
 // One map point matched to keypoint `keypoint` of camera `camera` of the frame.
-using PointMatch = LoopMatch;
+using PointMatch = PointMatch;
 
 }  // namespace
 

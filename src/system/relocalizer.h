@@ -50,7 +50,7 @@ struct RelocalizationAttempt {
   KeyFrameId keyframe = kNoKeyFrame;    // the verified candidate
   int num_inliers = 0;                  // of the accepted (or best rejected) verification
   std::vector<int> inliers_per_camera;
-  std::vector<LoopMatch> matches;       // the accepted verification's inliers
+  std::vector<PointMatch> matches;       // the accepted verification's inliers
   std::size_t num_candidates = 0;       // place candidates the query returned
   std::size_t num_verified = 0;         // of those, verified
   double ms = 0.0;                      // wall time of the attempt (query + verifications)

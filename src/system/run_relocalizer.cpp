@@ -21,11 +21,11 @@ RelocalizerOptions run_relocalizer_options(const SystemConfig& config, const Voc
   return o;
 }
 
-int transfer_matches(const std::vector<LoopMatch>& matches, const std::vector<FeatureSet>& extracted,
+int transfer_matches(const std::vector<PointMatch>& matches, const std::vector<FeatureSet>& extracted,
                      double max_px, Frame* frame) {
   int links = 0;
   for (FrameCamera& c : frame->cameras) c.point_ids.assign(c.size(), kNoMapPoint);
-  for (const LoopMatch& m : matches) {
+  for (const PointMatch& m : matches) {
     const std::size_t k = static_cast<std::size_t>(m.camera);
     if (k >= extracted.size() || k >= frame->cameras.size()) continue;
     const Eigen::Vector2f uv = extracted[k].keypoints[static_cast<std::size_t>(m.keypoint)].uv;

@@ -27,7 +27,7 @@ RelocalizerOptions run_relocalizer_options(const SystemConfig& config, const Voc
 // Map links for a tracked frame from relocalization matches on features extracted from its
 // images: each match goes to the frame's keypoint of the same camera nearest to the matched
 // keypoint, within max_px (one match per keypoint). Returns the links made.
-int transfer_matches(const std::vector<LoopMatch>& matches, const std::vector<FeatureSet>& extracted,
+int transfer_matches(const std::vector<PointMatch>& matches, const std::vector<FeatureSet>& extracted,
                      double max_px, Frame* frame);
 
 class RunRelocalizer {

@@ -236,7 +236,7 @@ TEST(MonocularLoop, Sim3VerificationMeasuresTheScaleDrift) {
   EXPECT_LT(rotation_error_deg, 0.3);
   EXPECT_GE(v.num_inliers, verifier.options().min_inliers);
   // Every final match pairs a query keypoint with one of the candidate's (first keyframe's) points.
-  for (const LoopMatch& m : v.matches) {
+  for (const PointMatch& m : v.matches) {
     const MapPoint* p = ring.map.point(m.point);
     ASSERT_NE(p, nullptr);
     EXPECT_LE(p->first_keyframe, ring.ids[2]);

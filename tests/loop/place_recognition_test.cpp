@@ -191,7 +191,7 @@ TEST(LoopVerification, AcceptsTheTrueCandidateAndRejectsAnotherRoom) {
   EXPECT_EQ(ok.matches.size(), static_cast<std::size_t>(ok.num_inliers));
   // Every reported match is consistent with the true pose (the points are ground truth).
   int close = 0;
-  for (const LoopMatch& m : ok.matches) {
+  for (const PointMatch& m : ok.matches) {
     Eigen::Vector2d uv;
     const KeyFrameCamera& cam = s.map->keyframe(s.revisit[2])->cameras[static_cast<std::size_t>(m.camera)];
     if (s.map->rig()->project(static_cast<std::size_t>(m.camera), truth, s.map->point(m.point)->P_w, &uv) &&

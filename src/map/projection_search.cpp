@@ -1,4 +1,4 @@
-#include "loop/projection_search.h"
+#include "map/projection_search.h"
 
 #include <algorithm>
 #include <cmath>
@@ -20,7 +20,7 @@ void restrict_to_predicted_octaves(const MapPoint& point, double range, const Fe
 
 int search_by_projection(const Map& map, const Rig& rig, const FeatureFrontend& frontend,
                          const std::vector<const FeatureSet*>& cameras, const std::vector<MapPointId>& points,
-                         const SE3& T_w_b, const ProjectionSearchOptions& options, std::vector<LoopMatch>* matches) {
+                         const SE3& T_w_b, const ProjectionSearchOptions& options, std::vector<PointMatch>* matches) {
   const double min_view_cos = std::cos(options.max_view_angle_rad);
   WindowMatchOptions window_options;
   window_options.ratio = options.ratio;
@@ -31,7 +31,7 @@ int search_by_projection(const Map& map, const Rig& rig, const FeatureFrontend& 
     if (frame.empty()) continue;
     std::set<int> used_keypoints;
     std::set<MapPointId> used_points;
-    for (const LoopMatch& m : *matches) {
+    for (const PointMatch& m : *matches) {
       if (m.camera != static_cast<int>(k)) continue;
       used_keypoints.insert(m.keypoint);
       used_points.insert(m.point);

@@ -13,7 +13,7 @@
 namespace geoflow {
 
 // Keypoint `keypoint` of camera `camera` of a frame matched to map point `point`.
-struct LoopMatch {
+struct PointMatch {
   int camera = 0;
   int keypoint = 0;
   MapPointId point = kNoMapPoint;
@@ -39,6 +39,6 @@ struct ProjectionSearchOptions {
 // matched again. Appends the new matches and returns how many.
 int search_by_projection(const Map& map, const Rig& rig, const FeatureFrontend& frontend,
                          const std::vector<const FeatureSet*>& cameras, const std::vector<MapPointId>& points,
-                         const SE3& T_w_b, const ProjectionSearchOptions& options, std::vector<LoopMatch>* matches);
+                         const SE3& T_w_b, const ProjectionSearchOptions& options, std::vector<PointMatch>* matches);
 
 }  // namespace geoflow
