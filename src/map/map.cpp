@@ -347,9 +347,10 @@ void Map::apply_similarity(double s, const Eigen::Matrix3d& R, const Eigen::Vect
 
 std::vector<std::pair<KeyFrameId, int>> Map::covisible_keyframes(KeyFrameId kf_id,
                                                                  int min_shared) const {
-  // Sorted vectors rather than std::set / std::map: the tracker asks every frame, and node
-  // allocation was most of its local-map snapshot. Same result: counts per keyframe in id order,
-  // then most shared first (ties in id order).
+  // Counted in a flat array over the span of observer ids rather than by sorting every
+  // (point, observer) pair: the sort was three quarters of a loop correction's time (the
+  // essential graph asks for every keyframe) and of neighbour fusion's. Same result: counts per
+  // keyframe in id order, then most shared first (ties in id order).
   std::vector<std::pair<KeyFrameId, int>> result;
   const KeyFrame* kf = keyframe(kf_id);
   if (kf == nullptr || kf->bad) return result;
@@ -361,27 +362,35 @@ std::vector<std::pair<KeyFrameId, int>> Map::covisible_keyframes(KeyFrameId kf_i
   }
   std::sort(own.begin(), own.end());
   own.erase(std::unique(own.begin(), own.end()), own.end());
-  std::vector<KeyFrameId> seen_by;  // one entry per (point, other keyframe seeing it)
-  std::vector<KeyFrameId> seen;
+  std::vector<const MapPoint*> points;
+  KeyFrameId lo = std::numeric_limits<KeyFrameId>::max(), hi = std::numeric_limits<KeyFrameId>::min();
   for (MapPointId pid : own) {
     const MapPoint* p = point(pid);
     if (p == nullptr || p->bad) continue;
-    seen.clear();
+    points.push_back(p);
     for (const PointObservation& o : p->observations) {
-      if (o.keyframe != kf_id) seen.push_back(o.keyframe);
+      lo = std::min(lo, o.keyframe);
+      hi = std::max(hi, o.keyframe);
     }
-    std::sort(seen.begin(), seen.end());
-    seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
-    seen_by.insert(seen_by.end(), seen.begin(), seen.end());
   }
-  std::sort(seen_by.begin(), seen_by.end());
-  for (std::size_t i = 0; i < seen_by.size();) {
-    std::size_t j = i;
-    while (j < seen_by.size() && seen_by[j] == seen_by[i]) ++j;
-    const KeyFrame* k = keyframe(seen_by[i]);
-    const int n = static_cast<int>(j - i);
-    if (k != nullptr && !k->bad && n >= min_shared) result.emplace_back(seen_by[i], n);
-    i = j;
+  if (points.empty()) return result;
+  const std::size_t span = static_cast<std::size_t>(hi - lo) + 1;
+  std::vector<int> count(span, 0);
+  std::vector<int> last_point(span, -1);  // a keyframe seeing a point in two cameras counts once
+  for (std::size_t n = 0; n < points.size(); ++n) {
+    for (const PointObservation& o : points[n]->observations) {
+      if (o.keyframe == kf_id) continue;
+      const std::size_t slot = static_cast<std::size_t>(o.keyframe - lo);
+      if (last_point[slot] == static_cast<int>(n)) continue;
+      last_point[slot] = static_cast<int>(n);
+      ++count[slot];
+    }
+  }
+  for (std::size_t slot = 0; slot < span; ++slot) {
+    if (count[slot] < std::max(1, min_shared)) continue;
+    const KeyFrameId id = lo + static_cast<KeyFrameId>(slot);
+    const KeyFrame* k = keyframe(id);
+    if (k != nullptr && !k->bad) result.emplace_back(id, count[slot]);
   }
   std::stable_sort(result.begin(), result.end(),
                    [](const auto& a, const auto& b) { return a.second > b.second; });
