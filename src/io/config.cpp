@@ -141,6 +141,8 @@ void visit_config(SystemConfig& c, ConfigVisitor& v) {
   v.field("ransac_threshold_px", c.loop.ransac_threshold_px, above(0.0), "");
   v.field("global_ba", c.loop.global_ba, "global BA after the pose graph");
   v.field("global_ba_iterations", c.loop.global_ba_iterations, closed(1, 1000), "solver iterations of the global BA");
+  v.field("global_ba_max_keyframes", c.loop.global_ba_max_keyframes, at_least(0),
+          "above this many keyframes a loop's BA covers its welded area only (0 = always the whole map)");
   v.field("vocabulary", c.loop.vocabulary, {}, "vocabulary file, DBoW2 text or geoflow binary (\"\" = no loop closure)");
   v.field("retrieval", c.loop.retrieval, {"unified", "reference_camera"}, "place vector: all cameras or camera 0");
   v.field("consistency_queries", c.loop.consistency_queries, closed(1, 100), "consecutive keyframes finding the same place");

@@ -105,6 +105,7 @@ struct LoopConfig {
   double ransac_threshold_px = 3.0;
   bool global_ba = true;               // global BA after the pose graph
   int global_ba_iterations = 20;       // solver iterations of that global BA (per round)
+  int global_ba_max_keyframes = 200;   // larger maps: a BA of the loop's welded area instead (0: always global)
   // Vocabulary file (DBoW2 text, e.g. ORBvoc.txt, or geoflow's binary; docs/vocabulary.md),
   // relative to the working directory. Empty: loop closure is off (with a warning if enabled).
   std::string vocabulary;

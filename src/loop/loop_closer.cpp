@@ -39,6 +39,9 @@ LoopCloser::LoopCloser(Map* map, std::shared_ptr<const Vocabulary> vocabulary, c
   if (options_.min_keyframe_gap < 0) throw Error("loop closer: min_keyframe_gap must be >= 0");
   if (options_.max_verifications < 1) throw Error("loop closer: max_verifications must be >= 1");
   if (options_.keyframes_after_loop < 0) throw Error("loop closer: keyframes_after_loop must be >= 0");
+  if (options_.global_ba_max_keyframes < 0) throw Error("loop closer: global_ba_max_keyframes must be >= 0");
+  if (options_.window_keyframes_per_side < 1) throw Error("loop closer: window_keyframes_per_side must be >= 1");
+  if (options_.window_max_fixed_keyframes < 0) throw Error("loop closer: window_max_fixed_keyframes must be >= 0");
   levels_up_ = direct_index_levels_up_for(*vocabulary_);
   if (options_.adapt_vocabulary && options_.adaptation.min_keyframes < 2)
     throw Error("loop closer: adaptation.min_keyframes must be >= 2");
@@ -90,18 +93,37 @@ int LoopCloser::direct_index_levels_up_for(const Vocabulary& vocabulary) const {
   return std::clamp(options_.direct_index_levels_up, 0, std::max(0, vocabulary.levels() - 2));
 }
 
-MapGlobalBaReport LoopCloser::global_ba(bool inertial, const WriteBackGuard& guard) {
+LoopCloser::LoopBa LoopCloser::plan_loop_ba(KeyFrameId query, KeyFrameId candidate, bool inertial) const {
+  LoopBa ba;
+  ba.inertial = inertial;
+  if (options_.global_ba_max_keyframes <= 0 ||
+      map_->num_keyframes() <= static_cast<std::size_t>(options_.global_ba_max_keyframes)) {
+    return ba;
+  }
+  for (KeyFrameId side : {query, candidate}) {
+    for (KeyFrameId k : map_->local_keyframes(side, options_.window_keyframes_per_side)) {
+      if (std::find(ba.window.begin(), ba.window.end(), k) == ba.window.end()) ba.window.push_back(k);
+    }
+  }
+  return ba;
+}
+
+MapGlobalBaReport LoopCloser::global_ba(const LoopBa& ba, const WriteBackGuard& guard) {
   const Stopwatch solving;
-  MapGlobalBaReport report = global_bundle_adjust_map(map_, *rig_, inertial, options_.global_ba_options, guard);
+  MapGlobalBaReport report =
+      ba.window.empty()
+          ? global_bundle_adjust_map(map_, *rig_, ba.inertial, options_.global_ba_options, guard)
+          : bundle_adjust_map_window(map_, *rig_, ba.inertial, options_.global_ba_options, ba.window,
+                                     options_.window_max_fixed_keyframes, guard);
   stats_.global_ba_ms.push_back(solving.elapsed_ms());
   return report;
 }
 
 MapGlobalBaReport LoopCloser::run_pending_global_ba(const WriteBackGuard& guard) {
   if (!pending_global_ba_) return MapGlobalBaReport();
-  const bool inertial = *pending_global_ba_;
+  const LoopBa ba = *pending_global_ba_;
   pending_global_ba_.reset();
-  const MapGlobalBaReport report = global_ba(inertial, guard);
+  const MapGlobalBaReport report = global_ba(ba, guard);
   spdlog::info("loop: global BA beside local mapping: {:.0f} ms, {} keyframes and {} points made meanwhile moved with it",
                stats_.global_ba_ms.back(), report.propagated_keyframes, report.propagated_points);
   return report;
@@ -187,11 +209,18 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial, const
                                                result.correction.directly_corrected);
     }
     result.correction_ms = correcting.elapsed_ms();
-    if (options_.global_ba && options_.defer_global_ba) {
-      pending_global_ba_ = inertial;
+    if (!options_.global_ba) return;
+    LoopBa ba;
+    {
+      std::lock_guard<std::mutex> lock(map_->update_mutex());
+      ba = plan_loop_ba(id, loop.candidate, inertial);
+    }
+    result.global_ba_window = static_cast<int>(ba.window.size());
+    if (options_.defer_global_ba) {
+      pending_global_ba_ = ba;
       result.global_ba_pending = true;
-    } else if (options_.global_ba) {
-      result.global_ba = global_ba(inertial);
+    } else {
+      result.global_ba = global_ba(ba);
       result.global_ba_ms = stats_.global_ba_ms.back();
     }
   };
@@ -223,10 +252,11 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial, const
   spdlog::info(
       "loop: keyframe {} closed on keyframe {}: {} inliers, correction {:.3f} m, scale {:.3f} ({} keyframes, {} "
       "fused points, then {} fused and {} observations added over {} keyframes from {} old points), query {:.1f} ms, correction "
-      "{:.1f} ms, global BA {:.1f} ms",
+      "{:.1f} ms, {} {:.1f} ms",
       id, loop.candidate, result.verification.num_inliers, result.correction.query_correction_m, loop.scale,
       result.correction.keyframes, result.correction.points_fused, result.fusion.fused,
       result.fusion.observations_added, result.fusion.current_keyframes, result.fusion.old_points, result.query_ms, result.correction_ms,
+      result.global_ba_window > 0 ? fmt::format("window BA of {} keyframes", result.global_ba_window) : std::string("global BA"),
       result.global_ba_ms);
   return result;
 }

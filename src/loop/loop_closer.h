@@ -50,6 +50,15 @@ struct LoopCloserOptions {
   LoopFusionOptions fusion;
   bool global_ba = true;
   BaOptions global_ba_options;
+  // A map of more keyframes than this gets a BA of the loop's welded area instead of the whole
+  // map (ORB-SLAM3 runs its global BA after a loop only below 200 keyframes for the same
+  // reason: a whole-map BA grows with the map, 12-42 s at 400 keyframes here, and a robot that
+  // circles a room closes a loop every few seconds). The window: the query's and the candidate's
+  // best covisible keyframes (window_keyframes_per_side each, themselves included) free, at most
+  // window_max_fixed_keyframes other observers of their points fixed. 0: always the whole map.
+  int global_ba_max_keyframes = 200;
+  int window_keyframes_per_side = 20;
+  int window_max_fixed_keyframes = 20;
   // process_keyframe leaves the global BA to run_pending_global_ba(), for a caller that runs
   // it beside local mapping (realtime: the mapper must not stand still for seconds, nor the
   // tracker waiting to hand it keyframes; ORB-SLAM3 runs its global BA on its own thread too).
@@ -75,6 +84,7 @@ struct LoopQueryResult {
   LoopFusionReport fusion;     // the neighbourhoods' points fused after the correction
   MapGlobalBaReport global_ba;
   bool global_ba_pending = false;  // defer_global_ba: run_pending_global_ba() does it
+  int global_ba_window = 0;        // keyframes free in a window BA (global_ba_max_keyframes); 0: whole map
   double query_ms = 0.0;       // descriptors, database, consistency and verification
   double correction_ms = 0.0;  // correct_loop
   double global_ba_ms = 0.0;
@@ -144,8 +154,15 @@ class LoopCloser {
  private:
   // The direct-index level for a vocabulary of its depth (options.direct_index_levels_up, clamped).
   int direct_index_levels_up_for(const Vocabulary& vocabulary) const;
-  // The map's global BA (write-back through guard when given), its time added to the stats.
-  MapGlobalBaReport global_ba(bool inertial, const WriteBackGuard& guard = WriteBackGuard());
+  // What the BA after a loop adjusts: the whole map (empty window) or the loop's welded area.
+  struct LoopBa {
+    bool inertial = false;
+    std::vector<KeyFrameId> window;
+  };
+  // The BA after the loop of query and candidate, chosen by the map's size. Call under the lock.
+  LoopBa plan_loop_ba(KeyFrameId query, KeyFrameId candidate, bool inertial) const;
+  // That BA (write-back through guard when given), its time added to the stats.
+  MapGlobalBaReport global_ba(const LoopBa& ba, const WriteBackGuard& guard = WriteBackGuard());
 
   Map* map_;
   std::shared_ptr<const Vocabulary> vocabulary_;
@@ -157,7 +174,7 @@ class LoopCloser {
   PlaceDatabase database_;
   LoopConsistency consistency_;
   KeyFrameId last_loop_keyframe_ = kNoKeyFrame;
-  std::optional<bool> pending_global_ba_;  // deferred global BA: with the IMU or not
+  std::optional<LoopBa> pending_global_ba_;  // deferred BA after a loop
   std::size_t next_adaptation_ = 0;  // good keyframes at which the next retraining is due
   LoopClosingStats stats_;
 };

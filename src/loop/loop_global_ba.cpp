@@ -1,5 +1,6 @@
 #include "loop/loop_global_ba.h"
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <mutex>
@@ -10,9 +11,35 @@
 
 namespace geoflow {
 
-MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_imu, const BaOptions& options,
-                                           const WriteBackGuard& guard) {
-  if (map == nullptr) throw Error("global_bundle_adjust_map: null map");
+namespace {
+
+// The good keyframes of the window, then the other observers of their points by their count of
+// such observations (most first, ties to the older), at most max_fixed.
+std::vector<KeyFrameId> fixed_observers(const Map& map, const std::vector<KeyFrameId>& free,
+                                        const std::vector<MapPointId>& points, int max_fixed) {
+  std::map<KeyFrameId, int> count;
+  for (MapPointId pid : points) {
+    for (const PointObservation& o : map.point(pid)->observations) ++count[o.keyframe];
+  }
+  for (KeyFrameId k : free) count.erase(k);
+  std::vector<std::pair<int, KeyFrameId>> ranked;
+  for (const auto& [k, n] : count) {
+    const KeyFrame* kf = map.keyframe(k);
+    if (kf != nullptr && !kf->bad) ranked.emplace_back(-n, k);
+  }
+  std::sort(ranked.begin(), ranked.end());
+  std::vector<KeyFrameId> fixed;
+  for (const auto& [n, k] : ranked) {
+    if (static_cast<int>(fixed.size()) >= max_fixed) break;
+    fixed.push_back(k);
+  }
+  return fixed;
+}
+
+// Whole map (window == nullptr) or window BA; see the header.
+MapGlobalBaReport adjust(Map* map, const Rig& rig, bool with_imu, const BaOptions& options,
+                         const std::vector<KeyFrameId>* window, int max_fixed_keyframes,
+                         const WriteBackGuard& guard) {
   const auto start = std::chrono::steady_clock::now();
   MapGlobalBaReport out;
   BaProblem problem;
@@ -27,21 +54,44 @@ MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_i
     MapPointId point;
   };
   std::vector<Link> links;
+  // What exists when the problem is read; anything newer was made while it solved.
+  KeyFrameId newest_at_read = kNoKeyFrame;
+  MapPointId next_point_at_read = 0;
   {
     std::lock_guard<std::mutex> lock(map->update_mutex());
-    for (KeyFrameId k : map->keyframe_ids()) {
+    newest_at_read = map->newest_keyframe();
+    next_point_at_read = map->next_point_id();
+    std::vector<KeyFrameId> free;
+    std::vector<MapPointId> points;
+    std::vector<KeyFrameId> held;  // window: the fixed observers
+    if (window == nullptr) {
+      free = map->keyframe_ids();
+      points = map->point_ids();
+    } else {
+      for (KeyFrameId k : *window) {
+        const KeyFrame* kf = map->keyframe(k);
+        if (kf != nullptr && !kf->bad && std::find(free.begin(), free.end(), k) == free.end()) free.push_back(k);
+      }
+      std::sort(free.begin(), free.end());
+      points = map->points_seen_by(free);
+      held = fixed_observers(*map, free, points, max_fixed_keyframes);
+    }
+    std::vector<KeyFrameId> in_problem = free;
+    in_problem.insert(in_problem.end(), held.begin(), held.end());
+    std::sort(in_problem.begin(), in_problem.end());  // time order, as the IMU chain
+    for (KeyFrameId k : in_problem) {
       const KeyFrame& kf = *map->keyframe(k);
       BaKeyframe b;
       b.t_ns = kf.t_ns;
       b.T_w_b = kf.T_w_b;
       b.v_w = kf.v_w;
       b.bias = kf.bias;
-      b.fixed = kf.fixed;
+      b.fixed = kf.fixed || !std::binary_search(free.begin(), free.end(), k);
       kf_index[k] = static_cast<int>(problem.keyframes.size());
       problem.keyframes.push_back(b);
       kf_of.push_back(k);
     }
-    for (MapPointId pid : map->point_ids()) {
+    for (MapPointId pid : points) {
       point_index[pid] = static_cast<int>(problem.points.size());
       BaPoint p;
       p.P_w = map->point(pid)->P_w;
@@ -69,7 +119,10 @@ MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_i
       }
       if (with_imu && kf.imu_from_previous && kf.previous != kNoKeyFrame) {
         auto from = kf_index.find(kf.previous);
-        if (from != kf_index.end()) problem.imu_edges.push_back({from->second, kf_index[k], *kf.imu_from_previous});
+        const int to = kf_index[k];
+        const bool both_fixed = from != kf_index.end() && problem.keyframes[static_cast<std::size_t>(from->second)].fixed &&
+                                problem.keyframes[static_cast<std::size_t>(to)].fixed;
+        if (from != kf_index.end() && !both_fixed) problem.imu_edges.push_back({from->second, to, *kf.imu_from_previous});
       }
     }
   }
@@ -86,12 +139,17 @@ MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_i
     for (std::size_t i = 0; i < kf_of.size(); ++i) {
       correction[kf_of[i]] = problem.keyframes[i].T_w_b * solved_from[i].inverse();
     }
+    for (std::size_t i = 0; i < kf_of.size(); ++i) {
+      if (problem.keyframes[i].fixed) correction.erase(kf_of[i]);  // held, not moved
+    }
     for (KeyFrameId k : map->keyframe_ids()) {  // ascending ids: a predecessor comes first
-      if (kf_index.count(k) > 0) continue;
+      if (k <= newest_at_read) continue;
       KeyFrame* kf = map->keyframe(k);
       if (kf == nullptr || kf->bad || kf->fixed) continue;
       const KeyFrame* p = kf->previous != kNoKeyFrame ? map->keyframe(kf->previous) : nullptr;
-      while (p != nullptr && correction.count(p->id) == 0 && p->previous != kNoKeyFrame) p = map->keyframe(p->previous);
+      while (p != nullptr && correction.count(p->id) == 0 && p->id > newest_at_read && p->previous != kNoKeyFrame) {
+        p = map->keyframe(p->previous);
+      }
       if (p == nullptr || correction.count(p->id) == 0) continue;
       const SE3 c = correction.at(p->id);
       kf->T_w_b = c * kf->T_w_b;
@@ -100,7 +158,7 @@ MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_i
       ++out.propagated_keyframes;
     }
     for (MapPointId pid : map->point_ids()) {
-      if (point_index.count(pid) > 0) continue;
+      if (pid < next_point_at_read) continue;
       MapPoint* p = map->point(pid);
       if (p == nullptr || p->bad) continue;
       // Triangulated from its first keyframe's pose of then (an optimised one's pre-solve pose too).
@@ -111,7 +169,7 @@ MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_i
     }
     for (std::size_t i = 0; i < kf_of.size(); ++i) {
       KeyFrame* kf = map->keyframe(kf_of[i]);
-      if (kf == nullptr || kf->bad || kf->fixed) continue;
+      if (kf == nullptr || kf->bad || kf->fixed || problem.keyframes[i].fixed) continue;
       kf->T_w_b = problem.keyframes[i].T_w_b;
       if (with_imu) {
         kf->v_w = problem.keyframes[i].v_w;
@@ -151,6 +209,23 @@ MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_i
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
+}
+
+}  // namespace
+
+MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_imu, const BaOptions& options,
+                                           const WriteBackGuard& guard) {
+  if (map == nullptr) throw Error("global_bundle_adjust_map: null map");
+  return adjust(map, rig, with_imu, options, nullptr, 0, guard);
+}
+
+MapGlobalBaReport bundle_adjust_map_window(Map* map, const Rig& rig, bool with_imu, const BaOptions& options,
+                                           const std::vector<KeyFrameId>& window, int max_fixed_keyframes,
+                                           const WriteBackGuard& guard) {
+  if (map == nullptr) throw Error("bundle_adjust_map_window: null map");
+  if (max_fixed_keyframes < 0) throw Error("bundle_adjust_map_window: max_fixed_keyframes must be >= 0");
+  if (window.empty()) return MapGlobalBaReport();
+  return adjust(map, rig, with_imu, options, &window, max_fixed_keyframes, guard);
 }
 
 }  // namespace geoflow

@@ -34,4 +34,14 @@ using WriteBackGuard = std::function<void(const std::function<void()>&)>;
 MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_imu, const BaOptions& options,
                                            const WriteBackGuard& guard = WriteBackGuard());
 
+// The same BA over a window of the map only (the welded area of a loop on a map too large for a
+// global BA): the good keyframes of `window` free, every point they see, and the other
+// keyframes that see those points fixed (at most max_fixed_keyframes, those with the most such
+// observations first: local BA's rule); IMU edges where both ends are in the problem. Keyframes
+// and points made while it solved move with their predecessor / first keyframe as above;
+// nothing else outside the problem moves. An empty window does nothing.
+MapGlobalBaReport bundle_adjust_map_window(Map* map, const Rig& rig, bool with_imu, const BaOptions& options,
+                                           const std::vector<KeyFrameId>& window, int max_fixed_keyframes,
+                                           const WriteBackGuard& guard = WriteBackGuard());
+
 }  // namespace geoflow

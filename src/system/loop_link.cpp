@@ -47,6 +47,7 @@ LoopCloserOptions loop_closer_options(const SystemConfig& config, const SensorSe
   o.verifier.sim3.max_iterations = l.ransac_iterations;
   o.verifier.ba.scale_factor = config.features.scale_factor;
   o.global_ba = l.global_ba;
+  o.global_ba_max_keyframes = l.global_ba_max_keyframes;
   BaOptions& ba = o.global_ba_options;
   ba.max_iterations = l.global_ba_iterations;
   ba.scale_factor = config.features.scale_factor;

@@ -204,22 +204,22 @@ TEST(LoopCorrection, UnknownKeyframesLeaveTheMapAlone) {
   EXPECT_THROW(correct_loop(nullptr, loop), Error);
 }
 
-// Two keyframes of the rig at poses a and b (the first fixed; the second too unless b_free),
-// and 30 points seen by both with exact pixels, placed `point_offset` off their truth.
-struct TwoKeyframeMap {
+// Keyframes of the rig at `poses` (those before free_from fixed), and 30 points seen by all with
+// exact pixels, placed `point_offset` off their truth.
+struct KeyframeMap {
   Map map;
   std::vector<KeyFrameId> ids;
   std::vector<MapPointId> pids;
   std::vector<Eigen::Vector3d> truth;
 };
 
-void make_two_keyframe_map(const Rig& rig, const SE3& a, const SE3& b, bool b_free, const Eigen::Vector3d& point_offset,
-                           TwoKeyframeMap* out) {
+void make_keyframe_map(const Rig& rig, const std::vector<SE3>& poses, std::size_t free_from,
+                       const Eigen::Vector3d& point_offset, KeyframeMap* out) {
   for (int i = 0; i < 30; ++i) out->truth.emplace_back(3.0 + 0.1 * (i % 5), -1.0 + 0.07 * i, 1.0 + 0.05 * (i % 9));
-  for (const SE3& T : {a, b}) {
+  for (const SE3& T : poses) {
     auto kf = std::make_unique<KeyFrame>();
     kf->T_w_b = T;
-    kf->fixed = !(b_free && out->ids.size() == 1);
+    kf->fixed = out->ids.size() < free_from;
     kf->cameras.resize(rig.size());
     for (const Eigen::Vector3d& P : out->truth) {
       Eigen::Vector2d uv;
@@ -238,8 +238,7 @@ void make_two_keyframe_map(const Rig& rig, const SE3& a, const SE3& b, bool b_fr
     p->P_w = out->truth[i] + point_offset;
     p->first_keyframe = out->ids[0];
     const MapPointId pid = out->map.add_point(std::move(p));
-    out->map.add_observation(pid, out->ids[0], 0, static_cast<int>(i));
-    out->map.add_observation(pid, out->ids[1], 0, static_cast<int>(i));
+    for (KeyFrameId id : out->ids) out->map.add_observation(pid, id, 0, static_cast<int>(i));
     out->pids.push_back(pid);
   }
 }
@@ -247,9 +246,9 @@ void make_two_keyframe_map(const Rig& rig, const SE3& a, const SE3& b, bool b_fr
 TEST(LoopGlobalBa, PullsNoisyPointsOntoTheirObservations) {
   // The points start 5 cm off and BA brings them back (keyframes held).
   Rig rig = make_rig3_fisheye();
-  TwoKeyframeMap m;
-  make_two_keyframe_map(rig, yaw_pose(0.0, Eigen::Vector3d(0, 0, 1.5)), yaw_pose(0.1, Eigen::Vector3d(0.5, 0.1, 1.5)),
-                        false, Eigen::Vector3d(0.05, -0.03, 0.04), &m);
+  KeyframeMap m;
+  make_keyframe_map(rig, {yaw_pose(0.0, Eigen::Vector3d(0, 0, 1.5)), yaw_pose(0.1, Eigen::Vector3d(0.5, 0.1, 1.5))}, 2,
+                    Eigen::Vector3d(0.05, -0.03, 0.04), &m);
   BaOptions options;
   options.max_iterations = 20;
   const MapGlobalBaReport report = global_bundle_adjust_map(&m.map, rig, false, options);
@@ -264,10 +263,10 @@ TEST(LoopGlobalBa, PullsNoisyPointsOntoTheirObservations) {
 // map has their neighbours.
 TEST(LoopGlobalBa, KeyframesAndPointsMadeWhileItSolvesMoveWithTheMap) {
   Rig rig = make_rig3_fisheye();
-  TwoKeyframeMap m;
+  KeyframeMap m;
   const SE3 b = yaw_pose(0.1, Eigen::Vector3d(0.5, 0.1, 1.5));
   const SE3 b_start = SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.03, -0.02, 0.01)) * b;
-  make_two_keyframe_map(rig, yaw_pose(0.0, Eigen::Vector3d(0, 0, 1.5)), b, true, Eigen::Vector3d::Zero(), &m);
+  make_keyframe_map(rig, {yaw_pose(0.0, Eigen::Vector3d(0, 0, 1.5)), b}, 1, Eigen::Vector3d::Zero(), &m);
   m.map.keyframe(m.ids[1])->T_w_b = b_start;  // observed from b, starting 3.7 cm off
   const SE3 T_c_start = yaw_pose(0.2, Eigen::Vector3d(0.9, 0.2, 1.5));
   const Eigen::Vector3d P_new(4.0, 0.5, 1.2), P_of_b(4.2, -0.4, 1.1);
@@ -306,6 +305,66 @@ TEST(LoopGlobalBa, KeyframesAndPointsMadeWhileItSolvesMoveWithTheMap) {
   EXPECT_LT((m.map.point(new_point)->P_w - correction * P_new).norm(), 1e-9);
   EXPECT_LT((m.map.point(point_of_b)->P_w - correction * P_of_b).norm(), 1e-9);
   EXPECT_GT((correction * P_new - P_new).norm(), 0.01);  // the correction is not trivial
+}
+
+// The BA of a window (a loop's welded area on a large map) moves the window's keyframes and
+// their points only: an observer outside it is held, even a free one that starts off its truth.
+// Made while it solved: a keyframe follows its predecessor (the window's c) and a point first
+// made by the held b stays where it was made.
+TEST(LoopGlobalBa, WindowMovesItsKeyframesOnly) {
+  Rig rig = make_rig3_fisheye();
+  KeyframeMap m;
+  const SE3 a = yaw_pose(0.0, Eigen::Vector3d(0, 0, 1.5));
+  const SE3 b = yaw_pose(0.1, Eigen::Vector3d(0.5, 0.1, 1.5));
+  const SE3 c = yaw_pose(-0.1, Eigen::Vector3d(0.3, -0.4, 1.4));
+  make_keyframe_map(rig, {a, b, c}, 1, Eigen::Vector3d::Zero(), &m);
+  const SE3 offset(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.03, -0.02, 0.01));
+  m.map.keyframe(m.ids[1])->T_w_b = offset * b;  // outside the window: must stay off
+  m.map.keyframe(m.ids[2])->T_w_b = offset * c;  // the window
+  const SE3 b_before = m.map.keyframe(m.ids[1])->T_w_b;
+  const SE3 c_before = m.map.keyframe(m.ids[2])->T_w_b;
+  BaOptions options;
+  options.max_iterations = 30;
+  KeyFrameId made = kNoKeyFrame;
+  MapPointId point_of_b = kNoMapPoint;
+  const SE3 made_at = yaw_pose(0.3, Eigen::Vector3d(0.9, 0.3, 1.5));
+  const Eigen::Vector3d P_of_b(4.2, -0.4, 1.1);
+  // a and b both see all of c's points: both are held (at most 2).
+  const MapGlobalBaReport report = bundle_adjust_map_window(
+      &m.map, rig, false, options, {m.ids[2]}, 2, [&](const std::function<void()>& write_back) {
+        {
+          std::lock_guard<std::mutex> lock(m.map.update_mutex());
+          auto kf = std::make_unique<KeyFrame>();
+          kf->T_w_b = made_at;
+          kf->cameras.resize(rig.size());
+          made = m.map.add_keyframe(std::move(kf));
+          auto q = std::make_unique<MapPoint>();
+          q->P_w = P_of_b;
+          q->first_keyframe = m.ids[1];
+          point_of_b = m.map.add_point(std::move(q));
+        }
+        write_back();
+      });
+  EXPECT_GT(report.ba.num_used, 80);  // 30 points in three keyframes
+  EXPECT_EQ(m.map.keyframe(m.ids[1])->T_w_b.translation(), b_before.translation());
+  const SE3& c_now = m.map.keyframe(m.ids[2])->T_w_b;
+  EXPECT_GT((c_now.translation() - c_before.translation()).norm(), 0.005);  // between the exact a and the shifted b
+  EXPECT_EQ(report.propagated_keyframes, 1);
+  EXPECT_LT((m.map.keyframe(made)->T_w_b.translation() - (c_now * c_before.inverse() * made_at).translation()).norm(),
+            1e-9);
+  EXPECT_EQ(report.propagated_points, 0);
+  EXPECT_EQ(m.map.point(point_of_b)->P_w, P_of_b);
+
+  // The whole map's BA of the same start does move b (a is its only anchor).
+  KeyframeMap g;
+  make_keyframe_map(rig, {a, b, c}, 1, Eigen::Vector3d::Zero(), &g);
+  g.map.keyframe(g.ids[1])->T_w_b = offset * b;
+  g.map.keyframe(g.ids[2])->T_w_b = offset * c;
+  global_bundle_adjust_map(&g.map, rig, false, options);
+  EXPECT_LT((g.map.keyframe(g.ids[1])->T_w_b.translation() - b.translation()).norm(), 5e-3);
+
+  EXPECT_EQ(bundle_adjust_map_window(&m.map, rig, false, options, {}, 2).ba.num_used, 0);
+  EXPECT_THROW(bundle_adjust_map_window(&m.map, rig, false, options, {m.ids[2]}, -1), Error);
 }
 
 TEST(LoopCloser, RejectsBadInput) {
