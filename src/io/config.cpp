@@ -131,6 +131,7 @@ void visit_config(SystemConfig& c, ConfigVisitor& v) {
   v.field("local_ba_iterations", c.mapping.local_ba_iterations, closed(1, 1000), "");
   v.field("min_triangulation_angle_deg", c.mapping.min_triangulation_angle_deg, above(0.0, 90.0), "");
   v.field("redundant_keyframe_ratio", c.mapping.redundant_keyframe_ratio, above(0.0, 1.0), "culling: share of points seen by 3 others");
+  v.field("fuse_neighbours", c.mapping.fuse_neighbours, "fuse duplicate points of a new keyframe and its covisible neighbours");
 
   v.section("loop", "loop closure");
   v.field("enabled", c.loop.enabled, "");

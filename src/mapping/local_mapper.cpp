@@ -229,6 +229,7 @@ void LocalMapper::process(KeyFrameId id) {
     if (!options_.metric.has_value() && !metric_ && has_depth(*kf)) metric_ = true;
     step.last_new_points = triangulate(id, images, &step.last_triangulation);
     step.last_culled_points = cull_recent_points();
+    if (frontend_ != nullptr) step.last_fusion = fuse_with_neighbours(map_, *rig_, *frontend_, id, options_.fusion);
   }
   ++processed_count_;
   if (options_.use_imu) try_imu_initialization();
@@ -245,6 +246,9 @@ void LocalMapper::process(KeyFrameId id) {
   stats_.last_new_points = step.last_new_points;
   stats_.last_culled_points = step.last_culled_points;
   stats_.last_culled_keyframes = step.last_culled_keyframes;
+  stats_.last_fusion = step.last_fusion;
+  stats_.total_fused_points += step.last_fusion.fused;
+  stats_.total_fusion_observations += step.last_fusion.observations_added;
   stats_.total_new_points += step.last_new_points;
   stats_.total_culled_points += step.last_culled_points;
   stats_.total_culled_keyframes += step.last_culled_keyframes;

@@ -23,6 +23,7 @@
 #include "map/frame.h"
 #include "map/map.h"
 #include "mapping/keyframe_builder.h"
+#include "mapping/neighbour_fusion.h"
 #include "mapping/triangulator.h"
 
 namespace geoflow {
@@ -97,6 +98,9 @@ struct LocalMapperOptions {
   int global_ba_iterations = 20;       // the full VI-BA after (re-)initialisation
 
   TriangulatorOptions triangulation;
+  // After triangulation: the new keyframe's points and its neighbours' fused where they are the
+  // same surface point (a revisit and the points of other tracks would otherwise stay twice).
+  NeighbourFusionOptions fusion;
   KeyFrameBuilderOptions builder;
 };
 
@@ -131,7 +135,10 @@ struct LocalMappingStats {
   int last_removed_observations = 0;  // BA outliers unlinked
   int last_culled_points = 0;
   int last_culled_keyframes = 0;
+  NeighbourFusionReport last_fusion;
   int64_t total_new_points = 0;
+  int64_t total_fused_points = 0;         // pairs made one by neighbour fusion
+  int64_t total_fusion_observations = 0;  // keypoints that took a neighbour's point
   int64_t total_culled_points = 0;
   int64_t total_culled_keyframes = 0;
   bool imu_initialized = false;

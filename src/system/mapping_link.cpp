@@ -24,6 +24,7 @@ LocalMapperOptions local_mapper_options(const MappingLinkOptions& options, const
   // A wall-clock cap would make the result depend on the machine's load.
   if (options.deterministic) o.ba.max_solver_time_s = std::numeric_limits<double>::max();
   o.redundant_keyframe_ratio = c.mapping.redundant_keyframe_ratio;
+  o.fusion.enabled = c.mapping.fuse_neighbours;
   o.use_imu = options.setup.use_imu;
   o.imu_init.gravity_magnitude = c.imu.gravity_magnitude;
   o.triangulation.min_parallax_deg = c.mapping.min_triangulation_angle_deg;
@@ -102,10 +103,12 @@ MappingLink::InsertReport MappingLink::insert_keyframe(const Frame& frame) {
     report.local_ba_ms = s.last_local_ba_ms;
     const TriangulationStats& t = s.last_triangulation;
     spdlog::debug("mapping: keyframe {} (frame {}): {} new points (tracks {} of {} tried, {} attached; cameras {} of {} "
-                  "matches, {} attached, {} refined, {} unaligned; depth {}; rejected parallax {} geometry {}), {} culled",
+                  "matches, {} attached, {} refined, {} unaligned; depth {}; rejected parallax {} geometry {}), {} culled, "
+                  "{} fused and {} observations added with {} neighbours",
                   report.id, frame.index, s.last_new_points, t.track_points, t.tracks_tried, t.track_attached,
                   t.cross_camera_points, t.cross_camera_matches, t.cross_camera_attached, t.cross_camera_refined, t.cross_camera_unrefined, t.depth_points,
-                  t.rejected_parallax, t.rejected_geometry, s.last_culled_points);
+                  t.rejected_parallax, t.rejected_geometry, s.last_culled_points, s.last_fusion.fused,
+                  s.last_fusion.observations_added, s.last_fusion.targets);
   }
   poll();
   return report;

@@ -293,7 +293,11 @@ bool Tracker::sync_with_map(LocalMap* local) {
         const auto it = by_track[k].find(c.track_ids[i]);
         if (it == by_track[k].end()) continue;
         MapPointId& mine = last_.cameras[k].point_ids[it->second];
-        if (mine != kNoMapPoint) continue;
+        if (mine != kNoMapPoint) {
+          // A link to a point fused away (or culled) since takes the keyframe's link.
+          const MapPoint* held = map_->point(mine);
+          if (held != nullptr && !held->bad) continue;
+        }
         const MapPoint* p = map_->point(c.point_ids[i]);
         if (p != nullptr && !p->bad) mine = p->id;
       }
