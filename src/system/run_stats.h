@@ -19,7 +19,7 @@ namespace geoflow {
 inline const std::vector<std::string>& stage_names() {
   static const std::vector<std::string> names = {"extraction", "flow",         "stage1",   "stage2",
                                                  "motion_ba",  "tracking",     "tracking_cpu", "local_ba",
-                                                 "local_mapping", "keyframe_wait", "frame"};
+                                                 "local_mapping", "keyframe_wait", "keyframe_insert", "frame"};
   return names;
 }
 

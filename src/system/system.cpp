@@ -278,7 +278,9 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
       ++stats.keyframe_reasons["relocalization"];
     }
   } else if (result.keyframe.make && result.state == TrackingState::kTracking) {
+    const Stopwatch insert_clock;
     const MappingLink::InsertReport report = mapping->insert_keyframe(result.frame);
+    stats.stage_ms["keyframe_insert"].add(insert_clock.elapsed_ms());
     made_keyframe = report.inserted;
     made_id = report.id;
     mapping_ms = report.mapping_ms;
