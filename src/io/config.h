@@ -94,7 +94,7 @@ struct MappingConfig {
   int local_ba_iterations = 10;
   double min_triangulation_angle_deg = 1.0;
   double redundant_keyframe_ratio = 0.9;  // cull a keyframe when this share of its points is seen by 3 others
-  bool fuse_neighbours = true;         // fuse duplicate points of each new keyframe and its neighbours
+  bool fuse_neighbours = false;        // fuse duplicate points of each new keyframe and its neighbours (docs/run.md)
 };
 
 struct LoopConfig {
