@@ -243,6 +243,14 @@ void make_keyframe_map(const Rig& rig, const std::vector<SE3>& poses, std::size_
   }
 }
 
+// A point at P_w first made by keyframe `by`, without observations (made while a BA solved).
+MapPointId add_point_made_by(Map* map, const Eigen::Vector3d& P_w, KeyFrameId by) {
+  auto p = std::make_unique<MapPoint>();
+  p->P_w = P_w;
+  p->first_keyframe = by;
+  return map->add_point(std::move(p));
+}
+
 TEST(LoopGlobalBa, PullsNoisyPointsOntoTheirObservations) {
   // The points start 5 cm off and BA brings them back (keyframes held).
   Rig rig = make_rig3_fisheye();
@@ -283,14 +291,8 @@ TEST(LoopGlobalBa, KeyframesAndPointsMadeWhileItSolvesMoveWithTheMap) {
           kf->previous = m.ids[1];
           kf->cameras.resize(rig.size());
           c = m.map.add_keyframe(std::move(kf));
-          auto p = std::make_unique<MapPoint>();
-          p->P_w = P_new;
-          p->first_keyframe = c;
-          new_point = m.map.add_point(std::move(p));
-          auto q = std::make_unique<MapPoint>();
-          q->P_w = P_of_b;
-          q->first_keyframe = m.ids[1];
-          point_of_b = m.map.add_point(std::move(q));
+          new_point = add_point_made_by(&m.map, P_new, c);
+          point_of_b = add_point_made_by(&m.map, P_of_b, m.ids[1]);
         }
         write_back();
       });
@@ -338,10 +340,7 @@ TEST(LoopGlobalBa, WindowMovesItsKeyframesOnly) {
           kf->T_w_b = made_at;
           kf->cameras.resize(rig.size());
           made = m.map.add_keyframe(std::move(kf));
-          auto q = std::make_unique<MapPoint>();
-          q->P_w = P_of_b;
-          q->first_keyframe = m.ids[1];
-          point_of_b = m.map.add_point(std::move(q));
+          point_of_b = add_point_made_by(&m.map, P_of_b, m.ids[1]);
         }
         write_back();
       });
