@@ -13,29 +13,6 @@ namespace geoflow {
 
 namespace {
 
-// The good keyframes of the window, then the other observers of their points by their count of
-// such observations (most first, ties to the older), at most max_fixed.
-std::vector<KeyFrameId> fixed_observers(const Map& map, const std::vector<KeyFrameId>& free,
-                                        const std::vector<MapPointId>& points, int max_fixed) {
-  std::map<KeyFrameId, int> count;
-  for (MapPointId pid : points) {
-    for (const PointObservation& o : map.point(pid)->observations) ++count[o.keyframe];
-  }
-  for (KeyFrameId k : free) count.erase(k);
-  std::vector<std::pair<int, KeyFrameId>> ranked;
-  for (const auto& [k, n] : count) {
-    const KeyFrame* kf = map.keyframe(k);
-    if (kf != nullptr && !kf->bad) ranked.emplace_back(-n, k);
-  }
-  std::sort(ranked.begin(), ranked.end());
-  std::vector<KeyFrameId> fixed;
-  for (const auto& [n, k] : ranked) {
-    if (static_cast<int>(fixed.size()) >= max_fixed) break;
-    fixed.push_back(k);
-  }
-  return fixed;
-}
-
 // Whole map (window == nullptr) or window BA; see the header.
 MapGlobalBaReport adjust(Map* map, const Rig& rig, bool with_imu, const BaOptions& options,
                          const std::vector<KeyFrameId>* window, int max_fixed_keyframes,
@@ -74,7 +51,7 @@ MapGlobalBaReport adjust(Map* map, const Rig& rig, bool with_imu, const BaOption
       }
       std::sort(free.begin(), free.end());
       points = map->points_seen_by(free);
-      held = fixed_observers(*map, free, points, max_fixed_keyframes);
+      held = map->observers_outside(free, points, static_cast<std::size_t>(max_fixed_keyframes));
     }
     std::vector<KeyFrameId> in_problem = free;
     in_problem.insert(in_problem.end(), held.begin(), held.end());
@@ -137,10 +114,7 @@ MapGlobalBaReport adjust(Map* map, const Rig& rig, bool with_imu, const BaOption
     // Corrections of the optimised keyframes, then of those made meanwhile (predecessor chain).
     std::map<KeyFrameId, SE3> correction;
     for (std::size_t i = 0; i < kf_of.size(); ++i) {
-      correction[kf_of[i]] = problem.keyframes[i].T_w_b * solved_from[i].inverse();
-    }
-    for (std::size_t i = 0; i < kf_of.size(); ++i) {
-      if (problem.keyframes[i].fixed) correction.erase(kf_of[i]);  // held, not moved
+      if (!problem.keyframes[i].fixed) correction[kf_of[i]] = problem.keyframes[i].T_w_b * solved_from[i].inverse();
     }
     for (KeyFrameId k : map->keyframe_ids()) {  // ascending ids: a predecessor comes first
       if (k <= newest_at_read) continue;

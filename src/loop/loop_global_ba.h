@@ -36,8 +36,8 @@ MapGlobalBaReport global_bundle_adjust_map(Map* map, const Rig& rig, bool with_i
 
 // The same BA over a window of the map only (the welded area of a loop on a map too large for a
 // global BA): the good keyframes of `window` free, every point they see, and the other
-// keyframes that see those points fixed (at most max_fixed_keyframes, those with the most such
-// observations first: local BA's rule); IMU edges where both ends are in the problem. Keyframes
+// keyframes that see those points fixed (at most max_fixed_keyframes: Map::observers_outside,
+// local BA's rule); IMU edges where both ends are in the problem. Keyframes
 // and points made while it solved move with their predecessor / first keyframe as above;
 // nothing else outside the problem moves. An empty window does nothing.
 MapGlobalBaReport bundle_adjust_map_window(Map* map, const Rig& rig, bool with_imu, const BaOptions& options,

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <string>
 
 #include "common/error.h"
@@ -430,6 +431,31 @@ std::vector<MapPointId> Map::points_seen_by(const std::vector<KeyFrameId>& ids) 
                             }),
              seen.end());
   return seen;
+}
+
+std::vector<KeyFrameId> Map::observers_outside(const std::vector<KeyFrameId>& window,
+                                               const std::vector<MapPointId>& points, std::size_t max) const {
+  std::vector<KeyFrameId> inside = window;
+  std::sort(inside.begin(), inside.end());
+  std::map<KeyFrameId, int> outside;  // observations of the points by other keyframes
+  for (MapPointId pid : points) {
+    const MapPoint* p = point(pid);
+    if (p == nullptr) continue;
+    for (const PointObservation& o : p->observations) {
+      if (!std::binary_search(inside.begin(), inside.end(), o.keyframe)) ++outside[o.keyframe];
+    }
+  }
+  std::vector<std::pair<int, KeyFrameId>> ranked;
+  for (const auto& [k, n] : outside) {
+    const KeyFrame* kf = keyframe(k);
+    if (kf != nullptr && !kf->bad) ranked.emplace_back(n, k);
+  }
+  std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second > b.second;
+  });
+  std::vector<KeyFrameId> result;
+  for (std::size_t i = 0; i < ranked.size() && i < max; ++i) result.push_back(ranked[i].second);
+  return result;
 }
 
 std::vector<KeyFrameId> Map::keyframe_ids() const {

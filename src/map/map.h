@@ -89,6 +89,11 @@ class Map {
   std::vector<KeyFrameId> local_keyframes(KeyFrameId kf, int n) const;
   // Good map points observed by any of the given keyframes, id order.
   std::vector<MapPointId> points_seen_by(const std::vector<KeyFrameId>& keyframes) const;
+  // The good keyframes outside `window` that observe `points`, those with the most such
+  // observations first (ties: the newer), at most max: the fixed keyframes that hold a BA
+  // window in place.
+  std::vector<KeyFrameId> observers_outside(const std::vector<KeyFrameId>& window, const std::vector<MapPointId>& points,
+                                            std::size_t max) const;
 
   std::vector<KeyFrameId> keyframe_ids() const;   // good keyframes, id (= time) order
   std::vector<MapPointId> point_ids() const;      // good points, id order

@@ -24,6 +24,13 @@ struct MapPoint {
   bool bad = false;                 // culled; kept until no one refers to it
 
   double found_ratio() const { return visible > 0 ? static_cast<double>(found) / visible : 0.0; }
+  // Whether camera `camera` of keyframe `kf` observes the point (at most one keypoint does).
+  bool seen_by(KeyFrameId kf, int camera) const {
+    for (const PointObservation& o : observations) {
+      if (o.keyframe == kf && o.camera == camera) return true;
+    }
+    return false;
+  }
 };
 
 }  // namespace geoflow

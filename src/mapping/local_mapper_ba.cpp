@@ -3,6 +3,7 @@
 // lock, written back, and BA outliers unlinked.
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -58,22 +59,13 @@ BaReport LocalMapper::run_ba(const std::vector<KeyFrameId>& window_ids, bool glo
   // Keyframes of the problem: the window, every other keyframe that sees its points (fixed),
   // and the keyframes before window keyframes for their IMU edges (fixed unless in the window).
   std::set<KeyFrameId> problem_set = window_set;
-  std::map<KeyFrameId, int> outside;  // observations of window points by other keyframes
-  for (MapPointId pid : points) {
-    for (const PointObservation& o : map_->point(pid)->observations) {
-      if (window_set.count(o.keyframe) == 0) ++outside[o.keyframe];
-    }
+  // The most-observing ones hold the window in place; more add cost, little information.
+  const std::size_t max_fixed = global ? std::numeric_limits<std::size_t>::max()
+                                       : static_cast<std::size_t>(std::max(0, options_.max_fixed_keyframes));
+  for (KeyFrameId k : map_->observers_outside(std::vector<KeyFrameId>(window_set.begin(), window_set.end()), points,
+                                              max_fixed)) {
+    problem_set.insert(k);
   }
-  // The most-observing ones (ties: the newer) hold the window in place; more add cost, little
-  // information.
-  std::vector<std::pair<int, KeyFrameId>> ranked;
-  for (const auto& [k, n] : outside) ranked.emplace_back(n, k);
-  std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) {
-    return a.first != b.first ? a.first > b.first : a.second > b.second;
-  });
-  const std::size_t max_fixed =
-      global ? ranked.size() : static_cast<std::size_t>(std::max(0, options_.max_fixed_keyframes));
-  for (std::size_t i = 0; i < ranked.size() && i < max_fixed; ++i) problem_set.insert(ranked[i].second);
   if (with_imu) {
     for (KeyFrameId k : window_set) {
       const KeyFrame* kf = map_->keyframe(k);

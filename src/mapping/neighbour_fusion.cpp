@@ -9,13 +9,6 @@
 namespace geoflow {
 namespace {
 
-bool seen_in(const MapPoint& p, KeyFrameId kf, int camera) {
-  for (const PointObservation& o : p.observations) {
-    if (o.keyframe == kf && o.camera == camera) return true;
-  }
-  return false;
-}
-
 std::vector<KeyFrameId> fusion_targets(const Map& map, KeyFrameId id, const NeighbourFusionOptions& o) {
   std::vector<KeyFrameId> targets;
   auto add = [&](KeyFrameId k) {
@@ -58,7 +51,7 @@ void fuse_into(Map* map, const Rig& rig, const FeatureFrontend& frontend, KeyFra
     std::vector<MapPointId> candidates;
     for (MapPointId pid : points) {
       const MapPoint* p = map->point(pid);
-      if (p != nullptr && !p->bad && !seen_in(*p, target, camera)) candidates.push_back(pid);
+      if (p != nullptr && !p->bad && !p->seen_by(target, camera)) candidates.push_back(pid);
     }
     if (candidates.empty()) continue;
     std::vector<const FeatureSet*> cameras(kf->cameras.size(), &none);
@@ -68,7 +61,7 @@ void fuse_into(Map* map, const Rig& rig, const FeatureFrontend& frontend, KeyFra
     for (const PointMatch& m : matches) {
       // Earlier fusions of this pass can have merged the point away or into this camera.
       const MapPoint* incoming = map->point(m.point);
-      if (incoming == nullptr || incoming->bad || seen_in(*incoming, target, camera)) continue;
+      if (incoming == nullptr || incoming->bad || incoming->seen_by(target, camera)) continue;
       const MapPointId present = cam.point_ids[static_cast<std::size_t>(m.keypoint)];
       const MapPoint* existing = present == kNoMapPoint ? nullptr : map->point(present);
       if (existing == nullptr || existing->bad) {

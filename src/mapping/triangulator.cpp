@@ -19,13 +19,6 @@ namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
-bool has_observation_in(const MapPoint& p, KeyFrameId kf, int camera) {
-  for (const PointObservation& o : p.observations) {
-    if (o.keyframe == kf && o.camera == camera) return true;
-  }
-  return false;
-}
-
 // Largest angle between two viewing rays in the world frame.
 double max_ray_angle(const std::vector<SE3>& T_w_c, const std::vector<Eigen::Vector3d>& bearings) {
   double best = 0.0;
@@ -145,7 +138,7 @@ std::vector<MapPointId> Triangulator::triangulate_tracks(Map* map, KeyFrameId kf
       auto tp = track_point.find(tid);
       if (tp != track_point.end()) {
         const MapPoint* p = map->point(tp->second);
-        if (p != nullptr && !p->bad && !has_observation_in(*p, kf_id, c) &&
+        if (p != nullptr && !p->bad && !p->seen_by(kf_id, c) &&
             reprojects(*kf, c, i, p->P_w)) {
           map->add_observation(tp->second, kf_id, c, i);
           ++local.track_attached;
@@ -414,7 +407,7 @@ std::vector<MapPointId> Triangulator::triangulate_across_cameras(Map* map, KeyFr
         const int cam = pa != kNoMapPoint ? cj : ci;
         const int kp = pa != kNoMapPoint ? b : a;
         const MapPoint* p = map->point(pid);
-        if (p != nullptr && !p->bad && !has_observation_in(*p, kf_id, cam) &&
+        if (p != nullptr && !p->bad && !p->seen_by(kf_id, cam) &&
             reprojects(*kf, cam, kp, p->P_w)) {
           map->add_observation(pid, kf_id, cam, kp);
           ++local.cross_camera_attached;
