@@ -22,9 +22,6 @@ nlohmann::json series_json(const Series& s) {
   return {{"count", m.count}, {"mean", m.mean}, {"median", m.median}, {"p95", m.p95}, {"max", m.max}};
 }
 
-// One map point matched to keypoint `keypoint` of camera `camera` of the frame.
-using PointMatch = PointMatch;
-
 }  // namespace
 
 nlohmann::json to_json(const LocalizationStats& s) {

@@ -240,10 +240,10 @@ void OrbExtractor::run(const cv::Mat& gray, const cv::Mat& mask, std::vector<Key
     // Given keypoints: the inverse of the level -> full map (pixel centres), rounded to the
     // pixel grid detected corners lie on; class_id -1 - index tells them from detected ones.
     std::vector<cv::KeyPoint> given_keypoints;
+    const double to_level_x = static_cast<double>(level.image.cols) / full_w;
+    const double to_level_y = static_cast<double>(level.image.rows) / full_h;
     for (int index : given_by_level[l]) {
       Keypoint& kp = (*given)[static_cast<std::size_t>(index)];
-      const double to_level_x = static_cast<double>(level.image.cols) / full_w;
-      const double to_level_y = static_cast<double>(level.image.rows) / full_h;
       const int x = std::clamp(static_cast<int>(std::lround((kp.uv.x() + 0.5) * to_level_x - 0.5)), 0,
                                level.image.cols - 1);
       const int y = std::clamp(static_cast<int>(std::lround((kp.uv.y() + 0.5) * to_level_y - 0.5)), 0,
