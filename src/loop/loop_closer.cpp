@@ -147,6 +147,7 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial, const
     std::lock_guard<std::mutex> lock(map_->update_mutex());
     KeyFrame* kf = map_->keyframe(id);
     if (kf == nullptr || kf->bad) return result;
+    database_.erase_culled(*map_);
     compute_keyframe_descriptors(*vocabulary_, kf, levels_up_);
     const bool resting = last_loop_keyframe_ != kNoKeyFrame && id - last_loop_keyframe_ <= options_.keyframes_after_loop;
     if (!resting && database_.size() > 0) {

@@ -87,6 +87,16 @@ void PlaceDatabase::erase(KeyFrameId id) {
   entries_.erase(it);
 }
 
+std::size_t PlaceDatabase::erase_culled(const Map& map) {
+  std::vector<KeyFrameId> gone;
+  for (const auto& [id, entry] : entries_) {
+    const KeyFrame* kf = map.keyframe(id);
+    if (kf == nullptr || kf->bad) gone.push_back(id);
+  }
+  for (KeyFrameId id : gone) erase(id);
+  return gone.size();
+}
+
 void PlaceDatabase::clear() {
   bow_.clear();
   entries_.clear();

@@ -72,6 +72,9 @@ class PlaceDatabase {
   // the vector's form (sparse / dense) or dense length differs from earlier entries.
   void add(const KeyFrame& keyframe);
   void erase(KeyFrameId id);  // no-op for unknown ids
+  // Erases the entries of keyframes that `map` has culled or no longer holds (their vectors
+  // are gone, and their postings slowed every query); returns how many.
+  std::size_t erase_culled(const Map& map);
   bool contains(KeyFrameId id) const { return entries_.count(id) > 0; }
   std::size_t size() const { return entries_.size(); }
   void clear();

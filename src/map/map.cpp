@@ -208,6 +208,12 @@ bool Map::erase_keyframe(KeyFrameId kf_id) {
   kf->T_parent_b = prev->T_w_b.inverse() * kf->T_w_b;
   kf->previous = kNoKeyFrame;
   kf->next = kNoKeyFrame;
+  // Only followed_pose still reads a culled keyframe: its features, links, bag-of-words
+  // vectors and pre-integration go (on a 10-minute run two thirds of the keyframes made are
+  // culled, and their features were most of the memory).
+  for (KeyFrameCamera& cam : kf->cameras) cam = KeyFrameCamera();
+  kf->unified_descriptor = GlobalDescriptor();
+  kf->imu_from_previous.reset();
   return true;
 }
 

@@ -59,6 +59,8 @@ class Map {
   // next has one, it no longer spans an edge of the chain and is dropped). The first keyframe
   // (no previous), the newest one (no next: the tracker's pre-integration starts there) and
   // fixed keyframes are never erased: returns false for them and for unknown or bad ids.
+  // The erased keyframe keeps its pose relative to its parent and one empty camera per rig
+  // camera; its features, links, global vectors and pre-integration are released.
   bool erase_keyframe(KeyFrameId kf);
   // The pose keyframe kf has now: its own while good; a culled one follows the keyframe it was
   // culled beside (culled_parent * T_parent_b, recursively). False for unknown ids and chains

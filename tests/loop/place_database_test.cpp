@@ -110,6 +110,22 @@ TEST(PlaceDatabase, RankOrdersByScore) {
   EXPECT_EQ(db.rank(m.map.keyframe(7)->unified_descriptor)[0].keyframe, 7);
 }
 
+TEST(PlaceDatabase, CulledKeyframesLeaveTheDatabase) {
+  PlaceMap m(BowVector{{20, 1.0}});
+  PlaceDatabase db;
+  for (KeyFrameId id : m.ids) db.add(*m.map.keyframe(id));
+  EXPECT_EQ(db.erase_culled(m.map), 0u);
+  ASSERT_TRUE(m.map.erase_keyframe(m.ids[3]));
+  EXPECT_EQ(db.erase_culled(m.map), 1u);
+  EXPECT_FALSE(db.contains(m.ids[3]));
+  EXPECT_EQ(db.size(), m.ids.size() - 1);
+  const BowVector q = {{1, 0.25}, {2, 0.25}, {3, 0.25}, {4, 0.25}};
+  GlobalDescriptor query;
+  query.bow = q;
+  for (const PlaceCandidate& c : db.rank(query)) EXPECT_NE(c.keyframe, m.ids[3]);
+  EXPECT_EQ(db.erase_culled(m.map), 0u);
+}
+
 TEST(PlaceDatabase, CumulativeScoringPrefersTheBetterGroupOverTheBestSingleKeyframe) {
   PlaceMap m({{1, 0.25}, {2, 0.25}, {3, 0.25}, {14, 0.25}});  // keyframe 6 scores 0.75
   PlaceDatabase db(BowScoring::kL1);

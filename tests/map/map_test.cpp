@@ -222,6 +222,14 @@ TEST(MapTest, EraseKeyframeRelinksAndMergesImu) {
   EXPECT_EQ(map.keyframe_ids(), (std::vector<KeyFrameId>{ids[0], ids[2], ids[3]}));
   EXPECT_EQ(map.point(p)->observations.size(), 2u);
   expect_consistent(map);
+  // The culled keyframe keeps one empty camera per rig camera and nothing else of weight.
+  const KeyFrame& culled = *map.keyframe(ids[1]);
+  ASSERT_EQ(culled.cameras.size(), 1u);
+  EXPECT_EQ(culled.cameras[0].size(), 0u);
+  EXPECT_TRUE(culled.cameras[0].features.descriptors.empty());
+  EXPECT_TRUE(culled.cameras[0].point_ids.empty());
+  EXPECT_TRUE(culled.unified_descriptor.empty());
+  EXPECT_FALSE(culled.imu_from_previous.has_value());
 
   // keyframe 2's pre-integration now spans keyframe 0 -> 2, as one integration over it does.
   PreintegratedImu direct{ImuBias(), ImuNoise()};
