@@ -117,6 +117,12 @@ class Map {
   uint64_t world_revision() const { return world_revision_.load(); }
   void note_world_correction() { ++world_revision_; }
 
+  // Whether an IMU initialisation made the map gravity-aligned and metric with velocities and
+  // biases estimated (saved with the map: keyframe velocities alone do not tell, the tracker
+  // fills them before any initialisation). Atomic, like world_revision.
+  bool inertial() const { return inertial_.load(); }
+  void set_inertial(bool inertial) { inertial_ = inertial; }
+
   const std::map<KeyFrameId, std::unique_ptr<KeyFrame>>& all_keyframes() const { return keyframes_; }
   const std::map<MapPointId, std::unique_ptr<MapPoint>>& all_points() const { return points_; }
 
@@ -131,6 +137,7 @@ class Map {
   std::shared_ptr<const Rig> rig_;
   mutable std::mutex update_mutex_;
   std::atomic<uint64_t> world_revision_{0};
+  std::atomic<bool> inertial_{false};
 };
 
 }  // namespace geoflow

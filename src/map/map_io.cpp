@@ -175,6 +175,7 @@ void write_map_file(int fd, const std::string& name, const Map& map, const Rig& 
   std::size_t start = begin_section(out, kSections[0].tag);
   out.i64(map.next_keyframe_id());
   out.i64(map.next_point_id());
+  out.u8(map.inertial() ? 1 : 0);
   end_section(out, start);
 
   start = begin_section(out, kSections[1].tag);
@@ -365,6 +366,11 @@ LoadedMap decode_map(const std::string& path, const FileBytes& file, const Rig& 
   ByteReader meta = section_reader(0);
   const KeyFrameId next_keyframe_id = meta.i64();
   const MapPointId next_point_id = meta.i64();
+  int inertial = -1;  // unknown before version 3
+  if (version >= 3) {
+    inertial = meta.u8();
+    if (inertial > 1) meta.fail("the inertial flag is " + std::to_string(inertial) + ", not 0 or 1");
+  }
   expect_end(meta);
 
   ByteReader kf_in = section_reader(2);
@@ -534,6 +540,11 @@ LoadedMap decode_map(const std::string& path, const FileBytes& file, const Rig& 
                  std::to_string(point_links) + " observations");
   }
   map->set_next_ids(next_keyframe_id, next_point_id);
+  if (inertial < 0) {
+    inertial = 0;
+    for (const auto& [id, kf] : map->all_keyframes()) inertial |= kf->v_w.squaredNorm() > 0.0 ? 1 : 0;
+  }
+  map->set_inertial(inertial == 1);
 
   LoadedMap loaded;
   loaded.map = std::move(map);

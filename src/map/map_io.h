@@ -13,8 +13,10 @@
 namespace geoflow {
 
 // The format version this build writes, and the newest it reads (docs/map_format.md). Version 2
-// added the optional vocabulary section; version 1 files still load (without a vocabulary).
-constexpr uint32_t kMapFormatVersion = 2;
+// added the optional vocabulary section, version 3 the inertial flag (Map::inertial); older
+// files still load (without a vocabulary; inertial when a keyframe has a velocity, as readers
+// of those versions guessed).
+constexpr uint32_t kMapFormatVersion = 3;
 
 // Writes the good keyframes and good map points of `map` (culled ones are left out; links to
 // them are not written) with the id counters and the calibration of `rig`. Atomic: the file is

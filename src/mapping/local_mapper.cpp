@@ -186,6 +186,7 @@ void LocalMapper::set_imu_initialized(bool initialized) {
   std::lock_guard<std::mutex> lock(state_mutex_);
   imu_initialized_ = initialized;
   stats_.imu_initialized = initialized;
+  map_->set_inertial(initialized);
   // A map declared initialised keeps its frame: no later re-alignment.
   imu_refinements_done_ = initialized ? options_.imu_refine_at_s.size() : 0;
 }

@@ -121,6 +121,7 @@ void LocalMapper::try_imu_initialization() {
   }
   for (const auto& [pid, p] : map_->all_points()) p->P_w = event.scale * (event.R * p->P_w);
   for (MapPointId pid : map_->point_ids()) map_->update_point_geometry(pid);
+  map_->set_inertial(true);
   {
     std::lock_guard<std::mutex> state(state_mutex_);
     imu_initialized_ = true;

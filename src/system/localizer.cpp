@@ -431,10 +431,7 @@ Localizer::Localizer(const Map& map, const Rig& rig, const FeatureFrontend& fron
   }
   Impl& s = *impl_;
   for (std::size_t k = 0; k < rig.size(); ++k) s.masks.push_back(make_valid_mask(rig.model(k), options.border_px));
-  // Gravity-aligned with velocities: an IMU initialisation ran on the map.
-  for (KeyFrameId id : map.keyframe_ids()) {
-    if (map.keyframe(id)->v_w.squaredNorm() > 0.0) s.inertial = true;
-  }
+  s.inertial = map.inertial();  // gravity-aligned with velocities: an IMU initialisation ran on it
   s.stats.map_keyframes = map.num_keyframes();
   s.stats.map_points = map.num_points();
   s.stats.retrieval = place_retrieval_name(options.relocalization.retrieval);

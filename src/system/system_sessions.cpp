@@ -39,10 +39,7 @@ void System::Impl::adopt_loaded_map(std::unique_ptr<Map> loaded) {
   loaded->set_rig(rig);
   // Place descriptors are not saved: recompute them all with the vocabulary of this run.
   compute_place_descriptors(loaded.get(), *vocabulary, relocalizer_levels_up(relocalizer->options(), *vocabulary));
-  bool inertial = false;  // gravity-aligned with velocities: an IMU initialisation ran on it
-  for (KeyFrameId id : loaded->keyframe_ids()) {
-    if (loaded->keyframe(id)->v_w.squaredNorm() > 0.0) inertial = true;
-  }
+  const bool inertial = loaded->inertial();  // an IMU initialisation ran on it
   const bool metric = inertial || rig->size() > 1 || setup.use_depth;
   stats.sessions.loaded_map = true;
   stats.sessions.loaded_keyframes = loaded->num_keyframes();

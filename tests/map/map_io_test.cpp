@@ -14,6 +14,7 @@
 #include "camera/camera_factory.h"
 #include "common/error.h"
 #include "map/binary_stream.h"
+#include "map/map_file_bytes.h"
 #include "map/rig_fingerprint.h"
 
 namespace geoflow {
@@ -163,52 +164,13 @@ std::string temp_path(const std::string& name) {
   return (dir / name).string();
 }
 
-std::vector<uint8_t> read_bytes(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  return std::vector<uint8_t>(std::istreambuf_iterator<char>(f), {});
-}
-
-void write_bytes(const std::string& path, const std::vector<uint8_t>& bytes) {
-  // Removed and created rather than truncated: ext4 flushes a file truncated and rewritten
-  // to disk on close, which made the truncation loops take seconds.
-  std::remove(path.c_str());
-  std::ofstream f(path, std::ios::binary);
-  f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-}
-
-uint64_t get_u64(const std::vector<uint8_t>& b, std::size_t at) {
-  uint64_t v = 0;
-  for (int i = 0; i < 8; ++i) v |= static_cast<uint64_t>(b[at + static_cast<std::size_t>(i)]) << (8 * i);
-  return v;
-}
-void put_u32(std::vector<uint8_t>& b, std::size_t at, uint32_t v) {
-  for (int i = 0; i < 4; ++i) b[at + static_cast<std::size_t>(i)] = static_cast<uint8_t>(v >> (8 * i));
-}
-
-// Sections as docs/map_format.md lays them out: 52-byte header, then tag, u64 length, u32 CRC.
-struct SectionSpan {
-  std::string tag;
-  std::size_t header = 0, payload = 0, length = 0;
-};
-std::vector<SectionSpan> sections_of(const std::vector<uint8_t>& b) {
-  std::vector<SectionSpan> out;
-  std::size_t at = 52;
-  while (at + 16 <= b.size()) {
-    SectionSpan s;
-    s.tag.assign(reinterpret_cast<const char*>(&b[at]), 4);
-    s.header = at;
-    s.payload = at + 16;
-    s.length = static_cast<std::size_t>(get_u64(b, at + 4));
-    out.push_back(s);
-    at = s.payload + s.length;
-  }
-  return out;
-}
-
-// Recomputes a section's CRC after the test edited its payload on purpose.
-void reseal(std::vector<uint8_t>& b, const SectionSpan& s) {
-  put_u32(b, s.header + 12, crc32(b.data() + s.payload, s.length));
-}
+using test::get_u64;
+using test::put_u32;
+using test::read_bytes;
+using test::reseal;
+using test::SectionSpan;
+using test::sections_of;
+using test::write_bytes;
 
 std::string load_error(const std::string& path, const Rig& rig) {
   try {
@@ -408,6 +370,41 @@ TEST_F(MapIoTest, SaveLoadSaveGivesIdenticalBytes) {
   EXPECT_GT(a.size(), 100000u);
   EXPECT_TRUE(a == b) << a.size() << " vs " << b.size() << " bytes";
   std::remove(again.c_str());
+}
+
+// The inertial flag is saved as it is: the test map's keyframes have velocities, which the
+// tracker fills before any IMU initialisation, so they do not make a map inertial. Files of
+// versions 1 and 2 (no flag) load inertial when a keyframe has a velocity, as they always did.
+TEST_F(MapIoTest, TheInertialFlagIsSavedAndOlderVersionsGuessItFromVelocities) {
+  int with_velocity = 0;
+  for (KeyFrameId id : map_->keyframe_ids()) with_velocity += map_->keyframe(id)->v_w.squaredNorm() > 0.0 ? 1 : 0;
+  ASSERT_GT(with_velocity, 0);
+  ASSERT_FALSE(map_->inertial());
+  EXPECT_FALSE(load_map(path_, rig_)->inertial());
+  map_->set_inertial(true);
+  const std::string inertial = temp_path("inertial.gfmap");
+  save_map(inertial, *map_, rig_);
+  EXPECT_TRUE(load_map(inertial, rig_)->inertial());
+  const std::vector<uint8_t> flag_byte = read_bytes(inertial);
+  EXPECT_EQ(flag_byte.size(), read_bytes(path_).size());
+
+  const std::string v2 = temp_path("v2.gfmap");
+  write_bytes(v2, test::as_older_version(read_bytes(path_), 2));
+  EXPECT_TRUE(load_map(v2, rig_)->inertial());
+  for (KeyFrameId id : map_->keyframe_ids()) map_->keyframe(id)->v_w.setZero();
+  save_map(inertial, *map_, rig_);
+  write_bytes(v2, test::as_older_version(read_bytes(inertial), 2));
+  EXPECT_FALSE(load_map(v2, rig_)->inertial());
+
+  // A flag other than 0 or 1 is refused, naming the section.
+  std::vector<uint8_t> b = read_bytes(path_);
+  const SectionSpan meta = sections_of(b).front();
+  b[meta.payload + 16] = 2;
+  reseal(b, meta);
+  write_bytes(v2, b);
+  EXPECT_NE(load_error(v2, rig_).find("inertial flag is 2"), std::string::npos) << load_error(v2, rig_);
+  std::remove(inertial.c_str());
+  std::remove(v2.c_str());
 }
 
 TEST_F(MapIoTest, LoadedMapKeepsMappingWithFreshIds) {

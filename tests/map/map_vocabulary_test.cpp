@@ -13,6 +13,7 @@
 #include "common/error.h"
 #include "features/orb/vocabulary_io.h"
 #include "map/binary_stream.h"
+#include "map/map_file_bytes.h"
 #include "map/map_io.h"
 #include "map/map_vocabulary.h"
 #include "map/four_word_vocabulary.h"
@@ -32,23 +33,11 @@ Rig one_camera_rig() {
 
 using test::four_word_vocabulary;
 
-std::vector<uint8_t> read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
-void write_bytes(const std::string& path, const std::vector<uint8_t>& b) {
-  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
-}
-uint32_t get_u32(const std::vector<uint8_t>& b, std::size_t at) {
-  return static_cast<uint32_t>(b[at]) | static_cast<uint32_t>(b[at + 1]) << 8 | static_cast<uint32_t>(b[at + 2]) << 16 |
-         static_cast<uint32_t>(b[at + 3]) << 24;
-}
-void put_u32(std::vector<uint8_t>& b, std::size_t at, uint32_t v) {
-  for (int i = 0; i < 4; ++i) b[at + static_cast<std::size_t>(i)] = static_cast<uint8_t>(v >> (8 * i));
-}
-// Header: magic 8, version 4, flags 4, fingerprint 8, cameras 4, sections 4, counts 16, CRC 4.
-constexpr std::size_t kVersionAt = 8, kSectionsAt = 28, kHeaderCrcAt = 48;
-void resign_header(std::vector<uint8_t>& b) { put_u32(b, kHeaderCrcAt, crc32(b.data(), kHeaderCrcAt)); }
+using test::get_u32;
+using test::kSectionsAt;
+using test::kVersionAt;
+using test::read_bytes;
+using test::write_bytes;
 
 class MapVocabularyTest : public ::testing::Test {
  protected:
@@ -128,18 +117,14 @@ TEST_F(MapVocabularyTest, AMapWithoutOneSaysSo) {
 // sections) still loads; a version 1 header in front of a vocabulary section is refused.
 TEST_F(MapVocabularyTest, VersionOneMapsLoadWithoutAVocabulary) {
   save_map(path("n.map"), *map_, rig_);
-  std::vector<uint8_t> b = read_bytes(path("n.map"));
-  put_u32(b, kVersionAt, 1);
-  resign_header(b);
+  std::vector<uint8_t> b = test::as_older_version(read_bytes(path("n.map")), 1);
   write_bytes(path("v1.map"), b);
   const LoadedMap loaded = load_map_with_vocabulary(path("v1.map"), rig_);
   EXPECT_EQ(loaded.vocabulary.kind, MapVocabulary::Kind::kNone);
   EXPECT_EQ(loaded.map->num_points(), map_->num_points());
 
   save_map(path("e.map"), *map_, rig_, embedded_map_vocabulary(four_word_vocabulary()));
-  b = read_bytes(path("e.map"));
-  put_u32(b, kVersionAt, 1);
-  resign_header(b);
+  b = test::as_older_version(read_bytes(path("e.map")), 1);
   write_bytes(path("v1e.map"), b);
   EXPECT_NE(load_error(path("v1e.map")).find("version 1 map has no vocabulary section"), std::string::npos);
 }
