@@ -44,6 +44,15 @@ nlohmann::json to_json(const RunStats& stats) {
   nlohmann::json per_minute = nlohmann::json::array();
   for (const Series& minute : stats.tracking_cpu_per_minute) per_minute.push_back(timing_json(minute.summary()));
   j["tracking_cpu_per_minute"] = per_minute;
+  nlohmann::json stage_per_minute = nlohmann::json::object();
+  for (const auto& [name, minutes] : stats.stage_cpu_per_minute) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const Series& minute : minutes) list.push_back(timing_json(minute.summary()));
+    stage_per_minute[name] = list;
+  }
+  j["tracking_stage_cpu_per_minute"] = stage_per_minute;
+  j["keyframes_per_minute"] = stats.keyframes_per_minute;
+  j["points_per_minute"] = stats.points_per_minute;
   nlohmann::json features = nlohmann::json::array();
   nlohmann::json points = nlohmann::json::array();
   for (std::size_t k = 0; k < stats.camera_names.size(); ++k) {

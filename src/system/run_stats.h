@@ -78,6 +78,10 @@ struct RunStats {
   // tracking_cpu again, split by minute of sensor time since the first frame: whether tracking
   // gets slower as the map grows.
   std::vector<Series> tracking_cpu_per_minute;
+  // The tracker's stages the same way (CPU: extraction, flow, stage1, stage2, motion_ba), and
+  // the map's good keyframes and points as each minute began: which stage grows with what.
+  std::map<std::string, std::vector<Series>> stage_cpu_per_minute;
+  std::vector<std::size_t> keyframes_per_minute, points_per_minute;
   // Per camera: tracked features (inlier tracks with and without map points) per frame, and
   // tracked map points per frame.
   std::vector<Series> tracked_features;

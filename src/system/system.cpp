@@ -363,6 +363,22 @@ FrameEstimate System::Impl::process(const MultiFrame& input) {
   const auto minute = static_cast<std::size_t>(std::max<int64_t>(0, input.t_ns - first_t_ns) / 60'000'000'000);
   if (stats.tracking_cpu_per_minute.size() <= minute) stats.tracking_cpu_per_minute.resize(minute + 1);
   stats.tracking_cpu_per_minute[minute].add(result.timings.cpu.total_ms);
+  const std::pair<const char*, double> stage_cpu[] = {{"extraction", result.timings.cpu.extraction_ms},
+                                                      {"flow", result.timings.cpu.flow_ms},
+                                                      {"stage1", result.timings.cpu.stage1_ms},
+                                                      {"stage2", result.timings.cpu.stage2_ms},
+                                                      {"motion_ba", result.timings.cpu.motion_ba_ms}};
+  for (const auto& [name, ms] : stage_cpu) {
+    std::vector<Series>& minutes = stats.stage_cpu_per_minute[name];
+    if (minutes.size() <= minute) minutes.resize(minute + 1);
+    minutes[minute].add(ms);
+  }
+  if (stats.keyframes_per_minute.size() <= minute) {
+    // The first frame of a minute: the map as the previous minute left it.
+    std::lock_guard<std::mutex> lock(map()->update_mutex());
+    stats.keyframes_per_minute.resize(minute + 1, map()->num_keyframes());
+    stats.points_per_minute.resize(minute + 1, map()->num_points());
+  }
   if (made_keyframe && deterministic) {
     stats.stage_ms["local_mapping"].add(mapping_ms);
     stats.stage_ms["local_ba"].add(local_ba_ms);
