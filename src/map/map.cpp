@@ -2,12 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <string>
 
 #include "common/error.h"
-#include "features/matcher.h"
+#include "map/descriptor_medoid.h"
 
 namespace geoflow {
 namespace {
@@ -269,39 +270,29 @@ void Map::update_point_statistics(MapPointId pid) {
   if (p == nullptr || p->bad || p->observations.empty()) return;
 
   // Representative descriptor: least median distance to the other observations' descriptors.
-  std::vector<cv::Mat> rows;
+  std::vector<const uint8_t*> rows;
+  std::vector<const cv::Mat*> sources;
   DescriptorKind kind = DescriptorKind::kBinary256;
+  int row_bytes = 0;
   for (const PointObservation& o : p->observations) {
     const KeyFrame* kf = keyframe(o.keyframe);
     if (kf == nullptr || kf->bad) continue;
     const FeatureSet& fs = kf->cameras[static_cast<std::size_t>(o.camera)].features;
     if (o.keypoint < fs.descriptors.rows) {
-      rows.push_back(fs.descriptors.row(o.keypoint));
+      const int bytes = fs.descriptors.cols * static_cast<int>(fs.descriptors.elemSize());
+      if (!rows.empty() && bytes != row_bytes) {
+        throw Error("Map: point " + std::to_string(pid) + " has descriptors of different lengths");
+      }
+      rows.push_back(fs.descriptors.ptr<uint8_t>(o.keypoint));
+      sources.push_back(&fs.descriptors);
+      row_bytes = bytes;
       kind = fs.kind;
     }
   }
   if (!rows.empty()) {
-    const std::size_t n = rows.size();
-    std::vector<double> dist(n * n, 0.0);
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = i + 1; j < n; ++j) {
-        dist[i * n + j] = dist[j * n + i] = descriptor_distance(kind, rows[i], rows[j]);
-      }
-    }
-    double best = std::numeric_limits<double>::infinity();
-    std::size_t best_i = 0;
-    std::vector<double> d(n);
-    const std::size_t mid = (n - 1) / 2;
-    for (std::size_t i = 0; i < n; ++i) {
-      std::copy(dist.begin() + static_cast<std::ptrdiff_t>(i * n),
-                dist.begin() + static_cast<std::ptrdiff_t>((i + 1) * n), d.begin());
-      std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(mid), d.end());
-      if (d[mid] < best) {
-        best = d[mid];
-        best_i = i;
-      }
-    }
-    p->descriptor = rows[best_i].clone();
+    const std::size_t best = least_median_distance_index(kind, rows, row_bytes);
+    p->descriptor = cv::Mat(1, sources[best]->cols, sources[best]->type());
+    std::memcpy(p->descriptor.data, rows[best], static_cast<std::size_t>(row_bytes));
   }
   update_point_geometry(pid);
 }
