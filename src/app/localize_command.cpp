@@ -133,13 +133,15 @@ void run_localize(const LocalizeArguments& args) {
       status = f.status;
     }
     ++done;
-    ProgressSnapshot p;
-    p.frame = done;
-    p.status = f.status;
-    p.keyframes = map->num_keyframes();
-    p.points = map->num_points();
-    p.losses = localizer.stats().tracking_losses;
-    progress.update(p);
+    if (progress.due(done)) {
+      ProgressSnapshot p;
+      p.frame = done;
+      p.status = f.status;
+      p.keyframes = map->num_keyframes();
+      p.points = map->num_points();
+      p.losses = localizer.stats().tracking_losses;
+      progress.update(p);
+    }
   }
   {
     ProgressSnapshot p;

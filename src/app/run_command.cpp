@@ -164,7 +164,7 @@ void run_pipeline(const RunArguments& args) {
     if (frame.depth.size() > sensors.rig.size()) frame.depth.resize(sensors.rig.size());
     system.process(frame);
     ++done;
-    progress.update(system.progress());
+    if (progress.due(done)) progress.update(system.progress());
   }
   system.finish();
   progress.finish(system.progress());

@@ -33,7 +33,17 @@ std::string ProgressReporter::format_bar(const ProgressSnapshot& s, std::size_t 
   return bar + tail;
 }
 
-void ProgressReporter::update(const ProgressSnapshot& snapshot) { draw(snapshot, false); }
+bool ProgressReporter::due(std::size_t frame) const {
+  if (style_ == Style::kSilent) return false;
+  const double now_s = clock_.elapsed_ms() * 1e-3;
+  if (style_ == Style::kBar) return last_draw_s_ < 0.0 || now_s - last_draw_s_ >= 0.1;
+  const int decile = total_ > 0 ? static_cast<int>(10 * frame / total_) : -1;
+  return last_draw_s_ < 0.0 || now_s - last_draw_s_ >= line_every_s_ || decile != last_decile_;
+}
+
+void ProgressReporter::update(const ProgressSnapshot& snapshot) {
+  if (due(snapshot.frame)) draw(snapshot, false);
+}
 
 void ProgressReporter::finish(const ProgressSnapshot& snapshot) { draw(snapshot, true); }
 

@@ -29,6 +29,9 @@ class ProgressReporter {
   // kBar when `stream` is a terminal (isatty), otherwise kLines.
   static Style style_for(std::FILE* stream);
 
+  // Whether update() at `frame` frames would draw: a snapshot costs the map a count of its
+  // points, which the caller then makes only when it shows.
+  bool due(std::size_t frame) const;
   void update(const ProgressSnapshot& snapshot);
   // Draws the final state and ends the bar's line.
   void finish(const ProgressSnapshot& snapshot);

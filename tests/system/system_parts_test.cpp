@@ -73,10 +73,13 @@ TEST(ProgressReporter, PlainLinesAtTenPercentSteps) {
   {
     ProgressReporter p(100, ProgressReporter::Style::kLines, f, 1e9);
     ProgressSnapshot s;
+    int due = 0;
     for (std::size_t i = 1; i <= 100; ++i) {
       s.frame = i;
+      due += p.due(i) ? 1 : 0;  // exactly the updates that draw
       p.update(s);
     }
+    EXPECT_EQ(due, 11);
     p.finish(s);
   }
   std::rewind(f);
@@ -97,6 +100,7 @@ TEST(ProgressReporter, SilentWritesNothing) {
   std::FILE* f = std::tmpfile();
   ASSERT_NE(f, nullptr);
   ProgressReporter p(10, ProgressReporter::Style::kSilent, f);
+  EXPECT_FALSE(p.due(1));
   ProgressSnapshot s;
   s.frame = 10;
   p.update(s);
@@ -123,7 +127,8 @@ TEST(RunStats, JsonHasTheDocumentedKeys) {
   for (const char* key : {"mode", "deterministic", "cameras", "frames", "frames_with_pose", "frames_lost",
                           "tracking_losses", "maps", "keyframes", "keyframes_created", "points", "wall_s",
                           "frames_per_second", "stages", "ms_per_frame", "tracked_features", "tracked_points",
-                          "status_counts"}) {
+                          "status_counts", "tracking_cpu_per_minute", "tracking_stage_cpu_per_minute",
+                          "keyframes_per_minute", "points_per_minute"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   for (const std::string& stage : stage_names()) {
