@@ -253,10 +253,12 @@ LoopQueryResult LoopCloser::process_keyframe(KeyFrameId id, bool inertial, const
   spdlog::info(
       "loop: keyframe {} closed on keyframe {}: {} inliers, correction {:.3f} m, scale {:.3f} ({} keyframes, {} "
       "fused points, then {} fused and {} observations added over {} keyframes from {} old points), query {:.1f} ms, correction "
-      "{:.1f} ms, {} {:.1f} ms",
+      "{:.1f} ms (pose graph of {} edges {:.0f} ms, {} iterations), {} {:.1f} ms",
       id, loop.candidate, result.verification.num_inliers, result.correction.query_correction_m, loop.scale,
       result.correction.keyframes, result.correction.points_fused, result.fusion.fused,
       result.fusion.observations_added, result.fusion.current_keyframes, result.fusion.old_points, result.query_ms, result.correction_ms,
+      result.correction.odometry_edges + result.correction.loop_edges, 1e3 * result.correction.pose_graph.solve_time_s,
+      result.correction.pose_graph.iterations,
       result.global_ba_window > 0 ? fmt::format("window BA of {} keyframes", result.global_ba_window) : std::string("global BA"),
       result.global_ba_ms);
   return result;
