@@ -58,7 +58,28 @@ std::size_t least_median_distance_index(DescriptorKind kind, const std::vector<c
     if (row_bytes != 32) throw Error("least_median_distance_index: binary rows must be 32 bytes");
     std::vector<uint16_t> dist(n * n);
     hamming_matrix(rows, dist.data());
-    return least_median_row(dist, n);
+    if (n < 64) return least_median_row(dist, n);  // below that a copy and nth_element is quicker
+    // Each row's median from a histogram of its distances (0..256): n counts and a short scan
+    // instead of a copy and nth_element, and a row stops as soon as it cannot beat the best.
+    const std::size_t mid = (n - 1) / 2;
+    std::size_t best_i = 0;
+    int best = 257;
+    std::vector<uint32_t> histogram(257);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::fill(histogram.begin(), histogram.end(), 0u);
+      const uint16_t* row = dist.data() + i * n;
+      for (std::size_t j = 0; j < n; ++j) ++histogram[row[j]];
+      std::size_t below = 0;  // distances < v
+      for (int v = 0; v < best; ++v) {
+        below += histogram[static_cast<std::size_t>(v)];
+        if (below > mid) {  // element mid of the sorted row is v
+          best = v;
+          best_i = i;
+          break;
+        }
+      }
+    }
+    return best_i;
   }
   if (row_bytes <= 0 || row_bytes % static_cast<int>(sizeof(float)) != 0) {
     throw Error("least_median_distance_index: float rows must be a whole number of floats");

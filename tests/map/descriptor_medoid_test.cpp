@@ -60,7 +60,7 @@ cv::Mat binary_rows(int n, int centres, double flip, std::mt19937_64* rng) {
 
 TEST(LeastMedianDistanceIndex, BinaryRowsMatchTheDirectDefinition) {
   std::mt19937_64 rng(11);
-  for (int n : {1, 2, 3, 4, 5, 8, 17, 40, 150}) {
+  for (int n : {1, 2, 3, 4, 5, 8, 17, 40, 63, 64, 65, 150, 301}) {
     for (int centres : {1, 3}) {
       for (double flip : {0.0, 0.02, 0.2}) {
         const cv::Mat rows = binary_rows(n, centres, flip, &rng);
