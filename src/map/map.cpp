@@ -152,10 +152,18 @@ void Map::erase_observation(MapPointId pid, KeyFrameId kf_id, int camera, int ke
     }
   }
   if (p->observations.empty()) {
-    p->bad = true;
+    mark_bad(p);
   } else {
     update_point_statistics(pid);
   }
+}
+
+void Map::mark_bad(MapPoint* p) {
+  // A culled point stays as a tombstone (ids held elsewhere still resolve) without its
+  // descriptor and observation storage (a long run culls most of the points it makes).
+  p->bad = true;
+  std::vector<PointObservation>().swap(p->observations);
+  p->descriptor.release();
 }
 
 void Map::erase_point(MapPointId pid) {
@@ -170,8 +178,7 @@ void Map::erase_point(MapPointId pid) {
       cam.point_ids[static_cast<std::size_t>(o.keypoint)] = kNoMapPoint;
     }
   }
-  p->observations.clear();
-  p->bad = true;
+  mark_bad(p);
 }
 
 bool Map::erase_keyframe(KeyFrameId kf_id) {

@@ -130,6 +130,7 @@ class Map {
   // add_observation without the statistics update (the caller makes it); false when the
   // keypoint already observed the point.
   bool link_observation(MapPointId pid, KeyFrameId kf, int camera, int keypoint);
+  void mark_bad(MapPoint* p);
   std::map<KeyFrameId, std::unique_ptr<KeyFrame>> keyframes_;
   std::map<MapPointId, std::unique_ptr<MapPoint>> points_;
   KeyFrameId next_keyframe_id_ = 0;
