@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <limits>
 
 #include "common/error.h"
 #include "features/popcount_clones.h"
@@ -34,16 +33,14 @@ std::size_t least_median_row(const std::vector<T>& dist, std::size_t n) {
   const std::size_t mid = (n - 1) / 2;
   std::vector<T> row(n);
   std::size_t best_i = 0;
-  T best = std::numeric_limits<T>::max();
-  bool any = false;
+  T best = T();
   for (std::size_t i = 0; i < n; ++i) {
     std::copy(dist.begin() + static_cast<std::ptrdiff_t>(i * n), dist.begin() + static_cast<std::ptrdiff_t>((i + 1) * n),
               row.begin());
     std::nth_element(row.begin(), row.begin() + static_cast<std::ptrdiff_t>(mid), row.end());
-    if (!any || row[mid] < best) {
+    if (i == 0 || row[mid] < best) {
       best = row[mid];
       best_i = i;
-      any = true;
     }
   }
   return best_i;

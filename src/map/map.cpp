@@ -278,28 +278,27 @@ void Map::update_point_statistics(MapPointId pid) {
 
   // Representative descriptor: least median distance to the other observations' descriptors.
   std::vector<const uint8_t*> rows;
-  std::vector<const cv::Mat*> sources;
   DescriptorKind kind = DescriptorKind::kBinary256;
-  int row_bytes = 0;
+  int cols = 0, type = 0;  // of every row (checked)
   for (const PointObservation& o : p->observations) {
     const KeyFrame* kf = keyframe(o.keyframe);
     if (kf == nullptr || kf->bad) continue;
     const FeatureSet& fs = kf->cameras[static_cast<std::size_t>(o.camera)].features;
     if (o.keypoint < fs.descriptors.rows) {
-      const int bytes = fs.descriptors.cols * static_cast<int>(fs.descriptors.elemSize());
-      if (!rows.empty() && bytes != row_bytes) {
-        throw Error("Map: point " + std::to_string(pid) + " has descriptors of different lengths");
+      if (!rows.empty() && (fs.descriptors.cols != cols || fs.descriptors.type() != type)) {
+        throw Error("Map: point " + std::to_string(pid) + " has descriptors of different shapes");
       }
       rows.push_back(fs.descriptors.ptr<uint8_t>(o.keypoint));
-      sources.push_back(&fs.descriptors);
-      row_bytes = bytes;
+      cols = fs.descriptors.cols;
+      type = fs.descriptors.type();
       kind = fs.kind;
     }
   }
   if (!rows.empty()) {
-    const std::size_t best = least_median_distance_index(kind, rows, row_bytes);
-    p->descriptor = cv::Mat(1, sources[best]->cols, sources[best]->type());
-    std::memcpy(p->descriptor.data, rows[best], static_cast<std::size_t>(row_bytes));
+    p->descriptor = cv::Mat(1, cols, type);
+    const std::size_t row_bytes = p->descriptor.elemSize() * static_cast<std::size_t>(cols);
+    const std::size_t best = least_median_distance_index(kind, rows, static_cast<int>(row_bytes));
+    std::memcpy(p->descriptor.data, rows[best], row_bytes);
   }
   update_point_geometry(pid);
 }
